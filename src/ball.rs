@@ -1,0 +1,153 @@
+//! The rolling ball of Section 4: q = (x, y, φ, θ, ψ), two controls, output k(q) = (q1, q2, q5).
+//!
+//! q1' = u1 R sin q4 sin q5 + u2 R cos q5
+//! q2' = −u1 R sin q4 cos q5 + u2 R sin q5
+//! q3' = u1,  q4' = u2,  q5' = −u1 cos q4
+//!
+//! with m = 1, R = 0.1, I = 2/5·mR², and F(q) = (I + mR²)·diag(sin²q4, 1).
+
+use nalgebra::{SMatrix, SVector};
+
+use crate::system::{ControlSystem, SingularAngle};
+
+/// State dimension of the ball.
+pub const N: usize = 5;
+/// Number of controls.
+pub const M: usize = 2;
+/// Output dimension.
+pub const R: usize = 3;
+
+/// The rolling ball with its physical parameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollingBall {
+    /// Mass m.
+    pub mass: f64,
+    /// Radius R.
+    pub radius: f64,
+    /// Moment of inertia I about a diameter.
+    pub inertia: f64,
+}
+
+impl Default for RollingBall {
+    /// The paper's ball: m = 1, R = 0.1, I = 2/5·mR² (a solid sphere).
+    fn default() -> Self {
+        let mass = 1.0;
+        let radius = 0.1;
+        Self { mass, radius, inertia: 0.4 * mass * radius * radius }
+    }
+}
+
+impl ControlSystem<N, M, R> for RollingBall {
+    fn name(&self) -> &'static str {
+        "rolling ball"
+    }
+
+    fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
+        let r = self.radius;
+        let (s4, c4) = q[3].sin_cos();
+        let (s5, c5) = q[4].sin_cos();
+        SMatrix::<f64, N, M>::new(
+            r * s4 * s5,
+            r * c5, //
+            -r * s4 * c5,
+            r * s5, //
+            1.0,
+            0.0, //
+            0.0,
+            1.0, //
+            -c4,
+            0.0,
+        )
+    }
+
+    fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
+        SVector::<f64, R>::new(q[0], q[1], q[4])
+    }
+
+    fn a(&self, q: &SVector<f64, N>, u: &SVector<f64, M>) -> SMatrix<f64, N, N> {
+        let r = self.radius;
+        let (s4, c4) = q[3].sin_cos();
+        let (s5, c5) = q[4].sin_cos();
+        let (u1, u2) = (u[0], u[1]);
+        let mut a = SMatrix::<f64, N, N>::zeros();
+        a[(0, 3)] = r * u1 * c4 * s5;
+        a[(0, 4)] = r * u1 * s4 * c5 - r * u2 * s5;
+        a[(1, 3)] = -r * u1 * c4 * c5;
+        a[(1, 4)] = r * u1 * s4 * s5 + r * u2 * c5;
+        a[(4, 3)] = u1 * s4;
+        a
+    }
+
+    fn c(&self, _q: &SVector<f64, N>) -> SMatrix<f64, R, N> {
+        let mut c = SMatrix::<f64, R, N>::zeros();
+        c[(0, 0)] = 1.0;
+        c[(1, 1)] = 1.0;
+        c[(2, 4)] = 1.0;
+        c
+    }
+
+    fn inertia(&self, q: &SVector<f64, N>) -> SMatrix<f64, M, M> {
+        let scale = self.inertia + self.mass * self.radius * self.radius;
+        let s4 = q[3].sin();
+        SMatrix::<f64, M, M>::new(scale * s4 * s4, 0.0, 0.0, scale)
+    }
+
+    fn describe_singular_inertia(&self, q: &SVector<f64, N>) -> String {
+        format!("sin q4 = 0 to working precision (q4 = {:.6})", q[3])
+    }
+
+    fn singular_angle(&self) -> Option<SingularAngle> {
+        Some(SingularAngle { angle: 3, x: 0, y: 1 })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::system::fd_jacobian;
+
+    fn sample_states() -> Vec<(SVector<f64, N>, SVector<f64, M>)> {
+        // A deterministic spread of states and controls, away from nothing in particular.
+        (0..20)
+            .map(|i| {
+                let f = i as f64;
+                (
+                    SVector::<f64, N>::new(0.3 * f, -0.2 * f, 0.7 * f - 2.0, 0.37 * f - 3.0, 1.3 - 0.41 * f),
+                    SVector::<f64, M>::new((0.9 * f).sin() * 2.0, (1.7 * f).cos() - 0.3),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn analytic_a_matches_finite_differences() {
+        let ball = RollingBall::default();
+        for (q, u) in sample_states() {
+            let fd = fd_jacobian(|x| ball.g(x) * u, &q, 1e-6);
+            let a = ball.a(&q, &u);
+            assert!((a - fd).abs().max() < 1e-8, "A mismatch at q={q:?}: {a} vs {fd}");
+        }
+    }
+
+    #[test]
+    fn analytic_c_matches_finite_differences() {
+        let ball = RollingBall::default();
+        for (q, _) in sample_states() {
+            let fd = fd_jacobian(|x| ball.k(x), &q, 1e-6);
+            assert!((ball.c(&q) - fd).abs().max() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn inertia_is_singular_exactly_at_the_poles() {
+        let ball = RollingBall::default();
+        let mut q = SVector::<f64, N>::zeros();
+        q[3] = std::f64::consts::FRAC_PI_4;
+        let f = ball.inertia(&q);
+        // I + mR² = 1.4·mR² = 0.014 for the paper's ball.
+        assert!((f[(1, 1)] - 0.014).abs() < 1e-15);
+        assert!((f[(0, 0)] - 0.007).abs() < 1e-15);
+        q[3] = 0.0;
+        assert_eq!(ball.inertia(&q)[(0, 0)], 0.0);
+    }
+}

@@ -1,0 +1,23 @@
+//! endoplan: Jacobian motion planning of non-holonomic systems in the endogenous configuration
+//! space, with the Jacobian pseudoinverse and the dynamically consistent (DC) Jacobian inverse.
+//!
+//! Where things are:
+//! - [`system`]: the driftless control system with output (3.1), as a trait;
+//! - [`ball`]: the rolling ball of Section 4;
+//! - [`basis`]: the truncated Fourier control basis;
+//! - [`integration`]: RK4 of the end-point map (3.2), its Jacobian (3.3), the mobility matrix (3.10);
+//! - [`inverse`]: the weighted right inverse, the pseudoinverse and the DC inverses (2.7, 3.9);
+//! - [`planner`]: the Jacobian algorithm (3.4);
+//! - [`poles`]: pole crossings along paths;
+//! - [`report`]: the summary table and the JSON document.
+
+pub mod ball;
+pub mod basis;
+pub mod config;
+pub mod integration;
+pub mod inverse;
+pub mod planner;
+pub mod poles;
+pub mod report;
+pub mod session;
+pub mod system;

@@ -1,0 +1,167 @@
+//! The summary of a planning session: one table per algorithm for people, and one JSON
+//! document (`--json`) for scripts and later tools.
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::config::Config;
+use crate::planner::{Run, Status};
+use crate::poles::Crossing;
+
+/// The problem's parameters, as they appear in the JSON document.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ProblemJson {
+    /// The system's name.
+    pub system: &'static str,
+    /// q0.
+    pub q0: Vec<f64>,
+    /// y_d.
+    pub target: Vec<f64>,
+    /// T.
+    pub horizon: f64,
+    /// h.
+    pub harmonics: usize,
+    /// s = m(2h + 1).
+    pub parameters: usize,
+    /// RK4 steps N.
+    pub steps: usize,
+    /// γ.
+    pub gamma: f64,
+    /// Tolerance on ‖e‖.
+    pub tol: f64,
+    /// Iteration cap.
+    pub max_iter: usize,
+    /// λ0.
+    pub lambda0: Vec<f64>,
+}
+
+/// One run, as it appears in the JSON document.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RunJson {
+    /// "pinv" or "dc".
+    pub algorithm: &'static str,
+    /// "l2", "euclidean", "projected" or "restricted".
+    pub variant: &'static str,
+    /// How the run ended.
+    pub status: Status,
+    /// Why it failed or stopped, if it did.
+    pub reason: Option<String>,
+    /// Updates applied.
+    pub iterations: usize,
+    /// ‖e‖ at the last evaluated λ (null if none was evaluated).
+    pub final_error: Option<f64>,
+    /// e = K(λ) − y_d at the last evaluated λ.
+    pub final_error_vector: Vec<Option<f64>>,
+    /// The last evaluated λ.
+    pub lambda: Vec<f64>,
+    /// Pole crossings of its path.
+    pub crossings: Vec<Crossing>,
+    /// Smallest |sin q4| along its path.
+    pub min_abs_sin_q4: Option<f64>,
+    /// Ground path length.
+    pub path_length: f64,
+    /// ∫|u|² dt.
+    pub control_energy: f64,
+    /// Planning time in seconds.
+    pub wall_time_s: f64,
+}
+
+/// The whole JSON document of a single run.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Document {
+    /// The parameters.
+    pub problem: ProblemJson,
+    /// One entry per algorithm run.
+    pub runs: Vec<RunJson>,
+}
+
+fn finite(v: f64) -> Option<f64> {
+    v.is_finite().then_some(v)
+}
+
+impl ProblemJson {
+    /// The parameters of `config`.
+    pub fn new(config: &Config) -> Self {
+        let p = &config.problem;
+        Self {
+            system: "rolling ball",
+            q0: p.q0.iter().copied().collect(),
+            target: p.target.iter().copied().collect(),
+            horizon: p.horizon,
+            harmonics: p.harmonics,
+            parameters: config.lambda0.len(),
+            steps: p.steps,
+            gamma: config.settings.gamma,
+            tol: config.settings.tol,
+            max_iter: config.settings.max_iter,
+            lambda0: config.lambda0.iter().copied().collect(),
+        }
+    }
+}
+
+impl RunJson {
+    /// The JSON form of `run`.
+    pub fn new<const N: usize, const M: usize, const R: usize>(run: &Run<N, M, R>) -> Self {
+        Self {
+            algorithm: run.algorithm.key(),
+            variant: run.algorithm.variant(),
+            status: run.status,
+            reason: run.reason.clone(),
+            iterations: run.iterations,
+            final_error: finite(run.error_norm),
+            final_error_vector: run.error.iter().map(|&v| finite(v)).collect(),
+            lambda: run.lambda.iter().copied().collect(),
+            crossings: run.crossings.clone(),
+            min_abs_sin_q4: run.min_abs_sin.and_then(finite),
+            path_length: run.path_length,
+            control_energy: run.control_energy,
+            wall_time_s: run.wall_time.as_secs_f64(),
+        }
+    }
+}
+
+/// The status word of a run.
+pub fn status_word(status: Status) -> &'static str {
+    match status {
+        Status::Converged => "converged",
+        Status::NotConverged => "not converged",
+        Status::Failed => "failed",
+    }
+}
+
+/// One human-readable table per run.
+pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, R>]) -> String {
+    let mut s = String::new();
+    for run in runs {
+        let _ = writeln!(s, "== {} ({}, {})", run.algorithm.label(), run.algorithm.key(), run.algorithm.variant());
+        let status = match &run.reason {
+            Some(r) => format!("{} — {r}", status_word(run.status)),
+            None => status_word(run.status).to_string(),
+        };
+        let _ = writeln!(s, "  status              {status}");
+        let _ = writeln!(s, "  iterations          {}", run.iterations);
+        let _ = writeln!(s, "  final error ‖e‖     {:.3e}", run.error_norm);
+        let _ = writeln!(s, "  pole crossings      {}", run.crossings.len());
+        for c in &run.crossings {
+            let _ = writeln!(
+                s,
+                "    {} pole at t* = {:.4}  (x, y) = ({:.4}, {:.4})",
+                match c.pole {
+                    crate::poles::Pole::North => "North",
+                    crate::poles::Pole::South => "South",
+                },
+                c.t,
+                c.x,
+                c.y
+            );
+        }
+        if let Some(m) = run.min_abs_sin {
+            let _ = writeln!(s, "  min |sin q4|        {m:.3e}");
+        }
+        let _ = writeln!(s, "  path length         {:.4}", run.path_length);
+        let _ = writeln!(s, "  control energy      {:.4}   (∫|u|² dt)", run.control_energy);
+        let _ = writeln!(s, "  wall time           {:.3} s", run.wall_time.as_secs_f64());
+    }
+    s
+}
