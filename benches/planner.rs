@@ -1,1 +1,95 @@
-fn main() {}
+//! Benchmarks (`cargo bench`): one full solve of the paper's problem per algorithm, and one
+//! evaluation of the end-point map with its Jacobian at N = 1000, h = 2 (plain, and with each
+//! DC variant's extra integrals). After criterion's own report, a short table gives each median
+//! and, for the evaluations, the cost per RK4 step (median / N).
+//!
+//! Note: the projected DC inverse (the default `--dc`) fails on the paper's problem at iteration
+//! 4 (singular mobility matrix), so its "full solve" is four iterations and a failure.
+
+use std::hint::black_box;
+use std::ops::ControlFlow;
+use std::time::Duration;
+
+use criterion::Criterion;
+use endoplan::ball::RollingBall;
+use endoplan::config::Request;
+use endoplan::integration::{Extras, Integrator};
+use endoplan::planner::{self, Algorithm, DcVariant, PinvVariant};
+
+const STEPS: usize = 1000;
+
+fn solves(c: &mut Criterion) {
+    let config = match Request::default().validate() {
+        Ok(c) => c,
+        Err(e) => panic!("the paper's problem must be valid: {e}"),
+    };
+    let ball = RollingBall::default();
+    let mut g = c.benchmark_group("solve");
+    g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(4));
+    for (id, alg) in [
+        ("pinv_l2", Algorithm::Pinv(PinvVariant::L2)),
+        ("dc_projected", Algorithm::Dc(DcVariant::Projected)),
+        ("dc_restricted", Algorithm::Dc(DcVariant::Restricted)),
+    ] {
+        g.bench_function(id, |b| {
+            b.iter(|| {
+                let run = planner::solve(&ball, &config.problem, &config.settings, alg, &config.lambda0, |_| {
+                    ControlFlow::Continue(())
+                });
+                black_box(run.iterations)
+            })
+        });
+    }
+    g.finish();
+}
+
+fn evaluations(c: &mut Criterion) {
+    let config = match Request::default().validate() {
+        Ok(c) => c,
+        Err(e) => panic!("the paper's problem must be valid: {e}"),
+    };
+    let ball = RollingBall::default();
+    let basis = endoplan::basis::FourierBasis::new(2, 2, 2.0);
+    let mut it = Integrator::<5, 2, 3>::new(basis, STEPS);
+    let mut g = c.benchmark_group("evaluate_N1000_h2");
+    g.sample_size(50).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    for (id, extras) in [
+        ("plain", Extras::default()),
+        ("dc_projected", Extras { dc_projected: true, dc_restricted: false }),
+        ("dc_restricted", Extras { dc_projected: false, dc_restricted: true }),
+    ] {
+        g.bench_function(id, |b| {
+            b.iter(|| {
+                let r = it.evaluate(&ball, &config.problem.q0, black_box(&config.lambda0), extras);
+                black_box((r.is_ok(), it.output[0]))
+            })
+        });
+    }
+    g.finish();
+}
+
+/// The median (ns) criterion stored for `group/id`, from target/criterion/…/new/estimates.json.
+fn stored_median(group: &str, id: &str) -> Option<f64> {
+    let dir = std::env::var_os("CARGO_TARGET_DIR").map(std::path::PathBuf::from).unwrap_or_else(|| "target".into());
+    let text = std::fs::read_to_string(dir.join("criterion").join(group).join(id).join("new/estimates.json")).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    v["median"]["point_estimate"].as_f64()
+}
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args();
+    solves(&mut c);
+    evaluations(&mut c);
+    c.final_summary();
+    println!("\nmedians:");
+    for id in ["pinv_l2", "dc_projected", "dc_restricted"] {
+        if let Some(ns) = stored_median("solve", id) {
+            println!("  solve/{id:<28} {:>10.3} ms", ns / 1e6);
+        }
+    }
+    for id in ["plain", "dc_projected", "dc_restricted"] {
+        if let Some(ns) = stored_median("evaluate_N1000_h2", id) {
+            println!("  evaluate_N1000_h2/{id:<16} {:>10.3} ms   {:>7.1} ns per RK4 step", ns / 1e6, ns / STEPS as f64);
+        }
+    }
+}

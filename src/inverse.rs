@@ -20,7 +20,7 @@ pub const MAX_CONDITION: f64 = 1e14;
 
 /// A matrix the inverse needed could not be inverted.
 #[derive(Debug, Clone, Error, PartialEq)]
-#[error("{what} is singular (condition number {condition:.3e}, limit {limit:.0e})")]
+#[error("{what} is singular ({})", describe_condition(*.condition, *.limit))]
 pub struct SingularMatrix {
     /// Which matrix ("J W⁻¹ Jᵀ", "the mobility matrix D", "the metric W").
     pub what: &'static str,
@@ -28,6 +28,14 @@ pub struct SingularMatrix {
     pub condition: f64,
     /// The limit it passed.
     pub limit: f64,
+}
+
+fn describe_condition(condition: f64, limit: f64) -> String {
+    if condition.is_finite() {
+        format!("condition number {condition:.3e} exceeds {limit:.0e}")
+    } else {
+        "not positive definite to working precision".to_string()
+    }
 }
 
 /// A symmetric positive definite matrix, factorised, with its condition number.
@@ -173,6 +181,85 @@ mod tests {
             assert!(residual(&dc.matrix) < 1e-10, "DC residual {:e}", residual(&dc.matrix));
             assert!(residual(&euclid.matrix) > 1e-3, "Euclidean residual {:e}", residual(&euclid.matrix));
         }
+    }
+
+    /// (3.9)/(3.10) evaluated the long way, independently of the integrator's S_F and Lyapunov
+    /// equation: transition matrices Φ(t_j, 0) by a separate RK4 on Φ' = AΦ along the path,
+    /// Φ(T, t_j) = Φ(T, 0)Φ(t_j, 0)⁻¹, and Simpson's rule on the grid.
+    #[test]
+    fn projected_dc_matches_the_function_space_update_and_reaches_e() {
+        use crate::system::ControlSystem;
+        let ball = RollingBall::default();
+        let steps = 2000;
+        let basis = FourierBasis::new(2, 2, 2.0);
+        let q0 = SVector::<f64, 5>::new(0.0, 0.0, 0.0, 1.1, 0.0);
+        let lambda = DVector::from_vec(vec![1.0, 0.2, -0.1, 0.05, 0.1, 0.3, -0.2, 0.1, 0.0, -0.1]);
+        let mut it = Integrator::<5, 2, 3>::new(basis, steps);
+        it.evaluate(&ball, &q0, &lambda, Extras { dc_projected: true, dc_restricted: false }).unwrap();
+        let h = it.dt();
+
+        // Independent RK4 of (q, Φ) with controls evaluated directly.
+        let f = |t: f64, q: &SVector<f64, 5>| ball.g(q) * basis.control::<2>(&lambda, t);
+        let mut q = q0;
+        let mut phi = nalgebra::SMatrix::<f64, 5, 5>::identity();
+        let mut phis = vec![phi];
+        let mut qs = vec![q];
+        for j in 0..steps {
+            let t = j as f64 * h;
+            let a = |t: f64, q: &SVector<f64, 5>| ball.a(q, &basis.control::<2>(&lambda, t));
+            let (k1, p1) = (f(t, &q), a(t, &q) * phi);
+            let q2 = q + 0.5 * h * k1;
+            let (k2, p2) = (f(t + 0.5 * h, &q2), a(t + 0.5 * h, &q2) * (phi + 0.5 * h * p1));
+            let q3 = q + 0.5 * h * k2;
+            let (k3, p3) = (f(t + 0.5 * h, &q3), a(t + 0.5 * h, &q3) * (phi + 0.5 * h * p2));
+            let q4 = q + h * k3;
+            let (k4, p4) = (f(t + h, &q4), a(t + h, &q4) * (phi + h * p3));
+            q += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            phi += h / 6.0 * (p1 + 2.0 * p2 + 2.0 * p3 + p4);
+            phis.push(phi);
+            qs.push(q);
+        }
+        assert!((qs[steps] - it.trajectory[steps]).norm() < 1e-12);
+        let c = ball.c(&qs[steps]);
+        let phi_t = phis[steps];
+        // Φ(T, t_j) B(t_j) on the grid.
+        let simpson = |j: usize| if j == 0 || j == steps { 1.0 } else if j % 2 == 1 { 4.0 } else { 2.0 } * h / 3.0;
+        let mut d = nalgebra::SMatrix::<f64, 3, 3>::zeros();
+        let mut kernels = Vec::new();
+        for j in 0..=steps {
+            let phi_tt = phi_t * phis[j].try_inverse().unwrap();
+            let cphib = c * phi_tt * ball.g(&qs[j]); // C Φ(T,t) B, 3 × 2
+            let f_inv = ball.inertia(&qs[j]).try_inverse().unwrap();
+            d += simpson(j) * cphib * f_inv * cphib.transpose();
+            kernels.push((cphib, f_inv));
+        }
+        let rel = (d - it.mobility).norm() / d.norm();
+        assert!(rel < 1e-6, "mobility matrix (3.10): relative difference {rel:e}");
+
+        // Δu(t) = F⁻¹ Bᵀ Φᵀ(T,t) Cᵀ D⁻¹ e satisfies J_u Δu = e; its projection is the step.
+        let e = nalgebra::SVector::<f64, 3>::new(0.3, -0.2, 0.5);
+        let d_inv_e = d.try_inverse().unwrap() * e;
+        let mut ju_du = nalgebra::SVector::<f64, 3>::zeros();
+        let mut p_du = DVector::<f64>::zeros(basis.len());
+        let mut phi_row = vec![0.0; basis.per_control()];
+        for (j, (cphib, f_inv)) in kernels.iter().enumerate() {
+            let du = f_inv * cphib.transpose() * d_inv_e;
+            ju_du += simpson(j) * cphib * du;
+            basis.phi_into(j as f64 * h, &mut phi_row);
+            for i in 0..2 {
+                for (l, v) in phi_row.iter().enumerate() {
+                    p_du[i * basis.per_control() + l] += simpson(j) * v * du[i];
+                }
+            }
+        }
+        assert!((ju_du - e).norm() < 1e-6 * e.norm(), "J_u Δu = {ju_du} vs e = {e}");
+        let g0 = SpdFactor::new(&basis.gram(steps), "G0").unwrap();
+        let want = g0.solve(&DMatrix::from_column_slice(basis.len(), 1, p_du.as_slice()));
+        let dm = DMatrix::from_column_slice(3, 3, it.mobility.as_slice());
+        let inv = projected_dc_inverse(&g0, &it.jacobian_f, &dm).unwrap();
+        let got = &inv.matrix * DMatrix::from_column_slice(3, 1, e.as_slice());
+        let rel = (&got - &want).norm() / want.norm();
+        assert!(rel < 1e-6, "projected DC step: relative difference {rel:e}");
     }
 
     #[test]

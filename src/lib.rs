@@ -9,15 +9,23 @@
 //! - [`inverse`]: the weighted right inverse, the pseudoinverse and the DC inverses (2.7, 3.9);
 //! - [`planner`]: the Jacobian algorithm (3.4);
 //! - [`poles`]: pole crossings along paths;
-//! - [`report`]: the summary table and the JSON document.
+//! - [`report`]: the summary table and the JSON document;
+//! - [`orientation`]: the ball's orientation quaternion from (q3, q4, q5);
+//! - [`recording`]: the Rerun recording of every iteration, and its blueprint;
+//! - [`sinks`]: where the recording goes (atomic `.rrd` file, viewer, stdout);
+//! - [`sweep`]: many problems in parallel, their summary, JSON, CSV and recording.
 
 pub mod ball;
 pub mod basis;
 pub mod config;
 pub mod integration;
 pub mod inverse;
+pub mod orientation;
 pub mod planner;
 pub mod poles;
+pub mod recording;
 pub mod report;
 pub mod session;
+pub mod sinks;
+pub mod sweep;
 pub mod system;

@@ -1,13 +1,18 @@
 //! The `endoplan` command: parses arguments and calls the library.
 
+use std::io::{IsTerminal as _, Write as _};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Result;
-use clap::{Args, Parser, ValueEnum};
+use clap::parser::ValueSource;
+use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 
-use endoplan::config::{Request, Which};
+use endoplan::config::{self, Request, Which};
 use endoplan::planner::{DcVariant, PinvVariant};
+use endoplan::recording::{self, RerunRecorder};
 use endoplan::session;
+use endoplan::sinks;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum AlgorithmArg {
@@ -31,6 +36,14 @@ enum DcArg {
 /// A comma-separated list of numbers ("1,1,-0.785"), kept as one value.
 #[derive(Debug, Clone, PartialEq)]
 struct Numbers(Vec<f64>);
+
+/// A whole number in [lo, hi], with the range in the error.
+fn parse_count(s: &str, lo: usize, hi: usize) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
+        _ => Err(format!("expected a whole number in [{lo}, {hi}]")),
+    }
+}
 
 fn parse_list(s: &str) -> Result<Numbers, String> {
     s.split(',')
@@ -57,10 +70,12 @@ struct PlanArgs {
     #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
     horizon: f64,
     /// Highest harmonic h of the Fourier controls, 0..=20 (s = 2(2h+1) parameters).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, allow_hyphen_values = true,
+          value_parser = |s: &str| parse_count(s, 0, config::HARMONICS_MAX))]
     harmonics: usize,
     /// RK4 steps N on [0, T], 10..=100000.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true,
+          value_parser = |s: &str| parse_count(s, config::STEPS_RANGE.0, config::STEPS_RANGE.1))]
     steps: usize,
     /// Step γ of the algorithm, in (0, 1].
     #[arg(long, default_value_t = 0.02, allow_hyphen_values = true)]
@@ -69,7 +84,8 @@ struct PlanArgs {
     #[arg(long, default_value_t = 1e-4, allow_hyphen_values = true)]
     tol: f64,
     /// Most updates per algorithm, 0..=100000.
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, allow_hyphen_values = true,
+          value_parser = |s: &str| parse_count(s, 0, config::MAX_ITER_MAX))]
     max_iter: usize,
     /// Metric of the pseudoinverse: l2 (W = ∫PᵀP) or euclidean (W = I).
     #[arg(long, value_enum, default_value = "l2")]
@@ -114,41 +130,243 @@ impl PlanArgs {
 /// Plans the motion of the rolling ball with the Jacobian pseudoinverse and the dynamically
 /// consistent Jacobian inverse, and reports (and records) every iteration.
 #[derive(Debug, Parser)]
-#[command(name = "endoplan", version, about)]
+#[command(name = "endoplan", version, about, args_conflicts_with_subcommands = true)]
 struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
     #[command(flatten)]
     plan: PlanArgs,
     /// Print the results as one JSON document on stdout instead of the tables.
     #[arg(long)]
     json: bool,
+    /// Record nothing (no viewer, no file): for scripts that only want the tables or --json.
+    #[arg(long, conflicts_with_all = ["save", "spawn", "connect", "stdout"])]
+    no_record: bool,
+    /// Where the Rerun recording goes. Without any of these: spawn the viewer if `rerun` is on
+    /// PATH, else save to endoplan.rrd.
+    #[command(flatten)]
+    rerun: rerun::clap::RerunArgs,
 }
 
-fn run(cli: &Cli) -> Result<ExitCode> {
+/// Subcommands; without one, `endoplan` solves the single problem of the flags.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Solve many problems (a grid and/or random targets) with every algorithm in parallel and
+    /// summarise how often each converges, rolls through a pole, or fails.
+    Sweep(SweepArgs),
+}
+
+/// `endoplan sweep`: the single run's problem flags plus the problem set and the outputs.
+#[derive(Debug, Args)]
+struct SweepArgs {
+    #[command(flatten)]
+    plan: PlanArgs,
+    /// Grid of targets: NX values from X0 to X1, NY from Y0 to Y1, optionally NPSI values of ψ
+    /// (else ψ of --target). Default (without --grid and --random): 0.5:1.5:11,0.5:1.5:11.
+    #[arg(long, value_name = "X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]", allow_hyphen_values = true)]
+    grid: Option<String>,
+    /// N random targets drawn uniformly from --box (SplitMix64 seeded with --seed).
+    #[arg(long, allow_hyphen_values = true, value_name = "N")]
+    random: Option<usize>,
+    /// Seed of the random targets.
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
+    seed: u64,
+    /// Box of the random targets (default 0:2,0:2 with ψ of --target).
+    #[arg(long = "box", value_name = "X0:X1,Y0:Y1[,PSI0:PSI1]", allow_hyphen_values = true)]
+    random_box: Option<String>,
+    /// Solve every target for each of these horizons (default: --horizon).
+    #[arg(long, value_name = "T1,T2,...", value_parser = parse_list)]
+    horizons: Option<Numbers>,
+    /// Worker threads, 1..=256 (default: RAYON_NUM_THREADS, else one per core).
+    #[arg(long, allow_hyphen_values = true, value_name = "N")]
+    threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+    /// Write every problem's row and the summary as JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    json: Option<std::path::PathBuf>,
+    /// Write one CSV line per problem and algorithm to FILE.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<std::path::PathBuf>,
+    /// Write a Rerun recording of the outcomes to FILE.rrd.
+    #[arg(long, value_name = "FILE.rrd")]
+    save: Option<std::path::PathBuf>,
+}
+
+/// Runs `endoplan sweep` and prints its summary.
+fn run_sweep(args: &SweepArgs) -> Result<ExitCode> {
+    let request = endoplan::sweep::SweepRequest {
+        base: args.plan.request(),
+        grid: args.grid.clone(),
+        random: args.random,
+        seed: args.seed,
+        random_box: args.random_box.clone(),
+        horizons: args.horizons.as_ref().map(|h| h.0.clone()),
+        threads: args.threads,
+        quiet: args.quiet,
+        json: args.json.clone(),
+        csv: args.csv.clone(),
+        save: args.save.clone(),
+    };
+    let plan = request.validate()?;
+    let results = endoplan::sweep::run(&plan, Some(interrupt_flag()))?;
+    let written = plan.outputs.write(&results);
+    print_stdout(&results.table())?;
+    if let Err(e) = written {
+        eprintln!("error: {e}");
+        return Ok(ExitCode::from(session::EXIT_RUNTIME_ERROR));
+    }
+    if results.interrupted {
+        eprintln!("interrupted: the sweep above covers only the problems finished before Ctrl-C");
+        return Ok(ExitCode::from(session::EXIT_INTERRUPTED));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The sinks the Rerun flags ask for, read from clap's matches (`RerunArgs` keeps its fields
+/// private); `--spawn` counts only when given explicitly (its default is true).
+fn sink_request(matches: &ArgMatches) -> sinks::SinkRequest {
+    let explicit = |id: &str| matches.value_source(id) == Some(ValueSource::CommandLine);
+    sinks::SinkRequest {
+        save: matches.get_one::<std::path::PathBuf>("save").cloned(),
+        spawn: explicit("spawn"),
+        connect: explicit("connect").then(|| matches.get_one::<String>("connect").cloned()),
+        stdout: matches.get_flag("stdout"),
+    }
+}
+
+/// Opens the recording's sinks and its recorder, unless --no-record.
+fn open_recording(
+    cli: &Cli,
+    matches: &ArgMatches,
+    config: &config::Config,
+) -> Result<Option<(sinks::Recording, RerunRecorder)>, sinks::SinkError> {
+    if cli.no_record {
+        return Ok(None);
+    }
+    let sinks = sinks::open(&sink_request(matches), cli.json, recording::blueprint::default_blueprint())?;
+    for w in &sinks.warnings {
+        eprintln!("{w}");
+    }
+    let Some(stream) = sinks.stream().cloned() else { return Ok(None) };
+    let recorder = RerunRecorder::new(stream, config);
+    Ok(Some((sinks, recorder)))
+}
+
+/// Drops the recorder's stream handle, then flushes, closes and (for files) renames the recording
+/// into place, and says where it went on stderr.
+fn close_recording(sinks: sinks::Recording, recorder: RerunRecorder) -> Result<(), sinks::SinkError> {
+    if let Some(e) = recorder.into_error() {
+        eprintln!("warning: the recording may be incomplete: {e}");
+    }
+    let destinations = sinks.destinations.join(" and ");
+    let sinks_count = sinks.destinations.len();
+    match sinks.finish()? {
+        Some((path, true)) => eprintln!(
+            "no Rerun Viewer on PATH: saved the recording to {p}; open it with `rerun {p}` ({hint})",
+            p = path.display(),
+            hint = sinks::INSTALL_HINT
+        ),
+        Some((path, false)) => eprintln!("saved the recording to {}", path.display()),
+        None => eprintln!("sent the recording to {destinations}"),
+    }
+    if sinks_count > 1 {
+        eprintln!("(the recording went to {destinations})");
+    }
+    Ok(())
+}
+
+fn run(cli: &Cli, matches: &ArgMatches) -> Result<ExitCode> {
+    if let Some(Command::Sweep(args)) = &cli.command {
+        return run_sweep(args);
+    }
     let config = cli.plan.request().validate()?;
-    let outcome = session::run(&config, &mut session::NoRecording);
-    if cli.json {
-        println!("{}", serde_json::to_string_pretty(&outcome.document(&config))?);
+    let stop = interrupt_flag();
+    // The recording's sinks are checked (and a --save file created) before anything is computed.
+    let mut recording = match open_recording(cli, matches, &config) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(session::EXIT_RUNTIME_ERROR));
+        }
+    };
+    let mut no_recording = session::NoRecording;
+    let recorder: &mut dyn session::Recorder = match &mut recording {
+        Some((_, r)) => r,
+        None => &mut no_recording,
+    };
+    let mut progress = session::Progress::new(recorder, std::io::stderr().is_terminal());
+    let mut guarded = session::Interruptible::new(&mut progress, stop);
+    let outcome = session::run(&config, &mut guarded);
+    let interrupted = guarded.interrupted;
+    if let Some((sinks, recorder)) = recording {
+        if let Err(e) = close_recording(sinks, recorder) {
+            eprintln!("error: {e}");
+            return Ok(ExitCode::from(session::EXIT_RUNTIME_ERROR));
+        }
+    }
+    let text = if cli.json {
+        serde_json::to_string_pretty(&outcome.document(&config))? + "\n"
     } else {
-        print!("{}", outcome.tables());
+        outcome.tables()
+    };
+    if matches.get_flag("stdout") && !cli.no_record {
+        // stdout carries the recording (`--stdout`): the tables go to stderr.
+        eprint!("{text}");
+    } else {
+        print_stdout(&text)?;
+    }
+    if interrupted {
+        eprintln!("interrupted: the summary above is partial");
+        return Ok(ExitCode::from(session::EXIT_INTERRUPTED));
     }
     Ok(ExitCode::from(outcome.exit_code()))
 }
 
+/// The flag Ctrl-C raises: the first press stops after the current iteration, a second one
+/// exits at once.
+fn interrupt_flag() -> &'static AtomicBool {
+    static STOP: AtomicBool = AtomicBool::new(false);
+    let installed = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(i32::from(session::EXIT_INTERRUPTED));
+        }
+        eprintln!("Ctrl-C: stopping after the current iteration (press again to quit at once)");
+    });
+    if let Err(e) = installed {
+        eprintln!("warning: Ctrl-C handler not installed: {e}");
+    }
+    &STOP
+}
+
+/// Prints to stdout; a closed pipe (`endoplan --json | head`) is not an error.
+fn print_stdout(text: &str) -> Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
-        Ok(cli) => cli,
+    let parsed = Cli::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m).map(|cli| (cli, m)));
+    let (cli, matches) = match parsed {
+        Ok(parsed) => parsed,
         Err(e) => {
             if !e.use_stderr() {
                 let _ = e.print();
                 return ExitCode::SUCCESS;
             }
-            // clap's errors are several lines; keep the first, which names the problem.
+            // clap's errors span several lines: join those before the blank line (the problem and
+            // any "[possible values: …]") into one, and drop the "For more information" tip.
             let text = e.to_string();
-            eprintln!("{}", text.lines().next().unwrap_or("invalid arguments"));
-            return ExitCode::from(2);
+            let line: Vec<&str> = text.lines().map(str::trim).take_while(|l| !l.is_empty()).collect();
+            eprintln!("{}", line.join(" "));
+            return ExitCode::from(session::EXIT_BAD_INPUT);
         }
     };
-    match run(&cli) {
+    match run(&cli, &matches) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");

@@ -218,7 +218,17 @@ where
     S: ControlSystem<N, M, R> + ?Sized,
 {
     let Some(sa) = sys.singular_angle() else { return 0.0 };
-    trajectory.windows(2).map(|w| (w[1][sa.x] - w[0][sa.x]).hypot(w[1][sa.y] - w[0][sa.y])).sum()
+    trajectory.windows(2).fold(0.0, |acc, w| acc + (w[1][sa.x] - w[0][sa.x]).hypot(w[1][sa.y] - w[0][sa.y]))
+}
+
+/// ‖v‖₂ computed as max|v_i|·‖v / max|v_i|‖₂, so that large finite vectors (1e300) do not
+/// overflow to ∞ as the plain sum of squares would.
+pub fn scaled_norm(v: &[f64]) -> f64 {
+    let m = v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    m * v.iter().map(|x| (x / m) * (x / m)).sum::<f64>().sqrt()
 }
 
 /// The last fully evaluated state, kept so a failure later loses nothing.
@@ -266,12 +276,12 @@ where
             if let Err(e) = integrator.evaluate(sys, &problem.q0, &lambda, extras) {
                 let what = match e {
                     crate::integration::IntegrationError::NonFinite { .. } => "diverged",
-                    _ => "step undefined",
+                    _ => "DC inverse undefined",
                 };
                 break 'run (Status::Failed, Some(format!("{what} at iteration {k}: {e}")));
             }
             let error = integrator.output - problem.target;
-            let error_norm = error.norm();
+            let error_norm = scaled_norm(error.as_slice());
             let samples = path_samples(sys, dt, &integrator.trajectory, &integrator.controls);
             let crossings = samples.as_deref().map(poles::find_crossings).unwrap_or_default();
             let min_abs_sin = samples.as_deref().map(poles::min_abs_sin);
@@ -325,7 +335,7 @@ where
                 min_abs_sin,
                 sigma_min,
                 condition: step.as_ref().ok().map(|s| s.1),
-                step_norm: step.as_ref().ok().map(|s| s.0.norm()),
+                step_norm: step.as_ref().ok().map(|s| scaled_norm(s.0.as_slice())),
             };
             let t_obs = Instant::now();
             let flow = observer(&record);
@@ -361,7 +371,7 @@ where
         status,
         reason,
         iterations,
-        error_norm: snap.error.norm(),
+        error_norm: scaled_norm(snap.error.as_slice()),
         error: snap.error,
         lambda: snap.lambda,
         dt,

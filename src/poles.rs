@@ -69,7 +69,8 @@ fn hermite(a: &PathSample, b: &PathSample, s: f64, i: usize) -> f64 {
 }
 
 /// Every crossing of sin(angle) = 0 on the sampled path: one per interval with a strict sign
-/// change, one per sample where sin(angle) is exactly 0.
+/// change, and one per stretch of consecutive samples where sin(angle) is exactly 0 (a path that
+/// rests on a pole touches it once, at the stretch's first sample).
 pub fn find_crossings(samples: &[PathSample]) -> Vec<Crossing> {
     let mut out = Vec::new();
     let at = |p: &PathSample| Crossing { t: p.t, x: p.value[1], y: p.value[2], pole: Pole::at_angle(p.value[0]) };
@@ -82,7 +83,9 @@ pub fn find_crossings(samples: &[PathSample]) -> Vec<Crossing> {
         let (a, b) = (&w[0], &w[1]);
         let (sa, sb) = (a.value[0].sin(), b.value[0].sin());
         if sb == 0.0 {
-            out.push(at(b));
+            if sa != 0.0 {
+                out.push(at(b));
+            }
         } else if sa * sb < 0.0 {
             // Bisection on sin(Hermite(angle)); the bracket holds by the sign change at the ends.
             let f = |s: f64| hermite(a, b, s, 0).sin();
@@ -169,6 +172,12 @@ mod tests {
             .collect();
         assert!(find_crossings(&path).is_empty());
         assert!((min_abs_sin(&path) - (PI / 2.0 - 1.4).sin()).abs() < 1e-5);
+    }
+
+    #[test]
+    fn resting_on_the_pole_counts_once() {
+        let path = linear_path(0.0, 0.0, 50, 2.0); // angle ≡ 0
+        assert_eq!(find_crossings(&path).len(), 1);
     }
 
     #[test]

@@ -141,9 +141,14 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
         };
         let _ = writeln!(s, "  status              {status}");
         let _ = writeln!(s, "  iterations          {}", run.iterations);
-        let _ = writeln!(s, "  final error ‖e‖     {:.3e}", run.error_norm);
+        if run.error_norm.is_finite() {
+            let _ = writeln!(s, "  final error ‖e‖     {:.3e}", run.error_norm);
+        } else {
+            let _ = writeln!(s, "  final error ‖e‖     n/a (no λ was evaluated in full)");
+        }
         let _ = writeln!(s, "  pole crossings      {}", run.crossings.len());
-        for c in &run.crossings {
+        const SHOWN: usize = 10;
+        for c in run.crossings.iter().take(SHOWN) {
             let _ = writeln!(
                 s,
                 "    {} pole at t* = {:.4}  (x, y) = ({:.4}, {:.4})",
@@ -155,6 +160,9 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
                 c.x,
                 c.y
             );
+        }
+        if run.crossings.len() > SHOWN {
+            let _ = writeln!(s, "    … and {} more", run.crossings.len() - SHOWN);
         }
         if let Some(m) = run.min_abs_sin {
             let _ = writeln!(s, "  min |sin q4|        {m:.3e}");

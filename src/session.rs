@@ -2,6 +2,7 @@
 //! [`Recorder`] (the Rerun recording, or nothing), and the summary of all runs.
 
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::ball::{self, RollingBall};
 use crate::config::Config;
@@ -30,12 +31,83 @@ impl Recorder for NoRecording {
     }
 }
 
+/// Wraps a recorder so that a raised flag (set by the Ctrl-C handler) stops every run after its
+/// current iteration; the runs still end normally, so recordings close and summaries print.
+pub struct Interruptible<'a> {
+    inner: &'a mut dyn Recorder,
+    stop: &'a AtomicBool,
+    /// Whether the flag stopped a run.
+    pub interrupted: bool,
+}
+
+impl<'a> Interruptible<'a> {
+    /// `inner`, stopped when `stop` is raised.
+    pub fn new(inner: &'a mut dyn Recorder, stop: &'a AtomicBool) -> Self {
+        Self { inner, stop, interrupted: false }
+    }
+}
+
+impl Recorder for Interruptible<'_> {
+    fn iteration(&mut self, algorithm: Algorithm, record: &BallIteration<'_>) -> ControlFlow<()> {
+        let flow = self.inner.iteration(algorithm, record);
+        if self.stop.load(Ordering::SeqCst) {
+            self.interrupted = true;
+            return ControlFlow::Break(());
+        }
+        flow
+    }
+
+    fn finished(&mut self, run: &BallRun) {
+        self.inner.finished(run);
+    }
+}
+
+/// Wraps a recorder with a progress line on stderr, at most once a second, for long runs
+/// ("pinv: iteration 1200, ‖e‖ = 3.2e-3"). Silent unless enabled (the CLI enables it when stderr
+/// is a terminal).
+pub struct Progress<'a> {
+    inner: &'a mut dyn Recorder,
+    enabled: bool,
+    last: std::time::Instant,
+    shown: bool,
+}
+
+impl<'a> Progress<'a> {
+    /// `inner` with progress lines when `enabled`.
+    pub fn new(inner: &'a mut dyn Recorder, enabled: bool) -> Self {
+        Self { inner, enabled, last: std::time::Instant::now(), shown: false }
+    }
+}
+
+impl Recorder for Progress<'_> {
+    fn iteration(&mut self, algorithm: Algorithm, record: &BallIteration<'_>) -> ControlFlow<()> {
+        if self.enabled && self.last.elapsed() >= std::time::Duration::from_secs(1) {
+            self.last = std::time::Instant::now();
+            self.shown = true;
+            eprint!("\r{}: iteration {}, ‖e‖ = {:.3e}    ", algorithm.key(), record.index, record.error_norm);
+        }
+        self.inner.iteration(algorithm, record)
+    }
+
+    fn finished(&mut self, run: &BallRun) {
+        if self.shown {
+            eprintln!();
+            self.shown = false;
+        }
+        self.inner.finished(run);
+    }
+}
+
 /// Exit code when every run converged.
 pub const EXIT_CONVERGED: u8 = 0;
 /// Exit code for bad input (also clap's).
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code when some run did not converge or failed.
 pub const EXIT_NOT_CONVERGED: u8 = 3;
+/// Exit code for a runtime error (writing output, reaching a viewer).
+pub const EXIT_RUNTIME_ERROR: u8 = 1;
+/// Exit code after Ctrl-C (128 + SIGINT).
+pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// The runs of one session.
 pub struct Outcome {

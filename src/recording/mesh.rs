@@ -1,0 +1,100 @@
+//! The ball's sphere mesh, in body coordinates (see [`crate::orientation`]): eight coloured
+//! octants so rolling is visible, a red cap around the North Pole (body −e_z, the contact point at
+//! q4 = 0) and a blue cap around the South Pole (body +e_z).
+
+use glam::Vec3;
+
+/// Latitude bands of the UV sphere.
+const BANDS: u32 = 24;
+/// Longitude segments of the UV sphere.
+const SEGMENTS: u32 = 32;
+/// Angular radius of the pole caps (rad).
+const CAP: f32 = 0.35;
+
+/// Vertex positions, normals, colours and triangles of the mesh.
+pub struct SphereMesh {
+    /// Positions on the sphere of the given radius.
+    pub positions: Vec<[f32; 3]>,
+    /// Unit outward normals.
+    pub normals: Vec<[f32; 3]>,
+    /// RGB per vertex.
+    pub colors: Vec<[u8; 3]>,
+    /// Triangles (indices into positions).
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// The colour of the surface at unit direction `d` of the body frame.
+pub fn color_at(d: Vec3) -> [u8; 3] {
+    let north = crate::orientation::NORTH_POLE_BODY;
+    let south = crate::orientation::SOUTH_POLE_BODY;
+    if d.angle_between(north) < CAP {
+        return [220, 30, 30];
+    }
+    if d.angle_between(south) < CAP {
+        return [30, 80, 230];
+    }
+    // Octant checkerboard: light and dark by the parity of the signs of x, y, z.
+    let parity = (d.x >= 0.0) as u8 ^ (d.y >= 0.0) as u8 ^ (d.z >= 0.0) as u8;
+    if parity == 1 {
+        [240, 200, 60]
+    } else {
+        [70, 70, 80]
+    }
+}
+
+/// A UV sphere of `radius` with its poles on the body z axis. Vertices are duplicated per
+/// triangle so that each triangle has one flat colour (sharp octant borders).
+pub fn sphere(radius: f32) -> SphereMesh {
+    let point = |band: u32, seg: u32| {
+        let theta = std::f32::consts::PI * band as f32 / BANDS as f32;
+        let phi = 2.0 * std::f32::consts::PI * seg as f32 / SEGMENTS as f32;
+        Vec3::new(theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos())
+    };
+    let mut m = SphereMesh { positions: Vec::new(), normals: Vec::new(), colors: Vec::new(), triangles: Vec::new() };
+    let mut push_triangle = |a: Vec3, b: Vec3, c: Vec3| {
+        let centre = ((a + b + c) / 3.0).normalize();
+        let color = color_at(centre);
+        let base = m.positions.len() as u32;
+        for v in [a, b, c] {
+            m.positions.push((v * radius).to_array());
+            m.normals.push(v.to_array());
+            m.colors.push(color);
+        }
+        m.triangles.push([base, base + 1, base + 2]);
+    };
+    for band in 0..BANDS {
+        for seg in 0..SEGMENTS {
+            let (p00, p01) = (point(band, seg), point(band, seg + 1));
+            let (p10, p11) = (point(band + 1, seg), point(band + 1, seg + 1));
+            if band != 0 {
+                push_triangle(p00, p10, p01);
+            }
+            if band != BANDS - 1 {
+                push_triangle(p01, p10, p11);
+            }
+        }
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mesh_is_a_sphere_with_the_north_cap_at_body_minus_z() {
+        let m = sphere(0.1);
+        assert!(m.positions.iter().all(|p| (Vec3::from_array(*p).length() - 0.1).abs() < 1e-6));
+        assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.positions.len()));
+        // The vertex at body −e_z (the bottom when q4 = 0) is red, the one at +e_z blue.
+        let red_at = |d: Vec3| {
+            m.positions
+                .iter()
+                .zip(&m.colors)
+                .filter(|(p, _)| Vec3::from_array(**p).normalize().dot(d) > 0.999)
+                .all(|(_, c)| *c == [220, 30, 30])
+        };
+        assert!(red_at(Vec3::NEG_Z));
+        assert!(!red_at(Vec3::Z));
+    }
+}

@@ -1,0 +1,421 @@
+//! The sweep (`endoplan sweep`): many planning problems — a grid and/or random targets, over one
+//! or more horizons — each solved by every requested algorithm, in parallel across problems with
+//! rayon (every problem single-threaded and deterministic, results kept in problem order), then
+//! summarised per algorithm and written as a table, JSON, CSV and a Rerun recording.
+
+pub mod output;
+pub mod rrd;
+pub mod spec;
+pub mod summary;
+
+use std::io::IsTerminal as _;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde::Serialize;
+use thiserror::Error;
+
+use crate::config::{Config, ConfigError, Request, HORIZON_RANGE};
+use crate::planner::Status;
+use crate::report::RunJson;
+use crate::session::{self, BallRun, NoRecording};
+
+pub use spec::{Grid, TargetBox};
+pub use summary::Summary;
+
+/// Most worker threads `--threads` accepts.
+pub const THREADS_MAX: usize = 256;
+/// Most points kept of each final ground path (for the recording).
+pub const PATH_POINTS: usize = 200;
+
+/// Why a sweep could not be set up or its results not written.
+#[derive(Debug, Error)]
+pub enum SweepError {
+    /// A malformed or out-of-range problem-set specification.
+    #[error("--{flag} '{spec}': {problem}; expected {expected}")]
+    BadSpec {
+        /// The flag.
+        flag: &'static str,
+        /// The value as given.
+        spec: String,
+        /// What is wrong with it.
+        problem: String,
+        /// The accepted form and ranges.
+        expected: String,
+    },
+    /// A count outside its range.
+    #[error("--{flag} {value} is out of range: expected {range}")]
+    OutOfRange {
+        /// The flag.
+        flag: &'static str,
+        /// The value as given.
+        value: String,
+        /// The accepted range.
+        range: String,
+    },
+    /// The whole set is too large.
+    #[error("the sweep has {count} problems ({targets} targets × {horizons} horizons): at most {max} are accepted")]
+    TooMany {
+        /// Targets × horizons.
+        count: usize,
+        /// Number of targets.
+        targets: usize,
+        /// Number of horizons.
+        horizons: usize,
+        /// The limit.
+        max: usize,
+    },
+    /// A problem flag is out of range.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// An output path cannot be used.
+    #[error("--{flag} {path}: {problem}")]
+    BadOutput {
+        /// The flag.
+        flag: &'static str,
+        /// The path as given.
+        path: String,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// Writing an output failed.
+    #[error("cannot write {path}: {detail}")]
+    Write {
+        /// The file.
+        path: String,
+        /// The cause.
+        detail: String,
+    },
+    /// The worker pool could not be started.
+    #[error("cannot start {threads} worker threads: {detail}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// The cause.
+        detail: String,
+    },
+}
+
+/// What the user asks of a sweep, before validation (the CLI fills it).
+#[derive(Debug, Clone, Default)]
+pub struct SweepRequest {
+    /// The problem flags shared with the single run (target ψ, q0, horizon, algorithms, …).
+    pub base: Request,
+    /// `--grid X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]`.
+    pub grid: Option<String>,
+    /// `--random N`.
+    pub random: Option<usize>,
+    /// `--seed S`.
+    pub seed: u64,
+    /// `--box X0:X1,Y0:Y1[,PSI0:PSI1]` for the random targets.
+    pub random_box: Option<String>,
+    /// `--horizons T1,T2,…` (else the base horizon).
+    pub horizons: Option<Vec<f64>>,
+    /// `--threads N` (else rayon's default, which honours `RAYON_NUM_THREADS`).
+    pub threads: Option<usize>,
+    /// `--quiet`: no progress bar.
+    pub quiet: bool,
+    /// `--json FILE`.
+    pub json: Option<PathBuf>,
+    /// `--csv FILE`.
+    pub csv: Option<PathBuf>,
+    /// `--save FILE.rrd`.
+    pub save: Option<PathBuf>,
+}
+
+/// The default grid around the paper's target (1, 1, −π/4): x, y ∈ [0.5, 1.5] in steps of 0.1,
+/// 11 × 11 = 121 targets (the paper's among them) with ψ of `--target`.
+pub const DEFAULT_GRID: &str = "0.5:1.5:11,0.5:1.5:11";
+/// The default box for random targets: x, y ∈ [0, 2] with the base ψ.
+pub const DEFAULT_BOX: &str = "0:2,0:2";
+
+/// One problem of a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepProblem {
+    /// y_d.
+    pub target: [f64; 3],
+    /// T.
+    pub horizon: f64,
+    /// The validated single-run configuration of this problem.
+    pub config: Config,
+}
+
+/// A validated sweep.
+#[derive(Debug, Clone)]
+pub struct SweepPlan {
+    /// The problems in order.
+    pub problems: Vec<SweepProblem>,
+    /// Worker threads (None: rayon's default).
+    pub threads: Option<usize>,
+    /// Whether to hide the progress bar.
+    pub quiet: bool,
+    /// Output files, validated.
+    pub outputs: output::Outputs,
+}
+
+/// How a run ended, as the sweep classifies it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// Converged, final path without a pole crossing.
+    Clean,
+    /// Converged, final path through a pole.
+    ThroughPole,
+    /// Hit the iteration cap.
+    NotConverged,
+    /// Failed.
+    Failed,
+}
+
+impl Outcome {
+    /// The outcome of a run with `status` and `crossings` pole crossings.
+    pub fn of(status: Status, crossings: usize) -> Self {
+        match status {
+            Status::Converged if crossings == 0 => Outcome::Clean,
+            Status::Converged => Outcome::ThroughPole,
+            Status::NotConverged => Outcome::NotConverged,
+            Status::Failed => Outcome::Failed,
+        }
+    }
+}
+
+/// One algorithm's result on one problem, kept small: the JSON run object and the final ground
+/// path thinned to at most [`PATH_POINTS`] points.
+#[derive(Debug, Clone)]
+pub struct RunRow {
+    /// The same object as the single run's `--json` run.
+    pub json: RunJson,
+    /// Its classification.
+    pub outcome: Outcome,
+    /// (x, y) of the final path.
+    pub ground_path: Vec<[f32; 2]>,
+}
+
+impl RunRow {
+    /// The row of `run`.
+    pub fn new(run: &BallRun) -> Self {
+        let json = RunJson::new(run);
+        let outcome = Outcome::of(run.status, run.crossings.len());
+        let n = run.trajectory.len();
+        let stride = n.div_ceil(PATH_POINTS).max(1);
+        let mut ground_path: Vec<[f32; 2]> =
+            run.trajectory.iter().step_by(stride).map(|q| [q[0] as f32, q[1] as f32]).collect();
+        if let Some(last) = run.trajectory.last() {
+            if (n - 1) % stride != 0 {
+                ground_path.push([last[0] as f32, last[1] as f32]);
+            }
+        }
+        Self { json, outcome, ground_path }
+    }
+}
+
+/// Every algorithm's result on one problem.
+#[derive(Debug, Clone)]
+pub struct ProblemResult {
+    /// y_d.
+    pub target: [f64; 3],
+    /// q0.
+    pub q0: [f64; 5],
+    /// T.
+    pub horizon: f64,
+    /// One row per algorithm, in run order.
+    pub runs: Vec<RunRow>,
+}
+
+/// The results of a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepResults {
+    /// One per problem, in problem order.
+    pub problems: Vec<ProblemResult>,
+    /// Their summary.
+    pub summary: Summary,
+    /// Threads that solved them.
+    pub threads: usize,
+    /// Time for the whole set.
+    pub elapsed: Duration,
+    /// Whether Ctrl-C left problems out.
+    pub interrupted: bool,
+}
+
+fn check_count(flag: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), SweepError> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(SweepError::OutOfRange { flag, value: v.to_string(), range: format!("an integer in [{lo}, {hi}]") })
+    }
+}
+
+impl SweepRequest {
+    /// Checks every value, builds every problem's configuration and checks the output paths,
+    /// before anything is computed.
+    pub fn validate(&self) -> Result<SweepPlan, SweepError> {
+        let base = self.base.validate()?;
+        let psi = base.problem.target[2];
+        if let Some(t) = self.threads {
+            check_count("threads", t, 1, THREADS_MAX)?;
+        }
+        if self.random_box.is_some() && self.random.is_none() {
+            return Err(SweepError::BadSpec {
+                flag: "box",
+                spec: self.random_box.clone().unwrap_or_default(),
+                problem: "a box needs random targets".into(),
+                expected: "--random N with it".into(),
+            });
+        }
+        let mut targets = Vec::new();
+        if let Some(g) = &self.grid {
+            targets.extend(spec::parse_grid(g)?.targets(psi));
+        }
+        if let Some(n) = self.random {
+            check_count("random", n, 1, spec::RANDOM_MAX)?;
+            let b = spec::parse_box(self.random_box.as_deref().unwrap_or(DEFAULT_BOX))?;
+            targets.extend(b.draw(n, self.seed, psi));
+        }
+        if self.grid.is_none() && self.random.is_none() {
+            targets.extend(spec::parse_grid(DEFAULT_GRID)?.targets(psi));
+        }
+        let horizons = match &self.horizons {
+            Some(h) => {
+                if h.is_empty() || h.len() > 100 {
+                    return Err(SweepError::OutOfRange {
+                        flag: "horizons",
+                        value: format!("({} values)", h.len()),
+                        range: "1 to 100 comma-separated horizons".into(),
+                    });
+                }
+                for &t in h {
+                    if !(t.is_finite() && t >= HORIZON_RANGE.0 && t <= HORIZON_RANGE.1) {
+                        return Err(SweepError::OutOfRange {
+                            flag: "horizons",
+                            value: t.to_string(),
+                            range: format!("horizons in [{}, {}]", HORIZON_RANGE.0, HORIZON_RANGE.1),
+                        });
+                    }
+                }
+                h.clone()
+            }
+            None => vec![base.problem.horizon],
+        };
+        let count = targets.len().saturating_mul(horizons.len());
+        if count > spec::PROBLEMS_MAX {
+            return Err(SweepError::TooMany {
+                count,
+                targets: targets.len(),
+                horizons: horizons.len(),
+                max: spec::PROBLEMS_MAX,
+            });
+        }
+        let outputs = output::Outputs::validate(self.json.clone(), self.csv.clone(), self.save.clone())?;
+        let mut problems = Vec::with_capacity(count);
+        for target in &targets {
+            for &horizon in &horizons {
+                let mut req = self.base.clone();
+                req.target = target.to_vec();
+                req.horizon = horizon;
+                problems.push(SweepProblem { target: *target, horizon, config: req.validate()? });
+            }
+        }
+        Ok(SweepPlan { problems, threads: self.threads, quiet: self.quiet, outputs })
+    }
+}
+
+/// Solves one problem with every algorithm of its configuration, exactly as the single run does;
+/// None when `stop` was raised before or while it ran (the problem is then left out).
+pub fn solve_problem(p: &SweepProblem, stop: Option<&AtomicBool>) -> Option<ProblemResult> {
+    let never = AtomicBool::new(false);
+    let stop = stop.unwrap_or(&never);
+    if stop.load(Ordering::SeqCst) {
+        return None;
+    }
+    let mut recorder = NoRecording;
+    let mut guarded = session::Interruptible::new(&mut recorder, stop);
+    let outcome = session::run(&p.config, &mut guarded);
+    if guarded.interrupted {
+        return None;
+    }
+    let q0 = &p.config.problem.q0;
+    Some(ProblemResult {
+        target: p.target,
+        q0: [q0[0], q0[1], q0[2], q0[3], q0[4]],
+        horizon: p.horizon,
+        runs: outcome.runs.iter().map(RunRow::new).collect(),
+    })
+}
+
+/// Solves every problem of `plan` in parallel (results in problem order) and summarises them.
+/// When `stop` is raised (Ctrl-C), problems not yet finished are left out and the results say
+/// so.
+pub fn run(plan: &SweepPlan, stop: Option<&AtomicBool>) -> Result<SweepResults, SweepError> {
+    let bar = if plan.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(Some(plan.problems.len() as u64), ProgressDrawTarget::stderr());
+        if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} problems  {elapsed_precise}  eta {eta}") {
+            b.set_style(style);
+        }
+        b
+    };
+    let solve_all = || -> (Vec<Option<ProblemResult>>, usize) {
+        let results = plan
+            .problems
+            .par_iter()
+            .map(|p| {
+                let r = solve_problem(p, stop);
+                bar.inc(1);
+                r
+            })
+            .collect();
+        (results, rayon::current_num_threads())
+    };
+    let start = Instant::now();
+    let (solved, threads) = match plan.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| SweepError::Threads { threads: n, detail: e.to_string() })?
+            .install(solve_all),
+        None => solve_all(),
+    };
+    let elapsed = start.elapsed();
+    bar.finish_and_clear();
+    let interrupted = solved.iter().any(Option::is_none);
+    let problems: Vec<ProblemResult> = solved.into_iter().flatten().collect();
+    let summary = summary::summarize(&problems);
+    Ok(SweepResults { problems, summary, threads, elapsed, interrupted })
+}
+
+/// Validates `req`, runs the sweep (without interruption) and writes every requested output.
+pub fn execute(req: &SweepRequest) -> Result<SweepResults, SweepError> {
+    let plan = req.validate()?;
+    let results = run(&plan, None)?;
+    plan.outputs.write(&results)?;
+    Ok(results)
+}
+
+impl SweepResults {
+    /// Problems solved per second of wall time.
+    pub fn problems_per_second(&self) -> f64 {
+        self.problems.len() as f64 / self.elapsed.as_secs_f64().max(1e-9)
+    }
+
+    /// The report for people: the header line and the summary table.
+    pub fn table(&self) -> String {
+        let algs = self.summary.algorithms.len();
+        format!(
+            "sweep: {} problem{}{} × {} algorithm{}, {} thread{}, {:.1} s ({:.2} problems/s)\n\n{}",
+            self.problems.len(),
+            if self.problems.len() == 1 { "" } else { "s" },
+            if self.interrupted { " (interrupted: partial)" } else { "" },
+            algs,
+            if algs == 1 { "" } else { "s" },
+            self.threads,
+            if self.threads == 1 { "" } else { "s" },
+            self.elapsed.as_secs_f64(),
+            self.problems_per_second(),
+            self.summary.table()
+        )
+    }
+}

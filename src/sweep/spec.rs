@@ -1,0 +1,335 @@
+//! The sets of problems a sweep solves: a grid of targets (`--grid X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]`),
+//! random targets in a box (`--random N --seed S [--box X0:X1,Y0:Y1[,PSI0:PSI1]]`), and the
+//! horizons (`--horizons T1,T2,…`). Parsing and drawing are deterministic: the same strings and
+//! seed give the same targets in the same order.
+
+use super::SweepError;
+use crate::config::COMPONENT_MAX;
+
+/// Most points along one axis of a grid.
+pub const GRID_AXIS_MAX: usize = 1000;
+/// Most problems in one sweep (targets × horizons).
+pub const PROBLEMS_MAX: usize = 100_000;
+/// Most random targets.
+pub const RANDOM_MAX: usize = PROBLEMS_MAX;
+
+/// The accepted form of `--grid`, for error messages.
+pub const GRID_FORM: &str =
+    "X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI] with finite X0 ≤ X1 (|value| ≤ 1e6) and NX in [1, 1000]";
+/// The accepted form of `--box`, for error messages.
+pub const BOX_FORM: &str = "X0:X1,Y0:Y1[,PSI0:PSI1] with finite X0 ≤ X1 (|value| ≤ 1e6)";
+
+/// `n` evenly spaced values from `lo` to `hi` inclusive (`n` = 1 gives `lo`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axis {
+    /// First value.
+    pub lo: f64,
+    /// Last value.
+    pub hi: f64,
+    /// Number of values.
+    pub n: usize,
+}
+
+impl Axis {
+    /// Value `i` of the axis: lo + i·(hi − lo)/(n − 1), with the last one exactly `hi`.
+    pub fn value(&self, i: usize) -> f64 {
+        if self.n <= 1 || i == 0 {
+            self.lo
+        } else if i + 1 == self.n {
+            self.hi
+        } else {
+            self.lo + (self.hi - self.lo) * (i as f64 / (self.n - 1) as f64)
+        }
+    }
+
+    /// Every value in order.
+    pub fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        (0..self.n).map(|i| self.value(i))
+    }
+
+    /// The spacing between neighbours (0 for a single value).
+    pub fn spacing(&self) -> f64 {
+        if self.n <= 1 {
+            0.0
+        } else {
+            (self.hi - self.lo) / (self.n - 1) as f64
+        }
+    }
+}
+
+/// A grid of targets; ψ is swept when `psi` is given, else taken from the base target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grid {
+    /// Output x.
+    pub x: Axis,
+    /// Output y.
+    pub y: Axis,
+    /// Output ψ, if swept.
+    pub psi: Option<Axis>,
+}
+
+/// An interval [lo, hi].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    /// Lower end.
+    pub lo: f64,
+    /// Upper end.
+    pub hi: f64,
+}
+
+/// A box of targets for random sampling; ψ is drawn when `psi` is given, else taken from the base
+/// target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TargetBox {
+    /// Output x.
+    pub x: Interval,
+    /// Output y.
+    pub y: Interval,
+    /// Output ψ, if drawn.
+    pub psi: Option<Interval>,
+}
+
+fn bad(flag: &'static str, spec: &str, problem: String, expected: &str) -> SweepError {
+    SweepError::BadSpec { flag, spec: spec.to_string(), problem, expected: expected.to_string() }
+}
+
+fn number(flag: &'static str, spec: &str, expected: &str, axis: &str, text: &str) -> Result<f64, SweepError> {
+    let v: f64 = text
+        .trim()
+        .parse()
+        .map_err(|_| bad(flag, spec, format!("'{}' in the {axis} range is not a number", text.trim()), expected))?;
+    if !(v.is_finite() && v.abs() <= COMPONENT_MAX) {
+        return Err(bad(flag, spec, format!("{v} in the {axis} range is out of range"), expected));
+    }
+    Ok(v)
+}
+
+fn ordered(flag: &'static str, spec: &str, expected: &str, axis: &str, lo: f64, hi: f64) -> Result<(), SweepError> {
+    if lo > hi {
+        return Err(bad(flag, spec, format!("the {axis} range {lo}:{hi} is reversed"), expected));
+    }
+    Ok(())
+}
+
+const AXES: [&str; 3] = ["x", "y", "ψ"];
+
+/// Parses `--grid X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]`.
+pub fn parse_grid(spec: &str) -> Result<Grid, SweepError> {
+    let flag = "grid";
+    let parts: Vec<&str> = spec.split(',').collect();
+    if !(2..=3).contains(&parts.len()) {
+        return Err(bad(flag, spec, format!("{} comma-separated ranges", parts.len()), GRID_FORM));
+    }
+    let mut axes = Vec::with_capacity(3);
+    for (part, axis) in parts.iter().zip(AXES) {
+        let f: Vec<&str> = part.split(':').collect();
+        if f.len() != 3 {
+            return Err(bad(flag, spec, format!("the {axis} range '{part}' is not LO:HI:N"), GRID_FORM));
+        }
+        let lo = number(flag, spec, GRID_FORM, axis, f[0])?;
+        let hi = number(flag, spec, GRID_FORM, axis, f[1])?;
+        ordered(flag, spec, GRID_FORM, axis, lo, hi)?;
+        let n: usize = f[2].trim().parse().map_err(|_| {
+            bad(flag, spec, format!("the {axis} count '{}' is not a whole number", f[2].trim()), GRID_FORM)
+        })?;
+        if !(1..=GRID_AXIS_MAX).contains(&n) {
+            return Err(bad(flag, spec, format!("the {axis} count {n} is out of range"), GRID_FORM));
+        }
+        axes.push(Axis { lo, hi, n });
+    }
+    Ok(Grid { x: axes[0], y: axes[1], psi: axes.get(2).copied() })
+}
+
+/// Parses `--box X0:X1,Y0:Y1[,PSI0:PSI1]`.
+pub fn parse_box(spec: &str) -> Result<TargetBox, SweepError> {
+    let flag = "box";
+    let parts: Vec<&str> = spec.split(',').collect();
+    if !(2..=3).contains(&parts.len()) {
+        return Err(bad(flag, spec, format!("{} comma-separated ranges", parts.len()), BOX_FORM));
+    }
+    let mut ivs = Vec::with_capacity(3);
+    for (part, axis) in parts.iter().zip(AXES) {
+        let f: Vec<&str> = part.split(':').collect();
+        if f.len() != 2 {
+            return Err(bad(flag, spec, format!("the {axis} range '{part}' is not LO:HI"), BOX_FORM));
+        }
+        let lo = number(flag, spec, BOX_FORM, axis, f[0])?;
+        let hi = number(flag, spec, BOX_FORM, axis, f[1])?;
+        ordered(flag, spec, BOX_FORM, axis, lo, hi)?;
+        ivs.push(Interval { lo, hi });
+    }
+    Ok(TargetBox { x: ivs[0], y: ivs[1], psi: ivs.get(2).copied() })
+}
+
+impl Grid {
+    /// Number of targets.
+    pub fn len(&self) -> usize {
+        self.x.n * self.y.n * self.psi.map_or(1, |a| a.n)
+    }
+
+    /// Always false: every axis has at least one value.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The targets (x, y, ψ), x slowest, then y, then ψ; ψ = `psi` when not swept.
+    pub fn targets(&self, psi: f64) -> Vec<[f64; 3]> {
+        let psis: Vec<f64> = match self.psi {
+            Some(a) => a.values().collect(),
+            None => vec![psi],
+        };
+        let mut out = Vec::with_capacity(self.len());
+        for x in self.x.values() {
+            for y in self.y.values() {
+                for &p in &psis {
+                    out.push([x, y, p]);
+                }
+            }
+        }
+        out
+    }
+}
+
+/// SplitMix64 (Steele, Lea, Flood 2014): a tiny, fixed, portable generator, so the drawn targets
+/// depend on the seed only.
+#[derive(Debug, Clone)]
+pub struct SplitMix64 {
+    state: u64,
+}
+
+impl SplitMix64 {
+    /// The generator seeded with `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self { state: seed }
+    }
+
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// A uniform number in [0, 1) with 53 random bits.
+    pub fn next_unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// A uniform number in [lo, hi) (lo when the interval is a point).
+    pub fn uniform(&mut self, iv: Interval) -> f64 {
+        iv.lo + (iv.hi - iv.lo) * self.next_unit()
+    }
+}
+
+impl TargetBox {
+    /// `n` targets drawn uniformly from the box with SplitMix64 seeded by `seed`: x, y, then ψ
+    /// (if drawn) for each target in turn; ψ = `psi` when not drawn.
+    pub fn draw(&self, n: usize, seed: u64, psi: f64) -> Vec<[f64; 3]> {
+        let mut rng = SplitMix64::new(seed);
+        (0..n)
+            .map(|_| {
+                let x = rng.uniform(self.x);
+                let y = rng.uniform(self.y);
+                let p = self.psi.map_or(psi, |iv| rng.uniform(iv));
+                [x, y, p]
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_values_are_evenly_spaced_and_end_exactly() {
+        let g = parse_grid("-1:2:4,0.5:0.5:1,-3.5:0:8").unwrap();
+        assert_eq!(g.x.values().collect::<Vec<_>>(), vec![-1.0, 0.0, 1.0, 2.0]);
+        assert_eq!(g.y.values().collect::<Vec<_>>(), vec![0.5]);
+        let psi: Vec<f64> = g.psi.unwrap().values().collect();
+        assert_eq!(psi.len(), 8);
+        assert_eq!(psi[0], -3.5);
+        assert_eq!(psi[7], 0.0);
+        assert_eq!(g.len(), 32);
+        let t = g.targets(9.0);
+        assert_eq!(t.len(), 32);
+        assert_eq!(t[0], [-1.0, 0.5, -3.5]);
+        assert_eq!(t[8], [0.0, 0.5, -3.5]);
+        let g2 = parse_grid("0:1:2,0:1:3").unwrap();
+        assert_eq!(
+            g2.targets(-0.5),
+            vec![
+                [0.0, 0.0, -0.5],
+                [0.0, 0.5, -0.5],
+                [0.0, 1.0, -0.5],
+                [1.0, 0.0, -0.5],
+                [1.0, 0.5, -0.5],
+                [1.0, 1.0, -0.5]
+            ]
+        );
+    }
+
+    #[test]
+    fn bad_grids_say_what_is_wrong_and_the_accepted_form() {
+        for (spec, needle) in [
+            ("1:2:3", "1 comma-separated ranges"),
+            ("1:2:3,1:2:3,1:2:3,1:2:3", "4 comma-separated"),
+            ("1:2,1:2:3", "the x range '1:2' is not LO:HI:N"),
+            ("a:2:3,1:2:3", "'a' in the x range is not a number"),
+            ("0:1:3,0:nan:3", "NaN in the y range is out of range"),
+            ("0:1:3,0:1e7:3", "in the y range is out of range"),
+            ("2:1:3,0:1:3", "the x range 2:1 is reversed"),
+            ("0:1:0,0:1:3", "the x count 0 is out of range"),
+            ("0:1:3,0:1:1001", "the y count 1001 is out of range"),
+            ("0:1:3,0:1:-2", "the y count '-2' is not a whole number"),
+            ("0:1:3,0:1:3,0:1:2.5", "the ψ count '2.5'"),
+        ] {
+            let e = parse_grid(spec).unwrap_err().to_string();
+            assert!(e.contains(needle), "{spec}: {e}");
+            assert!(e.starts_with("--grid "), "{e}");
+            assert!(e.contains("[1, 1000]"), "{e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
+    }
+
+    #[test]
+    fn boxes_parse_and_reject_bad_input() {
+        let b = parse_box("0:2,-1:1").unwrap();
+        assert_eq!(b.x, Interval { lo: 0.0, hi: 2.0 });
+        assert_eq!(b.y, Interval { lo: -1.0, hi: 1.0 });
+        assert!(b.psi.is_none());
+        let e = parse_box("0:2:3,0:1").unwrap_err().to_string();
+        assert!(e.contains("is not LO:HI") && e.contains("--box"), "{e}");
+        let e = parse_box("0:2").unwrap_err().to_string();
+        assert!(e.contains("1 comma-separated"), "{e}");
+    }
+
+    #[test]
+    fn splitmix64_matches_the_reference_sequence() {
+        // Reference values of SplitMix64 seeded with 1234567 (from the published C code).
+        let mut r = SplitMix64::new(1234567);
+        let expected: [u64; 5] =
+            [6457827717110365317, 3203168211198807973, 9817491932198370423, 4593380528125082431, 16408922859458223821];
+        for e in expected {
+            assert_eq!(r.next_u64(), e);
+        }
+    }
+
+    #[test]
+    fn random_targets_stay_in_the_box_and_depend_on_the_seed_only() {
+        let b = parse_box("0:2,-1:1,-3:3").unwrap();
+        let a = b.draw(500, 42, 0.0);
+        assert_eq!(a, b.draw(500, 42, 0.0));
+        assert_ne!(a, b.draw(500, 43, 0.0));
+        assert!(a
+            .iter()
+            .all(|t| (0.0..2.0).contains(&t[0]) && (-1.0..1.0).contains(&t[1]) && (-3.0..3.0).contains(&t[2])));
+        // Roughly uniform: the mean of x is near 1.
+        let mean = a.iter().map(|t| t[0]).sum::<f64>() / a.len() as f64;
+        assert!((mean - 1.0).abs() < 0.1, "{mean}");
+        let fixed = parse_box("0:1,0:1").unwrap().draw(3, 1, -0.25);
+        assert!(fixed.iter().all(|t| t[2] == -0.25));
+    }
+}

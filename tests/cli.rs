@@ -1,0 +1,182 @@
+//! Bad input and honest outcomes, seen from outside: the real binary, its exit status, its
+//! one-line messages, and never a panic.
+
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use assert_cmd::cargo::CommandCargoExt;
+use serde_json::Value;
+
+fn endoplan() -> Command {
+    let mut c = Command::cargo_bin("endoplan").expect("binary built");
+    c.arg("--no-record");
+    c
+}
+
+fn run(args: &[&str]) -> Output {
+    endoplan().args(args).output().expect("binary runs")
+}
+
+fn json(args: &[&str]) -> (Value, i32) {
+    let out = endoplan().arg("--json").args(args).output().expect("binary runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    (serde_json::from_slice(&out.stdout).expect("one JSON document on stdout"), out.status.code().unwrap_or(-1))
+}
+
+/// Every bad value: exit 2, exactly one line on stderr that names `must_name`, no panic, nothing
+/// on stdout.
+#[test]
+fn bad_values_get_one_line_naming_the_problem() {
+    let thirteen = vec!["1"; 13].join(",");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        // γ: (0, 1]
+        (vec!["--gamma", "nan"], "--gamma"),
+        (vec!["--gamma", "inf"], "--gamma"),
+        (vec!["--gamma", "-inf"], "--gamma"),
+        (vec!["--gamma", "0"], "(0, 1]"),
+        (vec!["--gamma", "-0.5"], "--gamma"),
+        (vec!["--gamma", "1e308"], "--gamma"),
+        (vec!["--gamma", "abc"], "--gamma"),
+        // tolerance
+        (vec!["--tol", "nan"], "--tol"),
+        (vec!["--tol", "0"], "--tol"),
+        (vec!["--tol", "-1e-4"], "--tol"),
+        (vec!["--tol", "1e9"], "--tol"),
+        // horizon
+        (vec!["--horizon", "nan"], "--horizon"),
+        (vec!["--horizon", "0"], "--horizon"),
+        (vec!["--horizon", "-2"], "--horizon"),
+        (vec!["--horizon", "inf"], "--horizon"),
+        (vec!["--horizon", "1e9"], "--horizon"),
+        // counts
+        (vec!["--steps", "0"], "[10, 100000]"),
+        (vec!["--steps", "-5"], "--steps"),
+        (vec!["--steps", "5"], "[10, 100000]"),
+        (vec!["--steps", "1e12"], "--steps"),
+        (vec!["--steps", "99999999999999999999999"], "[10, 100000]"),
+        (vec!["--steps", "many"], "--steps"),
+        (vec!["--harmonics", "-1"], "--harmonics"),
+        (vec!["--harmonics", "21"], "[0, 20]"),
+        (vec!["--harmonics", "1000000000000"], "--harmonics"),
+        (vec!["--max-iter", "-1"], "--max-iter"),
+        (vec!["--max-iter", "100001"], "[0, 100000]"),
+        (vec!["--max-iter", "x"], "--max-iter"),
+        // lists
+        (vec!["--target", "1,1"], "--target"),
+        (vec!["--target", "1,1,1,1"], "--target"),
+        (vec!["--target", "nan,1,1"], "--target"),
+        (vec!["--target", "1e300,1,1"], "--target"),
+        (vec!["--target", ""], "--target"),
+        (vec!["--target", "a,b,c"], "--target"),
+        (vec!["--q0", "1,2,3"], "--q0"),
+        (vec!["--q0", "0,0,0,inf,0"], "--q0"),
+        (vec!["--lambda0", "1,2,3"], "--lambda0"),
+        (vec!["--lambda0", &thirteen], "needs 10"),
+        (vec!["--lambda0", "nan,0,0,0,0,0,0,0,0,0"], "--lambda0"),
+        // choices
+        (vec!["--algorithm", "newton"], "possible values"),
+        (vec!["--pinv", "l1"], "--pinv"),
+        (vec!["--dc", "full"], "--dc"),
+    ];
+    for (args, must_name) in &cases {
+        let out = run(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: exit status, stderr {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: one line expected, got {stderr}");
+        assert!(stderr.contains(must_name), "{args:?}: message should name {must_name:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(out.stdout.is_empty(), "{args:?}: nothing on stdout");
+    }
+    eprintln!("{} bad inputs tried", cases.len());
+}
+
+#[test]
+fn not_converged_is_honest_and_has_its_own_exit_code() {
+    let (doc, code) = json(&["--max-iter", "5"]);
+    assert_eq!(code, 3);
+    for r in doc["runs"].as_array().unwrap() {
+        assert_ne!(r["status"], "converged");
+        assert!(r["iterations"].as_u64().unwrap() <= 5);
+    }
+    let pinv = &doc["runs"][0];
+    assert_eq!(pinv["status"], "not_converged");
+    assert_eq!(pinv["iterations"], 5);
+}
+
+#[test]
+fn zero_iterations_when_lambda0_already_meets_the_tolerance() {
+    // λ0 = (1, 0, …) ends where it ends; make that the target, read back from a first run.
+    let (doc, _) = json(&["--algorithm", "pinv", "--max-iter", "0"]);
+    let e: Vec<f64> = doc["runs"][0]["final_error_vector"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let y = [1.0 + e[0], 1.0 + e[1], -std::f64::consts::FRAC_PI_4 + e[2]];
+    let target = format!("{},{},{}", y[0], y[1], y[2]);
+    let (doc, code) = json(&["--algorithm", "pinv", "--target", &target]);
+    assert_eq!(code, 0);
+    assert_eq!(doc["runs"][0]["status"], "converged");
+    assert_eq!(doc["runs"][0]["iterations"], 0);
+}
+
+#[test]
+fn singular_dc_metric_at_the_start_fails_dc_and_keeps_pinv() {
+    // On the North Pole (q4 = 0) F is singular; with u2 ≡ 1 the ball rolls off it, so the
+    // pseudoinverse has a well-defined Jacobian there.
+    let (doc, code) = json(&["--q0", "0,0,0,0,0", "--lambda0", "1,0,0,0,0,1,0,0,0,0"]);
+    assert_eq!(code, 3);
+    let dc = &doc["runs"][1];
+    assert_eq!(dc["status"], "failed");
+    let reason = dc["reason"].as_str().unwrap();
+    assert!(reason.contains("iteration 0") && reason.contains("singular") && reason.contains("q4"), "{reason}");
+    let pinv = &doc["runs"][0];
+    assert_ne!(pinv["status"], "failed", "{pinv}");
+    assert!(pinv["iterations"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn rank_deficient_jacobian_is_a_clear_status() {
+    // λ0 = 0: no motion, and J only sees the constant terms: rank 2 < 3.
+    let (doc, code) = json(&["--lambda0", "0,0,0,0,0,0,0,0,0,0"]);
+    assert_eq!(code, 3);
+    for r in doc["runs"].as_array().unwrap() {
+        assert_eq!(r["status"], "failed");
+        let reason = r["reason"].as_str().unwrap();
+        assert!(reason.contains("singular") && reason.contains("at iteration 0"), "{reason}");
+        assert!(r["final_error"].as_f64().unwrap().is_finite());
+    }
+}
+
+#[test]
+fn a_closed_stdout_pipe_is_not_a_panic() {
+    let mut child = endoplan()
+        .args(["--json", "--max-iter", "3"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader goes away at once
+    let out = child.wait_with_output().unwrap();
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+}
+
+#[test]
+fn ctrl_c_stops_after_the_current_iteration_and_exits_130() {
+    // A far target with a tiny step converges slowly: plenty of time to interrupt.
+    let mut child = endoplan()
+        .args(["--json", "--target", "3,-2,1", "--gamma", "0.001", "--max-iter", "100000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let t0 = Instant::now();
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let out = child.wait_with_output().unwrap();
+    assert!(t0.elapsed() < Duration::from_secs(20), "stops promptly");
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&out.stdout).expect("the partial summary is printed");
+    let first = &doc["runs"][0];
+    assert_eq!(first["status"], "not_converged");
+    assert!(first["reason"].as_str().unwrap().contains("interrupted"));
+    assert!(first["iterations"].as_u64().unwrap() > 0);
+}

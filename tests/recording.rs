@@ -1,0 +1,347 @@
+//! The Rerun recording, read back with rerun's own decoder, compared with the `--json` summary of
+//! the same run; and the `--save` file behaviours (bad locations, atomic replacement, viewer sinks
+//! that are unavailable).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+use std::process::{Command as StdCommand, Stdio};
+use std::time::{Duration, Instant};
+
+use assert_cmd::Command;
+use rerun::components::{Position3D, RotationQuat};
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+use rerun::{Points3D, Transform3D};
+use serde_json::Value;
+
+fn endoplan() -> Command {
+    let mut c = Command::cargo_bin("endoplan").unwrap();
+    // No viewer may be spawned by a test, whatever is installed.
+    c.env("PATH", empty_path_dir());
+    c
+}
+
+/// A directory with no executables, used as PATH so that no `rerun` is found.
+fn empty_path_dir() -> PathBuf {
+    let d = std::env::temp_dir().join("endoplan-test-empty-path");
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Every data chunk of the recording store (blueprint chunks skipped).
+fn read_chunks(path: &Path) -> Vec<Chunk> {
+    let file = BufReader::new(std::fs::File::open(path).unwrap());
+    let mut chunks = Vec::new();
+    for msg in DecoderApp::decode_lazy(file) {
+        if let LogMsg::ArrowMsg(store, arrow) = msg.expect("the file decodes") {
+            if store.is_blueprint() {
+                continue;
+            }
+            chunks.push(Chunk::from_arrow_msg(&arrow).expect("a valid chunk"));
+        }
+    }
+    chunks
+}
+
+/// Distinct `iteration` values of all entities under `/alg/`.
+fn iteration_values(chunks: &[Chunk], alg: &str) -> BTreeSet<i64> {
+    let prefix = format!("/{alg}/");
+    chunks
+        .iter()
+        .filter(|c| c.entity_path().to_string().starts_with(&prefix))
+        .filter_map(|c| c.timelines().get(&"iteration".into()))
+        .flat_map(|t| t.times_raw().iter().copied())
+        .collect()
+}
+
+/// Per `iteration` value, the pole-crossing positions logged at `/alg/poles`.
+fn poles_by_iteration(chunks: &[Chunk], alg: &str) -> BTreeMap<i64, Vec<[f32; 3]>> {
+    let path = format!("/{alg}/poles");
+    let mut out = BTreeMap::new();
+    for c in chunks.iter().filter(|c| c.entity_path().to_string() == path) {
+        let Some(times) = c.timelines().get(&"iteration".into()) else { continue };
+        let positions = c.iter_component::<Position3D>(Points3D::descriptor_positions().component);
+        for (t, pos) in times.times_raw().iter().zip(positions) {
+            out.insert(*t, pos.iter().map(|p| p.0 .0).collect());
+        }
+    }
+    out
+}
+
+fn run_default(dir: &Path) -> (PathBuf, Value) {
+    let path = dir.join("out.rrd");
+    let out = endoplan().args(["--json", "--save"]).arg(&path).output().unwrap();
+    let json: Value = serde_json::from_slice(&out.stdout).expect("stdout is only the JSON document");
+    assert!(path.is_file(), "no recording written; stderr: {}", String::from_utf8_lossy(&out.stderr));
+    (path, json)
+}
+
+fn run_json<'a>(json: &'a Value, alg: &str) -> &'a Value {
+    json["runs"].as_array().unwrap().iter().find(|r| r["algorithm"] == alg).unwrap()
+}
+
+#[test]
+fn the_recording_matches_the_json_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, json) = run_default(dir.path());
+    let chunks = read_chunks(&path);
+    let entities: BTreeSet<String> = chunks.iter().map(|c| c.entity_path().to_string()).collect();
+    for alg in ["pinv", "dc"] {
+        for sub in [
+            "path",
+            "ball",
+            "ball/mesh",
+            "poles",
+            "start",
+            "target",
+            "curves/q1",
+            "curves/q2",
+            "curves/q4",
+            "curves/q5",
+            "controls/u1",
+            "controls/u2",
+            "metrics/error_norm",
+            "metrics/log10_error",
+            "metrics/min_abs_sin_q4",
+            "metrics/sigma_min",
+        ] {
+            let p = format!("/{alg}/{sub}");
+            assert!(entities.contains(&p), "missing entity {p}; have {entities:?}");
+        }
+        // The iteration timeline has K + 1 values 0..=K, K = the summary's iterations.
+        let run = run_json(&json, alg);
+        let k = run["iterations"].as_i64().unwrap();
+        let values = iteration_values(&chunks, alg);
+        assert_eq!(values, (0..=k).collect::<BTreeSet<_>>(), "{alg}: iteration values vs K = {k}");
+        // The last iteration's crossings are the summary's crossings.
+        let poles = poles_by_iteration(&chunks, alg);
+        let (&last, points) = poles.iter().next_back().unwrap();
+        let crossings = run["crossings"].as_array().unwrap();
+        assert_eq!(last, k, "{alg}: poles logged up to the last iteration");
+        assert_eq!(points.len(), crossings.len(), "{alg}: crossings at the last iteration");
+        for (p, c) in points.iter().zip(crossings) {
+            assert!((p[0] as f64 - c["x"].as_f64().unwrap()).abs() < 1e-5);
+            assert!((p[1] as f64 - c["y"].as_f64().unwrap()).abs() < 1e-5);
+        }
+    }
+    entities.contains("/summary").then_some(()).expect("the summary document");
+    // The paper's observation: the pseudoinverse's final path passes through a pole.
+    assert!(!run_json(&json, "pinv")["crossings"].as_array().unwrap().is_empty());
+}
+
+#[test]
+fn every_quaternion_is_unit_norm() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, json) = run_default(dir.path());
+    let chunks = read_chunks(&path);
+    for alg in ["pinv", "dc"] {
+        let mut n = 0;
+        for c in chunks.iter().filter(|c| c.entity_path().to_string() == format!("/{alg}/ball")) {
+            for batch in c.iter_component::<RotationQuat>(Transform3D::descriptor_quaternion().component) {
+                for q in batch.iter() {
+                    let [x, y, z, w] = q.0 .0;
+                    let norm = (x * x + y * y + z * z + w * w).sqrt();
+                    assert!((norm - 1.0).abs() < 1e-5, "{alg}: |q| = {norm}");
+                    n += 1;
+                }
+            }
+        }
+        // One per iteration plus the frames of the final animation on `t`.
+        let k = run_json(&json, alg)["iterations"].as_u64().unwrap() as usize;
+        assert!(n > k + 1, "{alg}: only {n} quaternions for {k} iterations");
+    }
+}
+
+#[test]
+fn the_final_solution_is_animated_on_a_duration_timeline() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = run_default(dir.path());
+    let chunks = read_chunks(&path);
+    let times: BTreeSet<i64> = chunks
+        .iter()
+        .filter(|c| c.entity_path().to_string() == "/pinv/ball")
+        .filter_map(|c| c.timelines().get(&"t".into()))
+        .flat_map(|t| t.times_raw().iter().copied())
+        .collect();
+    assert!(times.len() > 100, "{} frames", times.len());
+    assert_eq!(times.first(), Some(&0));
+    assert_eq!(times.last(), Some(&2_000_000_000), "the last frame is at T = 2 s (in ns)");
+}
+
+fn assert_clean_failure(out: &std::process::Output, names: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "must fail: {err}");
+    assert!(err.contains(names), "message must name {names}: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    assert!(out.stdout.is_empty(), "failed before computing: nothing on stdout");
+}
+
+#[test]
+fn save_into_a_missing_directory_fails_before_computing() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("no/such/dir/out.rrd");
+    let out = endoplan().args(["--max-iter", "100000", "--save"]).arg(&path).output().unwrap();
+    assert_clean_failure(&out, &path.display().to_string());
+    assert!(!path.exists());
+}
+
+#[test]
+fn save_onto_a_directory_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = endoplan().arg("--save").arg(dir.path()).output().unwrap();
+    assert_clean_failure(&out, &dir.path().display().to_string());
+    assert!(dir.path().is_dir());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "nothing left behind");
+}
+
+#[test]
+fn save_into_a_read_only_location_fails() {
+    let dir = tempfile::tempdir().unwrap();
+    let ro = dir.path().join("ro");
+    std::fs::create_dir(&ro).unwrap();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    }
+    // Root ignores directory permissions: then use a location no one can create files in.
+    let probe = ro.join("probe");
+    let target = if std::fs::write(&probe, b"").is_ok() {
+        std::fs::remove_file(&probe).unwrap();
+        PathBuf::from("/proc/endoplan-test.rrd")
+    } else {
+        ro.join("out.rrd")
+    };
+    let out = endoplan().arg("--save").arg(&target).output().unwrap();
+    assert_clean_failure(&out, &target.display().to_string());
+    assert!(!target.exists());
+    if target.starts_with(&ro) {
+        assert_eq!(std::fs::read_dir(&ro).unwrap().count(), 0);
+    }
+}
+
+/// A run that is killed mid-write leaves the previous file untouched (or no file at all), never
+/// a truncated one. The slow target and tiny γ keep the planner iterating for minutes.
+#[test]
+fn a_killed_run_leaves_the_old_file_or_nothing() {
+    let bin = assert_cmd::cargo::cargo_bin("endoplan");
+    for keep_old in [true, false] {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.rrd");
+        if keep_old {
+            std::fs::write(&path, b"the old recording").unwrap();
+        }
+        let mut child = StdCommand::new(&bin)
+            .args(["--algorithm", "pinv", "--gamma", "0.0001", "--tol", "1e-13", "--max-iter", "100000", "--save"])
+            .arg(&path)
+            .env("PATH", empty_path_dir())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        // Wait until the temporary file holds data, i.e. the recording is being written.
+        let start = Instant::now();
+        let tmp_size = || {
+            std::fs::read_dir(dir.path())
+                .unwrap()
+                .filter_map(|e| e.ok())
+                .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+                .map(|e| e.metadata().map(|m| m.len()).unwrap_or(0))
+                .max()
+                .unwrap_or(0)
+        };
+        while tmp_size() < 200_000 && start.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        assert!(child.try_wait().unwrap().is_none(), "the run must still be going");
+        assert!(tmp_size() >= 200_000, "the recording was being written");
+        child.kill().unwrap();
+        child.wait().unwrap();
+        if keep_old {
+            assert_eq!(std::fs::read(&path).unwrap(), b"the old recording");
+        } else {
+            assert!(!path.exists(), "no truncated file at the target");
+        }
+    }
+}
+
+#[test]
+fn a_finished_run_replaces_the_old_file_and_leaves_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("out.rrd");
+    std::fs::write(&path, b"the old recording").unwrap();
+    endoplan().args(["--max-iter", "5", "--save"]).arg(&path).assert().code(3);
+    let names: Vec<String> =
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, vec!["out.rrd".to_string()]);
+    assert!(!read_chunks(&path).is_empty(), "the new file is a complete recording");
+}
+
+#[test]
+fn spawn_without_a_viewer_says_what_to_install() {
+    let out = endoplan().args(["--spawn", "--max-iter", "5"]).output().unwrap();
+    assert_clean_failure(&out, "pip install rerun-sdk==0.36.3");
+}
+
+#[test]
+fn spawn_without_a_viewer_still_saves_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("out.rrd");
+    let out = endoplan().args(["--spawn", "--max-iter", "5", "--save"]).arg(&path).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "the session's own exit code: {err}");
+    assert!(err.contains("pip install rerun-sdk"), "{err}");
+    assert!(!read_chunks(&path).is_empty());
+}
+
+/// A local port where nothing listens (bound, then released).
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+#[test]
+fn connect_where_nothing_listens_says_to_start_a_viewer() {
+    let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
+    let out = endoplan().args(["--max-iter", "5", "--connect", &url]).output().unwrap();
+    assert_clean_failure(&out, &url);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("start a viewer"));
+}
+
+#[test]
+fn connect_where_nothing_listens_still_saves_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("out.rrd");
+    let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
+    let out = endoplan().args(["--max-iter", "5", "--connect", &url, "--save"]).arg(&path).output().unwrap();
+    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!read_chunks(&path).is_empty());
+}
+
+#[test]
+fn stdout_sink_and_json_together_are_refused() {
+    let out = endoplan().args(["--stdout", "--json", "--max-iter", "5"]).output().unwrap();
+    assert_clean_failure(&out, "--json");
+}
+
+#[test]
+fn without_a_sink_flag_or_viewer_the_default_file_is_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = endoplan().current_dir(dir.path()).args(["--max-iter", "5", "--json"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("rerun endoplan.rrd"), "says how to open it: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    serde_json::from_slice::<Value>(&out.stdout).expect("stdout stays the JSON document");
+    assert!(!read_chunks(&dir.path().join("endoplan.rrd")).is_empty());
+}
+
+#[test]
+fn no_record_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = endoplan().current_dir(dir.path()).args(["--max-iter", "5", "--no-record"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(3));
+    assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}

@@ -1,0 +1,164 @@
+//! `endoplan sweep` through the binary: determinism across thread counts, agreement with the
+//! single run, the summary against a recomputation from the rows, the output files, and one-line
+//! errors for bad problem-set specifications.
+
+use std::path::Path;
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn endoplan() -> Command {
+    Command::cargo_bin("endoplan").unwrap()
+}
+
+/// `v` without the keys that depend on the machine: every "wall_time_s" and the "timing" block.
+fn strip_timing(v: &Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.iter()
+                .filter(|(k, _)| k.as_str() != "wall_time_s" && k.as_str() != "timing")
+                .map(|(k, v)| (k.clone(), strip_timing(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.iter().map(strip_timing).collect()),
+        other => other.clone(),
+    }
+}
+
+fn read_json(p: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn sweep_json(dir: &Path, name: &str, args: &[&str]) -> Value {
+    let out = dir.join(name);
+    endoplan().arg("sweep").args(args).args(["--quiet", "--json"]).arg(&out).assert().success();
+    read_json(&out)
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let set =
+        ["--grid", "0.5:1:2,0.5:1.5:3", "--random", "3", "--seed", "11", "--max-iter", "80", "--dc", "restricted"];
+    let one = sweep_json(dir.path(), "one.json", &[&set[..], &["--threads", "1"]].concat());
+    let two = sweep_json(dir.path(), "two.json", &[&set[..], &["--threads", "2"]].concat());
+    assert_eq!(one["timing"]["threads"], 1);
+    assert_eq!(two["timing"]["threads"], 2);
+    assert_eq!(strip_timing(&one), strip_timing(&two));
+
+    // The grid comes first, x slowest, then the random targets inside the default box [0, 2]².
+    let problems = one["problems"].as_array().unwrap();
+    assert_eq!(problems.len(), 9);
+    let psi = -std::f64::consts::FRAC_PI_4;
+    let expected = [[0.5, 0.5], [0.5, 1.0], [0.5, 1.5], [1.0, 0.5], [1.0, 1.0], [1.0, 1.5]];
+    for (p, xy) in problems.iter().zip(expected) {
+        let t: Vec<f64> = p["target"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(t, vec![xy[0], xy[1], psi]);
+        assert_eq!(p["runs"].as_array().unwrap().len(), 2);
+    }
+    for p in &problems[6..] {
+        let t: Vec<f64> = p["target"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert!((0.0..2.0).contains(&t[0]) && (0.0..2.0).contains(&t[1]) && t[2] == psi, "{t:?}");
+    }
+    // A different seed draws different targets.
+    let other = sweep_json(dir.path(), "other.json", &[&set[..4], &["--seed", "12", "--max-iter", "0"]].concat());
+    assert_ne!(other["problems"][6]["target"], one["problems"][6]["target"]);
+}
+
+#[test]
+fn the_papers_target_in_a_sweep_equals_the_single_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = sweep_json(dir.path(), "paper.json", &["--grid", "1:1:1,1:1:1"]);
+    let single = endoplan().arg("--json").output().unwrap();
+    let single: Value = serde_json::from_slice(&single.stdout).unwrap();
+    let row = &sweep["problems"][0];
+    assert_eq!(row["target"], single["problem"]["target"]);
+    assert_eq!(row["q0"], single["problem"]["q0"]);
+    assert_eq!(row["horizon"], single["problem"]["horizon"]);
+    assert_eq!(strip_timing(&row["runs"]), strip_timing(&single["runs"]));
+    // And the outcome the single run is known for: the pseudoinverse converges.
+    assert_eq!(row["runs"][0]["status"], "converged");
+}
+
+fn median(mut v: Vec<f64>) -> Option<f64> {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    (n > 0).then(|| if n % 2 == 1 { v[n / 2] } else { (v[n / 2 - 1] + v[n / 2]) / 2.0 })
+}
+
+#[test]
+fn summary_agrees_with_the_rows_and_every_output_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let (json, csv, rrd) = (dir.path().join("s.json"), dir.path().join("s.csv"), dir.path().join("s.rrd"));
+    let out = endoplan()
+        .args(["sweep", "--grid", "0.6:1.4:3,0.6:1.4:2", "--max-iter", "600", "--quiet", "--json"])
+        .arg(&json)
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--save")
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.contains("pinv (l2)") && table.contains("dc (projected)"), "{table}");
+
+    let doc = read_json(&json);
+    let problems = doc["problems"].as_array().unwrap();
+    assert_eq!(problems.len(), 6);
+    for (a, s) in doc["summary"]["algorithms"].as_array().unwrap().iter().enumerate() {
+        let runs: Vec<&Value> = problems.iter().map(|p| &p["runs"][a]).collect();
+        let conv: Vec<&&Value> = runs.iter().filter(|r| r["status"] == "converged").collect();
+        let rate = conv.len() as f64 / runs.len() as f64;
+        assert!((s["success_rate"].as_f64().unwrap() - rate).abs() < 1e-12);
+        assert_eq!(s["failed"].as_u64().unwrap() as usize, runs.iter().filter(|r| r["status"] == "failed").count());
+        let iters = median(conv.iter().map(|r| r["iterations"].as_f64().unwrap()).collect());
+        assert_eq!(s["median_iterations"].as_f64(), iters);
+        let poles = conv.iter().filter(|r| !r["crossings"].as_array().unwrap().is_empty()).count();
+        if !conv.is_empty() {
+            assert!((s["pole_share"].as_f64().unwrap() - poles as f64 / conv.len() as f64).abs() < 1e-12);
+        }
+    }
+
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + 6 * 2);
+    assert!(lines[0].starts_with("problem,x,y,psi,horizon,algorithm"));
+    assert!(lines[1].starts_with("0,0.6,0.6,"), "{}", lines[1]);
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 1000);
+    // Atomic writes leave no temporary files behind.
+    let names: Vec<String> =
+        std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names.len(), 3, "{names:?}");
+}
+
+#[test]
+fn bad_problem_sets_get_a_one_line_error_and_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("never.json");
+    let json = json.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["--grid", "1:2"], "--grid"),
+        (vec!["--grid", "a:1:2,0:1:2"], "'a' in the x range is not a number"),
+        (vec!["--grid", "0:1:0,0:1:2"], "[1, 1000]"),
+        (vec!["--grid", "1:0:2,0:1:2"], "reversed"),
+        (vec!["--grid", "0:1:1000,0:1:1000"], "at most 100000"),
+        (vec!["--random", "0"], "--random 0 is out of range"),
+        (vec!["--random", "-3"], "--random"),
+        (vec!["--random", "2", "--box", "0:1"], "--box"),
+        (vec!["--box", "0:1,0:1"], "--random N"),
+        (vec!["--threads", "0"], "[1, 256]"),
+        (vec!["--horizons", "2,-1"], "--horizons"),
+        (vec!["--gamma", "2"], "--gamma"),
+        (vec!["--save", "out.txt"], ".rrd"),
+        (vec!["--csv", "/no/such/dir/x.csv"], "does not exist"),
+    ] {
+        let out = endoplan().arg("sweep").args(&args).args(["--quiet", "--json", json]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+        assert!(!Path::new(json).exists(), "{args:?} computed before validating");
+    }
+}
