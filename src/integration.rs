@@ -131,6 +131,10 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         self.wr_acc.fill(0.0);
         let mut q = *q0;
         let mut wc = SMatrix::<f64, N, N>::zeros();
+        // For W_F: the weighted F of the stages at the current grid node, at the midpoint, and
+        // at the next node (see `add_weighted_outer`).
+        let (mut fw_node, mut fw_mid, mut fw_next) =
+            (SMatrix::<f64, M, M>::zeros(), SMatrix::<f64, M, M>::zeros(), SMatrix::<f64, M, M>::zeros());
 
         basis.phi_into(0.0, &mut self.phi[0]);
         for j in 0..self.steps {
@@ -181,21 +185,14 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
                     dwc = a * wc_stage + wc_stage * a.transpose() + bf * b.transpose();
                 }
                 if extras.dc_restricted {
-                    // W_F += w · Pᵀ F P: block (i, k) is F_ik φ φᵀ.
-                    let fm = sys.inertia(&q_stage);
-                    let c = weight * h / 6.0;
-                    for i in 0..M {
-                        for k in 0..M {
-                            let fik = c * fm[(i, k)];
-                            if fik == 0.0 {
-                                continue;
-                            }
-                            for a_ in 0..p {
-                                for b_ in 0..p {
-                                    self.wr_acc[(i * p + a_, k * p + b_)] += fik * phi[a_] * phi[b_];
-                                }
-                            }
-                        }
+                    // W_F += w · Pᵀ F P, whose block (i, k) is w F_ik φ φᵀ. Stages sharing a φ
+                    // (the two midpoints; the step's end and the next step's start) only add
+                    // their weighted F here; the outer products are taken once per node below.
+                    let fm = sys.inertia(&q_stage) * (weight * h / 6.0);
+                    match stage {
+                        0 => fw_node += fm,
+                        3 => fw_next = fm,
+                        _ => fw_mid += fm,
                     }
                 }
 
@@ -223,10 +220,19 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
                 axpy(f, h / 6.0, f_acc);
                 wc += (h / 6.0) * wc_acc;
             }
+            if extras.dc_restricted {
+                add_weighted_outer::<M>(&mut self.wr_acc, &fw_node, &self.phi[0], p);
+                add_weighted_outer::<M>(&mut self.wr_acc, &fw_mid, &self.phi[1], p);
+                fw_node = fw_next;
+                fw_mid = SMatrix::zeros();
+            }
             if !q.iter().all(|v| v.is_finite()) {
                 return Err(IntegrationError::NonFinite { t: t + h });
             }
             self.phi.swap(0, 2);
+        }
+        if extras.dc_restricted {
+            add_weighted_outer::<M>(&mut self.wr_acc, &fw_node, &self.phi[0], p);
         }
         let u_end = basis.control_from_phi::<M>(lambda, &self.phi[0]);
         self.trajectory.push(q);
@@ -242,7 +248,15 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             self.mobility = c * wc * c.transpose();
         }
         if extras.dc_restricted {
-            self.metric.copy_from(&self.wr_acc);
+            // Only the upper triangle was accumulated; W_F is symmetric.
+            let n = self.metric.nrows();
+            for c in 0..n {
+                for r in 0..=c {
+                    let v = self.wr_acc[(r, c)];
+                    self.metric[(r, c)] = v;
+                    self.metric[(c, r)] = v;
+                }
+            }
         }
         let finite = self.output.iter().all(|v| v.is_finite())
             && self.jacobian.iter().all(|v| v.is_finite())
@@ -270,6 +284,31 @@ fn add_b_p<const N: usize, const M: usize>(k: &mut NxS<N>, b: &SMatrix<f64, N, M
         for (l, &f) in phi.iter().enumerate() {
             let mut col = k.column_mut(i * p + l);
             col.axpy(f, &bi, 1.0);
+        }
+    }
+}
+
+/// acc += Pᵀ F_w P at one time point, upper triangle only: block (i, k), i ≤ k, of Pᵀ F_w P is
+/// F_w[i, k] φ φᵀ, and in the diagonal blocks only the entries a ≤ b are added. `F_w` is
+/// symmetric (a weighted sum of symmetric inertias), so the lower triangle follows by symmetry.
+/// Column-major: each inner loop runs down one contiguous column segment.
+fn add_weighted_outer<const M: usize>(acc: &mut DMatrix<f64>, fw: &SMatrix<f64, M, M>, phi: &[f64], p: usize) {
+    let s = acc.nrows();
+    let data = acc.as_mut_slice();
+    for k in 0..M {
+        for i in 0..=k {
+            let f = fw[(i, k)];
+            if f == 0.0 {
+                continue;
+            }
+            for (b, &phb) in phi.iter().enumerate() {
+                let fb = f * phb;
+                let rows = if i == k { b + 1 } else { p };
+                let start = (k * p + b) * s + i * p;
+                for (x, &pha) in data[start..start + rows].iter_mut().zip(phi) {
+                    *x += fb * pha;
+                }
+            }
         }
     }
 }
@@ -353,6 +392,34 @@ mod tests {
         let e2 = (end(100) - reference).norm();
         let ratio = e1 / e2;
         assert!(ratio > 12.0 && ratio < 20.0, "RK4 error ratio {ratio}");
+    }
+
+    #[test]
+    fn restricted_metric_is_the_integral_of_pt_f_p() {
+        // Against an independent quadrature: the trapezoid rule over the grid samples of
+        // Pᵀ F(q(t)) P, built entry by entry, at a fine step; and exactly symmetric.
+        let ball = RollingBall::default();
+        let basis = FourierBasis::new(2, 2, 2.0);
+        let n = 4000;
+        let lambda = DVector::from_vec(vec![1.0, 0.3, -0.2, 0.1, 0.0, 0.5, 0.0, 0.4, -0.3, 0.2]);
+        let mut it = Integrator::<5, 2, 3>::new(basis, n);
+        it.evaluate(&ball, &paper_q0(), &lambda, Extras { dc_projected: false, dc_restricted: true }).unwrap();
+        let (s, p) = (basis.len(), basis.per_control());
+        let mut reference = DMatrix::<f64>::zeros(s, s);
+        let mut phi = vec![0.0; p];
+        for (j, q) in it.trajectory.iter().enumerate() {
+            let w = if j == 0 || j == n { 0.5 } else { 1.0 } * it.dt();
+            basis.phi_into(it.time(j), &mut phi);
+            let f = ball.inertia(q);
+            for r in 0..s {
+                for c in 0..s {
+                    reference[(r, c)] += w * f[(r / p, c / p)] * phi[r % p] * phi[c % p];
+                }
+            }
+        }
+        let rel = (&it.metric - &reference).norm() / reference.norm();
+        assert!(rel < 1e-6, "W_F vs trapezoid: relative difference {rel:e}");
+        assert_eq!(it.metric, it.metric.transpose());
     }
 
     #[test]

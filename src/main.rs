@@ -162,7 +162,7 @@ struct SweepArgs {
     #[command(flatten)]
     plan: PlanArgs,
     /// Grid of targets: NX values from X0 to X1, NY from Y0 to Y1, optionally NPSI values of ψ
-    /// (else ψ of --target). Default (without --grid and --random): 0.5:1.5:11,0.5:1.5:11.
+    /// (else ψ of --target). Default (without --grid and --random): 0.5:1.5:9,0.5:1.5:9.
     #[arg(long, value_name = "X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]", allow_hyphen_values = true)]
     grid: Option<String>,
     /// N random targets drawn uniformly from --box (SplitMix64 seeded with --seed).
@@ -306,11 +306,8 @@ fn run(cli: &Cli, matches: &ArgMatches) -> Result<ExitCode> {
             return Ok(ExitCode::from(session::EXIT_RUNTIME_ERROR));
         }
     }
-    let text = if cli.json {
-        serde_json::to_string_pretty(&outcome.document(&config))? + "\n"
-    } else {
-        outcome.tables()
-    };
+    let text =
+        if cli.json { serde_json::to_string_pretty(&outcome.document(&config))? + "\n" } else { outcome.tables() };
     if matches.get_flag("stdout") && !cli.no_record {
         // stdout carries the recording (`--stdout`): the tables go to stderr.
         eprint!("{text}");

@@ -108,7 +108,8 @@ fn not_converged_is_honest_and_has_its_own_exit_code() {
 fn zero_iterations_when_lambda0_already_meets_the_tolerance() {
     // λ0 = (1, 0, …) ends where it ends; make that the target, read back from a first run.
     let (doc, _) = json(&["--algorithm", "pinv", "--max-iter", "0"]);
-    let e: Vec<f64> = doc["runs"][0]["final_error_vector"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let e: Vec<f64> =
+        doc["runs"][0]["final_error_vector"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
     let y = [1.0 + e[0], 1.0 + e[1], -std::f64::consts::FRAC_PI_4 + e[2]];
     let target = format!("{},{},{}", y[0], y[1], y[2]);
     let (doc, code) = json(&["--algorithm", "pinv", "--target", &target]);
@@ -147,12 +148,8 @@ fn rank_deficient_jacobian_is_a_clear_status() {
 
 #[test]
 fn a_closed_stdout_pipe_is_not_a_panic() {
-    let mut child = endoplan()
-        .args(["--json", "--max-iter", "3"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child =
+        endoplan().args(["--json", "--max-iter", "3"]).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     drop(child.stdout.take()); // the reader goes away at once
     let out = child.wait_with_output().unwrap();
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));

@@ -64,7 +64,13 @@ const ALL: [Algorithm; 4] = [
 ];
 
 fn problem(q0: f64, target: f64) -> Problem<1, 1> {
-    Problem { q0: SVector::from_element(q0), target: SVector::from_element(target), horizon: 1.0, harmonics: 1, steps: 200 }
+    Problem {
+        q0: SVector::from_element(q0),
+        target: SVector::from_element(target),
+        horizon: 1.0,
+        harmonics: 1,
+        steps: 200,
+    }
 }
 
 #[test]
@@ -109,9 +115,14 @@ fn the_planner_solves_other_systems_too() {
     // Nothing in the planner assumes the ball: q' = q·u reaches y_d = e from q0 = 1 (∫u = 1).
     let settings = Settings { gamma: 0.5, tol: 1e-9, max_iter: 200 };
     for alg in ALL {
-        let run = planner::solve(&Exponential, &problem(1.0, std::f64::consts::E), &settings, alg, &DVector::zeros(3), |_| {
-            ControlFlow::Continue(())
-        });
+        let run = planner::solve(
+            &Exponential,
+            &problem(1.0, std::f64::consts::E),
+            &settings,
+            alg,
+            &DVector::zeros(3),
+            |_| ControlFlow::Continue(()),
+        );
         assert_eq!(run.status, Status::Converged, "{alg:?}: {:?}", run.reason);
         // ∫₀ᵀ u dt = T·λ_0 (the harmonics integrate to 0) must be ln(e) = 1.
         assert!((run.lambda[0] - 1.0).abs() < 1e-6, "{alg:?}: λ = {}", run.lambda);

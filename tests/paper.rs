@@ -27,7 +27,9 @@ fn ball_path(lambda: &[f64], n: usize) -> Vec<[f64; 5]> {
     let (t_end, r) = (2.0, 0.1);
     let w = 2.0 * PI / t_end;
     let u = |t: f64| {
-        let c = |b: &[f64]| b[0] + b[1] * (w * t).sin() + b[2] * (w * t).cos() + b[3] * (2.0 * w * t).sin() + b[4] * (2.0 * w * t).cos();
+        let c = |b: &[f64]| {
+            b[0] + b[1] * (w * t).sin() + b[2] * (w * t).cos() + b[3] * (2.0 * w * t).sin() + b[4] * (2.0 * w * t).cos()
+        };
         (c(&lambda[0..5]), c(&lambda[5..10]))
     };
     let f = |t: f64, q: [f64; 5]| {
@@ -86,7 +88,10 @@ fn pseudoinverse_converges_and_rolls_through_the_north_pole() {
     assert_eq!(pinv["status"], "converged", "{pinv}");
     assert!(pinv["final_error"].as_f64().unwrap() < 1e-4);
     check_report_is_honest(pinv);
-    assert!(sign_changes(&ball_path(&lambda_of(pinv), 4000)).contains(&"north"), "the paper's claim for the pseudoinverse");
+    assert!(
+        sign_changes(&ball_path(&lambda_of(pinv), 4000)).contains(&"north"),
+        "the paper's claim for the pseudoinverse"
+    );
 }
 
 #[test]

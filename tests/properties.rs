@@ -40,7 +40,15 @@ fn case() -> impl Strategy<Value = Case> {
             prop::array::uniform3(-3.0f64..3.0),
             prop::collection::vec(-4.0f64..4.0, s),
         )
-            .prop_map(move |(q0, target, lambda)| Case { q0, target, horizon, harmonics: h, steps, lambda, algorithm })
+            .prop_map(move |(q0, target, lambda)| Case {
+                q0,
+                target,
+                horizon,
+                harmonics: h,
+                steps,
+                lambda,
+                algorithm,
+            })
     })
 }
 

@@ -5,6 +5,10 @@
 use std::path::Path;
 
 use assert_cmd::Command;
+use rerun::components::{Color, Position3D};
+use rerun::external::re_log_encoding::DecoderApp;
+use rerun::log::{Chunk, LogMsg};
+use rerun::Points3D;
 use serde_json::Value;
 
 fn endoplan() -> Command {
@@ -80,6 +84,31 @@ fn the_papers_target_in_a_sweep_equals_the_single_run() {
     assert_eq!(row["runs"][0]["status"], "converged");
 }
 
+/// Positions and colours of the points logged at `/alg/targets`.
+fn targets_in_recording(path: &Path, alg: &str) -> (Vec<[f32; 3]>, Vec<Color>) {
+    let file = std::io::BufReader::new(std::fs::File::open(path).unwrap());
+    let entity = format!("/{alg}/targets");
+    let (mut positions, mut colours) = (Vec::new(), Vec::new());
+    for msg in DecoderApp::decode_lazy(file) {
+        if let LogMsg::ArrowMsg(store, arrow) = msg.expect("the file decodes") {
+            if store.is_blueprint() {
+                continue;
+            }
+            let chunk = Chunk::from_arrow_msg(&arrow).expect("a valid chunk");
+            if chunk.entity_path().to_string() != entity {
+                continue;
+            }
+            for p in chunk.iter_component::<Position3D>(Points3D::descriptor_positions().component) {
+                positions.extend(p.iter().map(|p| p.0 .0));
+            }
+            for c in chunk.iter_component::<Color>(Points3D::descriptor_colors().component) {
+                colours.extend(c.iter().copied());
+            }
+        }
+    }
+    (positions, colours)
+}
+
 fn median(mut v: Vec<f64>) -> Option<f64> {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -125,7 +154,24 @@ fn summary_agrees_with_the_rows_and_every_output_is_written() {
     assert_eq!(lines.len(), 1 + 6 * 2);
     assert!(lines[0].starts_with("problem,x,y,psi,horizon,algorithm"));
     assert!(lines[1].starts_with("0,0.6,0.6,"), "{}", lines[1]);
-    assert!(std::fs::metadata(&rrd).unwrap().len() > 1000);
+    // The recording: per algorithm, one target point per problem, coloured by its JSON outcome.
+    for (a, alg) in ["pinv", "dc"].into_iter().enumerate() {
+        let (positions, colours) = targets_in_recording(&rrd, alg);
+        assert_eq!(positions.len(), 6, "{alg}");
+        for ((pos, colour), p) in positions.iter().zip(&colours).zip(problems) {
+            let t: Vec<f32> = p["target"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap() as f32).collect();
+            assert_eq!([pos[0], pos[1]], [t[0], t[1]], "{alg}");
+            let r = &p["runs"][a];
+            let through_pole = !r["crossings"].as_array().unwrap().is_empty();
+            let expected = match (r["status"].as_str().unwrap(), through_pole) {
+                ("converged", false) => Color::from_rgb(40, 180, 60),
+                ("converged", true) => Color::from_rgb(255, 150, 0),
+                ("failed", _) => Color::from_rgb(230, 30, 30),
+                _ => Color::from_rgb(140, 20, 40),
+            };
+            assert_eq!(*colour, expected, "{alg} at {t:?}");
+        }
+    }
     // Atomic writes leave no temporary files behind.
     let names: Vec<String> =
         std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
@@ -160,5 +206,34 @@ fn bad_problem_sets_get_a_one_line_error_and_exit_2() {
         assert!(err.contains(needle), "{args:?}: {err}");
         assert!(out.stdout.is_empty(), "{args:?}");
         assert!(!Path::new(json).exists(), "{args:?} computed before validating");
+    }
+}
+
+#[test]
+fn ctrl_c_keeps_the_finished_problems_and_exits_130() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("partial.json");
+    // 400 problems of ~0.5 s each on at most 2 threads: far from done after 2.5 s.
+    let child = std::process::Command::new(assert_cmd::cargo::cargo_bin("endoplan"))
+        .args(["sweep", "--grid", "0.5:1.5:20,0.5:1.5:20", "--algorithm", "pinv", "--threads", "2", "--json"])
+        .arg(&json)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(2500));
+    let t0 = std::time::Instant::now();
+    let kill = std::process::Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert!(t0.elapsed() < std::time::Duration::from_secs(20), "stops promptly");
+    assert_eq!(out.status.code(), Some(130), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("interrupted: partial"));
+    let doc = read_json(&json);
+    let problems = doc["problems"].as_array().unwrap();
+    assert!(!problems.is_empty() && problems.len() < 400, "{} problems", problems.len());
+    // Only finished problems are kept: none of them carries an interrupted run.
+    for p in problems {
+        assert_eq!(p["runs"][0]["status"], "converged", "{}", p["target"]);
     }
 }

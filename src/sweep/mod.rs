@@ -126,9 +126,10 @@ pub struct SweepRequest {
     pub save: Option<PathBuf>,
 }
 
-/// The default grid around the paper's target (1, 1, −π/4): x, y ∈ [0.5, 1.5] in steps of 0.1,
-/// 11 × 11 = 121 targets (the paper's among them) with ψ of `--target`.
-pub const DEFAULT_GRID: &str = "0.5:1.5:11,0.5:1.5:11";
+/// The default grid around the paper's target (1, 1, −π/4): x, y ∈ [0.5, 1.5] in steps of 0.125,
+/// 9 × 9 = 81 targets (the paper's among them) with ψ of `--target`; about a minute on 2 cores
+/// with the default algorithms (≈ 1.3 s of CPU per problem, 70 % of it in the projected DC).
+pub const DEFAULT_GRID: &str = "0.5:1.5:9,0.5:1.5:9";
 /// The default box for random targets: x, y ∈ [0, 2] with the base ψ.
 pub const DEFAULT_BOX: &str = "0:2,0:2";
 
@@ -204,7 +205,7 @@ impl RunRow {
         let mut ground_path: Vec<[f32; 2]> =
             run.trajectory.iter().step_by(stride).map(|q| [q[0] as f32, q[1] as f32]).collect();
         if let Some(last) = run.trajectory.last() {
-            if (n - 1) % stride != 0 {
+            if !(n - 1).is_multiple_of(stride) {
                 ground_path.push([last[0] as f32, last[1] as f32]);
             }
         }

@@ -12,10 +12,13 @@ use std::path::Path;
 use rerun::blueprint::{
     BarChartView, Blueprint, ContainerLike, Horizontal, Spatial3DView, TextDocumentView, TimeSeriesView, Vertical,
 };
-use rerun::{BarChart, Color, LineStrips3D, Points3D, RecordingStream, Scalars, TextDocument, ViewCoordinates};
+use rerun::{
+    BarChart, Color, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, TextDocument, ViewCoordinates,
+};
 
 use super::output::temp_path;
 use super::{Outcome, ProblemResult, SweepError, SweepResults};
+use crate::recording::algorithm_color;
 
 /// Colour of an outcome.
 pub fn colour(o: Outcome) -> Color {
@@ -119,7 +122,13 @@ fn blueprint(results: &SweepResults) -> Blueprint {
         );
     }
     below.push(TextDocumentView::new("summary").with_origin("/summary").into());
-    Blueprint::new(Vertical::new([Horizontal::new(planes).into(), Horizontal::new(below).into()]))
+    // The summary gets as much width as the plots together.
+    let mut shares = vec![1.0f32; below.len() - 1];
+    shares.push(below.len() as f32 - 1.0);
+    Blueprint::new(
+        Vertical::new([Horizontal::new(planes).into(), Horizontal::new(below).with_column_shares(shares).into()])
+            .with_row_shares([3.0f32, 2.0]),
+    )
 }
 
 /// Histogram of the converged runs' iterations, in at most 20 bins shared by all algorithms:
@@ -154,6 +163,72 @@ pub fn histograms(results: &SweepResults) -> Option<(Vec<f64>, Vec<Vec<i64>>)> {
     Some((starts, counts))
 }
 
+/// The summary as Markdown tables (the text tables wrap in a narrow view).
+fn markdown(results: &SweepResults) -> String {
+    use std::fmt::Write as _;
+    let sm = &results.summary;
+    let opt = |v: Option<f64>, d: usize| v.map_or_else(|| "–".to_string(), |v| format!("{v:.d$}"));
+    let mut s = format!(
+        "# endoplan sweep\n\n{} problems{}, {} threads, {:.1} s ({:.2} problems/s).\n\n{LEGEND}. \
+         Select a target for its figures.\n\n\
+         | algorithm | converged | through a pole (of converged) | cap | failed | iterations median / p90 | path median | energy median |\n\
+         |---|---|---|---|---|---|---|---|\n",
+        results.problems.len(),
+        if results.interrupted { " (interrupted: partial)" } else { "" },
+        results.threads,
+        results.elapsed.as_secs_f64(),
+        results.problems_per_second()
+    );
+    for a in &sm.algorithms {
+        let _ = writeln!(
+            s,
+            "| {} ({}) | {}/{} | {} ({}) | {} | {} | {} / {} | {} | {} |",
+            a.algorithm,
+            a.variant,
+            a.converged,
+            a.runs,
+            a.pole_share.map_or_else(|| "–".to_string(), |v| format!("{:.1} %", 100.0 * v)),
+            a.converged_through_pole,
+            a.not_converged,
+            a.failed,
+            opt(a.median_iterations, 1),
+            opt(a.p90_iterations, 0),
+            opt(a.median_path_length, 4),
+            opt(a.median_control_energy, 2),
+        );
+    }
+    if !sm.disagreements.is_empty() {
+        let _ = write!(
+            s,
+            "\n## Largest disagreements\n\n| # | target (x, y, ψ) | T | {} | {} |\n|---|---|---|---|---|\n",
+            name(results, 0),
+            name(results, 1)
+        );
+        for d in &sm.disagreements {
+            let cell = |k: usize| {
+                format!(
+                    "{}, {} it, L {:.3}",
+                    d.outcomes.get(k).copied().unwrap_or(""),
+                    d.iterations.get(k).copied().unwrap_or(0),
+                    d.path_lengths.get(k).copied().unwrap_or(f64::NAN)
+                )
+            };
+            let _ = writeln!(
+                s,
+                "| {} | ({:.3}, {:.3}, {:.3}) | {} | {} | {} |",
+                d.problem,
+                d.target[0],
+                d.target[1],
+                d.target[2],
+                d.horizon,
+                cell(0),
+                cell(1)
+            );
+        }
+    }
+    s
+}
+
 fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::RecordingStreamError> {
     let problems = &results.problems;
     let layer = layers(problems);
@@ -186,7 +261,13 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
         let starts: Vec<[f32; 3]> = rows.iter().map(|(i, p, _)| [p.q0[0] as f32, p.q0[1] as f32, z(*i)]).collect();
         rec.log_static(
             format!("{k}/start"),
-            &Points3D::new(starts).with_colors([Color::from_rgb(230, 230, 230)]).with_radii([1.5 * radius]),
+            &Points3D::new(starts).with_colors([Color::from_rgb(230, 230, 230)]).with_radii([0.8 * radius]),
+        )?;
+    }
+    for a in 0..n_alg {
+        rec.log_static(
+            format!("plots/{}", key(results, a)),
+            &SeriesLines::new().with_colors([algorithm_color(key(results, a))]).with_names([name(results, a)]),
         )?;
     }
     for (i, p) in problems.iter().enumerate() {
@@ -199,15 +280,13 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
         for (a, c) in counts.iter().enumerate() {
             rec.log_static(
                 format!("histograms/{}", key(results, a)),
-                &BarChart::new(c.as_slice()).with_abscissa(starts.as_slice()),
+                &BarChart::new(c.as_slice())
+                    .with_abscissa(starts.as_slice())
+                    .with_color(algorithm_color(key(results, a))),
             )?;
         }
     }
-    let text = format!(
-        "# endoplan sweep\n\n{LEGEND}\n\nTargets and final paths per algorithm above; click a target for its figures.\n\n```\n{}\n```\n",
-        results.table()
-    );
-    rec.log_static("summary", &TextDocument::from_markdown(text))?;
+    rec.log_static("summary", &TextDocument::from_markdown(markdown(results)))?;
     Ok(())
 }
 

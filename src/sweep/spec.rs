@@ -118,7 +118,7 @@ pub fn parse_grid(spec: &str) -> Result<Grid, SweepError> {
     let flag = "grid";
     let parts: Vec<&str> = spec.split(',').collect();
     if !(2..=3).contains(&parts.len()) {
-        return Err(bad(flag, spec, format!("{} comma-separated ranges", parts.len()), GRID_FORM));
+        return Err(bad(flag, spec, format!("got {} comma-separated range(s)", parts.len()), GRID_FORM));
     }
     let mut axes = Vec::with_capacity(3);
     for (part, axis) in parts.iter().zip(AXES) {
@@ -145,7 +145,7 @@ pub fn parse_box(spec: &str) -> Result<TargetBox, SweepError> {
     let flag = "box";
     let parts: Vec<&str> = spec.split(',').collect();
     if !(2..=3).contains(&parts.len()) {
-        return Err(bad(flag, spec, format!("{} comma-separated ranges", parts.len()), BOX_FORM));
+        return Err(bad(flag, spec, format!("got {} comma-separated range(s)", parts.len()), BOX_FORM));
     }
     let mut ivs = Vec::with_capacity(3);
     for (part, axis) in parts.iter().zip(AXES) {
@@ -274,8 +274,8 @@ mod tests {
     #[test]
     fn bad_grids_say_what_is_wrong_and_the_accepted_form() {
         for (spec, needle) in [
-            ("1:2:3", "1 comma-separated ranges"),
-            ("1:2:3,1:2:3,1:2:3,1:2:3", "4 comma-separated"),
+            ("1:2:3", "got 1 comma-separated range(s)"),
+            ("1:2:3,1:2:3,1:2:3,1:2:3", "got 4 comma-separated"),
             ("1:2,1:2:3", "the x range '1:2' is not LO:HI:N"),
             ("a:2:3,1:2:3", "'a' in the x range is not a number"),
             ("0:1:3,0:nan:3", "NaN in the y range is out of range"),
@@ -303,7 +303,7 @@ mod tests {
         let e = parse_box("0:2:3,0:1").unwrap_err().to_string();
         assert!(e.contains("is not LO:HI") && e.contains("--box"), "{e}");
         let e = parse_box("0:2").unwrap_err().to_string();
-        assert!(e.contains("1 comma-separated"), "{e}");
+        assert!(e.contains("got 1 comma-separated"), "{e}");
     }
 
     #[test]

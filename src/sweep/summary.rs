@@ -80,6 +80,9 @@ pub struct Disagreement {
     pub horizon: f64,
     /// Whether the outcomes (clean / through a pole / not converged / failed) differ.
     pub outcomes_differ: bool,
+    /// Whether both converged, one of them through a pole and the other not: the disagreement
+    /// the paper's claim is about.
+    pub pole_disagreement: bool,
     /// |L_a − L_b| / max(L_a, L_b) of the two final paths.
     pub path_length_difference: f64,
     /// Each algorithm's outcome word.
@@ -97,8 +100,9 @@ pub struct Summary {
     pub problems: usize,
     /// One entry per algorithm, in run order.
     pub algorithms: Vec<AlgorithmSummary>,
-    /// The problems where the first two algorithms disagree most: differing outcomes first, then
-    /// by relative difference of the path lengths (empty with one algorithm).
+    /// The problems where the first two algorithms disagree most: both converged but only one
+    /// through a pole first, then other differing outcomes, then by relative difference of the
+    /// path lengths (empty with one algorithm).
     pub disagreements: Vec<Disagreement>,
 }
 
@@ -153,6 +157,10 @@ fn disagreements(results: &[ProblemResult]) -> Vec<Disagreement> {
             let scale = la.max(lb);
             let diff = if scale > 0.0 { (la - lb).abs() / scale } else { 0.0 };
             let outcomes_differ = a.outcome != b.outcome;
+            let pole_disagreement = matches!(
+                (a.outcome, b.outcome),
+                (Outcome::Clean, Outcome::ThroughPole) | (Outcome::ThroughPole, Outcome::Clean)
+            );
             if !outcomes_differ && diff == 0.0 {
                 return None;
             }
@@ -161,6 +169,7 @@ fn disagreements(results: &[ProblemResult]) -> Vec<Disagreement> {
                 target: r.target,
                 horizon: r.horizon,
                 outcomes_differ,
+                pole_disagreement,
                 path_length_difference: diff,
                 outcomes: r.runs.iter().map(|x| x.outcome.word()).collect(),
                 iterations: r.runs.iter().map(|x| x.json.iterations).collect(),
@@ -168,9 +177,13 @@ fn disagreements(results: &[ProblemResult]) -> Vec<Disagreement> {
             })
         })
         .collect();
-    // Stable: ties keep problem order.
+    // Both converged but only one through a pole first, then any other differing outcome, then
+    // the relative path-length difference; stable, so ties keep problem order.
     all.sort_by(|x, y| {
-        y.outcomes_differ.cmp(&x.outcomes_differ).then(y.path_length_difference.total_cmp(&x.path_length_difference))
+        y.pole_disagreement
+            .cmp(&x.pole_disagreement)
+            .then(y.outcomes_differ.cmp(&x.outcomes_differ))
+            .then(y.path_length_difference.total_cmp(&x.path_length_difference))
     });
     all.truncate(DISAGREEMENTS_SHOWN);
     all
@@ -227,7 +240,7 @@ impl Summary {
             let names: Vec<String> =
                 self.algorithms.iter().take(2).map(|a| format!("{} ({})", a.algorithm, a.variant)).collect();
             let _ =
-                writeln!(s, "\nlargest disagreements (differing outcome first, then relative path-length difference):");
+                writeln!(s, "\nlargest disagreements (converged with vs without a pole first, then other differing outcomes, then relative path-length difference):");
             let _ = writeln!(
                 s,
                 "{:>6}  {:<28} {:>6}  {:<34} {:<34}",
