@@ -328,7 +328,8 @@ where
     let chol = Cholesky::new(f).ok_or_else(singular)?;
     let d = chol.l_dirty().diagonal();
     let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &v| (lo.min(v.abs()), hi.max(v.abs())));
-    if !(lo * lo > f64::EPSILON * hi * hi) {
+    // NaN compares as not greater: a NaN factor is singular too.
+    if (lo * lo).partial_cmp(&(f64::EPSILON * hi * hi)) != Some(std::cmp::Ordering::Greater) {
         return Err(singular());
     }
     Ok(chol.inverse())

@@ -56,7 +56,7 @@ impl SpdFactor {
         let eig = SymmetricEigen::new(sym.clone()).eigenvalues;
         let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &v| (lo.min(v), hi.max(v.abs())));
         let condition = if lo > 0.0 { hi / lo } else { f64::INFINITY };
-        if !(condition <= MAX_CONDITION) {
+        if condition.is_nan() || condition > MAX_CONDITION {
             return Err(singular(condition));
         }
         let chol = Cholesky::new(sym).ok_or(singular(f64::INFINITY))?;

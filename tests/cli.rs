@@ -158,7 +158,7 @@ fn a_closed_stdout_pipe_is_not_a_panic() {
 #[test]
 fn ctrl_c_stops_after_the_current_iteration_and_exits_130() {
     // A far target with a tiny step converges slowly: plenty of time to interrupt.
-    let mut child = endoplan()
+    let child = endoplan()
         .args(["--json", "--target", "3,-2,1", "--gamma", "0.001", "--max-iter", "100000"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
