@@ -35,6 +35,13 @@ pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 pub const INSTALL_HINT: &str =
     "install the Rerun Viewer with `pip install rerun-sdk==0.36.3` or `cargo install rerun-cli --version 0.36.3 --locked`";
 
+/// The temporary file `.NAME.PID.tmp` beside `path` that an output is written to and then renamed
+/// onto `path` once complete (used for every file endoplan writes).
+pub fn temp_path(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
+}
+
 /// What the user asked for on the command line.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct SinkRequest {
@@ -142,8 +149,7 @@ impl AtomicFile {
         if path.is_dir() {
             return Err(SinkError::IsDirectory { path: path.to_path_buf() });
         }
-        let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+        let tmp = temp_path(path);
         std::fs::OpenOptions::new()
             .write(true)
             .create(true)

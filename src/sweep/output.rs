@@ -23,11 +23,7 @@ pub struct Outputs {
     pub save: Option<PathBuf>,
 }
 
-/// The temporary file beside `path` that is renamed onto it once complete.
-pub fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
-}
+pub use crate::sinks::temp_path;
 
 /// Checks that `path` can be written: not a directory, in an existing directory where a file
 /// can be created (probed with the temporary file, which is removed again).
