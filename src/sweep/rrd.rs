@@ -205,14 +205,7 @@ fn markdown(results: &SweepResults) -> String {
             name(results, 1)
         );
         for d in &sm.disagreements {
-            let cell = |k: usize| {
-                format!(
-                    "{}, {} it, L {:.3}",
-                    d.outcomes.get(k).copied().unwrap_or(""),
-                    d.iterations.get(k).copied().unwrap_or(0),
-                    d.path_lengths.get(k).copied().unwrap_or(f64::NAN)
-                )
-            };
+            let cell = |k: usize| d.describe(k);
             let _ = writeln!(
                 s,
                 "| {} | ({:.3}, {:.3}, {:.3}) | {} | {} | {} |",

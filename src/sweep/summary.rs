@@ -93,6 +93,18 @@ pub struct Disagreement {
     pub path_lengths: Vec<f64>,
 }
 
+impl Disagreement {
+    /// Algorithm `k`'s side of the disagreement: "outcome, N it, L length".
+    pub fn describe(&self, k: usize) -> String {
+        format!(
+            "{}, {} it, L {:.3}",
+            self.outcomes.get(k).copied().unwrap_or(""),
+            self.iterations.get(k).copied().unwrap_or(0),
+            self.path_lengths.get(k).copied().unwrap_or(f64::NAN)
+        )
+    }
+}
+
 /// Everything the summary says.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Summary {
@@ -251,14 +263,7 @@ impl Summary {
                 names.get(1).map_or("", String::as_str)
             );
             for d in &self.disagreements {
-                let cell = |k: usize| {
-                    format!(
-                        "{} {} it, L {:.3}",
-                        d.outcomes.get(k).copied().unwrap_or(""),
-                        d.iterations.get(k).copied().unwrap_or(0),
-                        d.path_lengths.get(k).copied().unwrap_or(f64::NAN)
-                    )
-                };
+                let cell = |k: usize| d.describe(k);
                 let _ = writeln!(
                     s,
                     "{:>6}  {:<28} {:>6}  {:<34} {:<34}",
