@@ -113,25 +113,46 @@ fn ordered(flag: &'static str, spec: &str, expected: &str, axis: &str, lo: f64, 
 
 const AXES: [&str; 3] = ["x", "y", "ψ"];
 
+/// One parsed range: axis name, LO, HI, and the fields after them.
+type Range<'s> = (&'static str, f64, f64, Vec<&'s str>);
+
+/// Splits `spec` into 2 or 3 comma-separated ranges (x, y, optionally ψ), each `LO:HI` followed
+/// by `extra` more `:`-fields; checks LO ≤ HI. Returns, per range, its axis name, LO, HI and the
+/// extra fields. `shape` names the range's form in messages ("LO:HI:N").
+fn split_ranges<'s>(
+    flag: &'static str,
+    spec: &'s str,
+    form: &'static str,
+    shape: &str,
+    extra: usize,
+) -> Result<Vec<Range<'s>>, SweepError> {
+    let parts: Vec<&str> = spec.split(',').collect();
+    if !(2..=3).contains(&parts.len()) {
+        return Err(bad(flag, spec, format!("got {} comma-separated range(s)", parts.len()), form));
+    }
+    let mut out = Vec::with_capacity(3);
+    for (part, axis) in parts.iter().zip(AXES) {
+        let f: Vec<&str> = part.split(':').collect();
+        if f.len() != 2 + extra {
+            return Err(bad(flag, spec, format!("the {axis} range '{part}' is not {shape}"), form));
+        }
+        let lo = number(flag, spec, form, axis, f[0])?;
+        let hi = number(flag, spec, form, axis, f[1])?;
+        ordered(flag, spec, form, axis, lo, hi)?;
+        out.push((axis, lo, hi, f[2..].to_vec()));
+    }
+    Ok(out)
+}
+
 /// Parses `--grid X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]`.
 pub fn parse_grid(spec: &str) -> Result<Grid, SweepError> {
     let flag = "grid";
-    let parts: Vec<&str> = spec.split(',').collect();
-    if !(2..=3).contains(&parts.len()) {
-        return Err(bad(flag, spec, format!("got {} comma-separated range(s)", parts.len()), GRID_FORM));
-    }
     let mut axes = Vec::with_capacity(3);
-    for (part, axis) in parts.iter().zip(AXES) {
-        let f: Vec<&str> = part.split(':').collect();
-        if f.len() != 3 {
-            return Err(bad(flag, spec, format!("the {axis} range '{part}' is not LO:HI:N"), GRID_FORM));
-        }
-        let lo = number(flag, spec, GRID_FORM, axis, f[0])?;
-        let hi = number(flag, spec, GRID_FORM, axis, f[1])?;
-        ordered(flag, spec, GRID_FORM, axis, lo, hi)?;
-        let n: usize = f[2].trim().parse().map_err(|_| {
-            bad(flag, spec, format!("the {axis} count '{}' is not a whole number", f[2].trim()), GRID_FORM)
-        })?;
+    for (axis, lo, hi, rest) in split_ranges(flag, spec, GRID_FORM, "LO:HI:N", 1)? {
+        let count = rest[0].trim();
+        let n: usize = count
+            .parse()
+            .map_err(|_| bad(flag, spec, format!("the {axis} count '{count}' is not a whole number"), GRID_FORM))?;
         if !(1..=GRID_AXIS_MAX).contains(&n) {
             return Err(bad(flag, spec, format!("the {axis} count {n} is out of range"), GRID_FORM));
         }
@@ -142,22 +163,10 @@ pub fn parse_grid(spec: &str) -> Result<Grid, SweepError> {
 
 /// Parses `--box X0:X1,Y0:Y1[,PSI0:PSI1]`.
 pub fn parse_box(spec: &str) -> Result<TargetBox, SweepError> {
-    let flag = "box";
-    let parts: Vec<&str> = spec.split(',').collect();
-    if !(2..=3).contains(&parts.len()) {
-        return Err(bad(flag, spec, format!("got {} comma-separated range(s)", parts.len()), BOX_FORM));
-    }
-    let mut ivs = Vec::with_capacity(3);
-    for (part, axis) in parts.iter().zip(AXES) {
-        let f: Vec<&str> = part.split(':').collect();
-        if f.len() != 2 {
-            return Err(bad(flag, spec, format!("the {axis} range '{part}' is not LO:HI"), BOX_FORM));
-        }
-        let lo = number(flag, spec, BOX_FORM, axis, f[0])?;
-        let hi = number(flag, spec, BOX_FORM, axis, f[1])?;
-        ordered(flag, spec, BOX_FORM, axis, lo, hi)?;
-        ivs.push(Interval { lo, hi });
-    }
+    let ivs: Vec<Interval> = split_ranges("box", spec, BOX_FORM, "LO:HI", 0)?
+        .into_iter()
+        .map(|(_, lo, hi, _)| Interval { lo, hi })
+        .collect();
     Ok(TargetBox { x: ivs[0], y: ivs[1], psi: ivs.get(2).copied() })
 }
 
