@@ -13,6 +13,7 @@ use std::time::Duration;
 use criterion::Criterion;
 use endoplan::ball::RollingBall;
 use endoplan::config::Request;
+use endoplan::integration::forward::ForwardSensitivity;
 use endoplan::integration::{Extras, Integrator};
 use endoplan::planner::{self, Algorithm, DcVariant, PinvVariant};
 
@@ -50,23 +51,41 @@ fn evaluations(c: &mut Criterion) {
     };
     let ball = RollingBall::default();
     let basis = endoplan::basis::FourierBasis::new(2, 2, 2.0);
-    let mut it = Integrator::<5, 2, 3>::new(basis, STEPS);
+    let mut adjoint = Integrator::<5, 2, 3>::new(basis, STEPS);
+    let mut forward = ForwardSensitivity::<5, 2, 3>::new(basis, STEPS);
     let mut g = c.benchmark_group("evaluate_N1000_h2");
     g.sample_size(50).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
-    for (id, extras) in [
-        ("plain", Extras::default()),
-        ("dc_projected", Extras { dc_projected: true, dc_restricted: false }),
-        ("dc_restricted", Extras { dc_projected: false, dc_restricted: true }),
-    ] {
-        g.bench_function(id, |b| {
+    let q0 = config.problem.q0;
+    let lambda0 = &config.lambda0;
+    for (id, extras) in EXTRAS {
+        g.bench_function(format!("adjoint_{id}"), |b| {
             b.iter(|| {
-                let r = it.evaluate(&ball, &config.problem.q0, black_box(&config.lambda0), extras);
-                black_box((r.is_ok(), it.output[0]))
+                let r = adjoint.evaluate(&ball, &q0, black_box(lambda0), extras);
+                black_box((r.is_ok(), adjoint.output[0]))
+            })
+        });
+        if extras.barrier {
+            continue; // the forward reference has no barrier gradient
+        }
+        g.bench_function(format!("forward_{id}"), |b| {
+            b.iter(|| {
+                let r = forward.evaluate(&ball, &q0, black_box(lambda0), extras);
+                black_box((r.is_ok(), forward.output[0]))
             })
         });
     }
     g.finish();
 }
+
+/// The evaluations measured: plain (J), the projected DC's (∫PᵀF⁻¹BᵀΛ and D; the forward
+/// reference computes C·S_F but not D, so its figure is a lower bound), the restricted DC's (W_F)
+/// and the pole guard's barrier gradient (adjoint only).
+const EXTRAS: [(&str, Extras); 4] = [
+    ("plain", Extras { dc_projected: false, dc_restricted: false, barrier: false }),
+    ("dc_projected", Extras { dc_projected: true, dc_restricted: false, barrier: false }),
+    ("dc_restricted", Extras { dc_projected: false, dc_restricted: true, barrier: false }),
+    ("guard", Extras { dc_projected: false, dc_restricted: false, barrier: true }),
+];
 
 /// The median (ns) criterion stored for `group/id`, from target/criterion/…/new/estimates.json.
 fn stored_median(group: &str, id: &str) -> Option<f64> {
@@ -87,9 +106,15 @@ fn main() {
             println!("  solve/{id:<28} {:>10.3} ms", ns / 1e6);
         }
     }
-    for id in ["plain", "dc_projected", "dc_restricted"] {
-        if let Some(ns) = stored_median("evaluate_N1000_h2", id) {
-            println!("  evaluate_N1000_h2/{id:<16} {:>10.3} ms   {:>7.1} ns per RK4 step", ns / 1e6, ns / STEPS as f64);
+    for (id, _) in EXTRAS {
+        let adj = stored_median("evaluate_N1000_h2", &format!("adjoint_{id}"));
+        let fwd = stored_median("evaluate_N1000_h2", &format!("forward_{id}"));
+        if let Some(ns) = adj {
+            print!("  evaluate/adjoint_{id:<14} {:>8.3} ms  {:>7.1} ns per RK4 step", ns / 1e6, ns / STEPS as f64);
+            match fwd {
+                Some(f) => println!("   forward {:>8.3} ms  → adjoint {:.2}× faster", f / 1e6, f / ns),
+                None => println!(),
+            }
         }
     }
 }

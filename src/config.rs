@@ -6,7 +6,7 @@ use thiserror::Error;
 
 use crate::ball;
 use crate::basis::FourierBasis;
-use crate::planner::{Algorithm, DcVariant, PinvVariant, Problem, Settings};
+use crate::planner::{Algorithm, Damping, DcVariant, PinvVariant, Problem, RunSpec, Settings};
 
 /// Accepted range of the horizon T.
 pub const HORIZON_RANGE: (f64, f64) = (1e-3, 1e3);
@@ -18,10 +18,25 @@ pub const STEPS_RANGE: (usize, usize) = (10, 100_000);
 pub const GAMMA_RANGE: (f64, f64) = (0.0, 1.0);
 /// Accepted range of the tolerance.
 pub const TOL_RANGE: (f64, f64) = (1e-13, 1e3);
+pub use crate::planner::DEFAULT_MAX_ITER;
 /// Largest iteration cap.
 pub const MAX_ITER_MAX: usize = 100_000;
 /// Largest magnitude accepted for a component of q0, y_d and λ0.
 pub const COMPONENT_MAX: f64 = 1e6;
+/// Most runs side by side in one session.
+pub const RUNS_MAX: usize = 4;
+/// Accepted range of the pole guard's gain κ.
+pub const KAPPA_RANGE: (f64, f64) = (0.0, 1e6);
+/// Largest fixed damping μ.
+pub const DAMPING_MAX: f64 = 1e6;
+/// ε of `--damping adaptive`: damping starts when the smallest singular value of the
+/// equilibrated Γ (unit diagonal, so σ ≤ 1) falls below it.
+pub const ADAPTIVE_EPSILON: f64 = 1e-3;
+/// μ_max of `--damping adaptive`.
+pub const ADAPTIVE_MU_MAX: f64 = 1e-2;
+/// The accepted run names of `--algorithm`, in words.
+pub const RUN_NAMES: &str =
+    "a comma-separated list of 1 to 4 runs from pinv, dc, pinv-euclidean, dc-restricted, each optionally with +guard (or both = pinv,dc)";
 
 /// A value the user gave is not acceptable.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -36,6 +51,18 @@ pub enum ConfigError {
         /// The accepted range in words.
         range: String,
     },
+    /// A list or word that is not one of the accepted ones.
+    #[error("--{flag} '{value}': {problem}; expected {expected}")]
+    BadValue {
+        /// The flag's name.
+        flag: &'static str,
+        /// The value as given.
+        value: String,
+        /// What is wrong with it.
+        problem: String,
+        /// The accepted form.
+        expected: String,
+    },
     /// A list of the wrong length.
     #[error("--{flag} needs {expected} comma-separated numbers, got {got}")]
     WrongLength {
@@ -48,22 +75,17 @@ pub enum ConfigError {
     },
 }
 
-/// Which algorithms to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Which {
-    /// The pseudoinverse only.
-    Pinv,
-    /// The DC inverse only.
-    Dc,
-    /// Both, pseudoinverse first.
-    Both,
-}
-
 /// What a user asks for, before validation (the CLI fills it).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Request {
-    /// Which algorithms.
-    pub which: Which,
+    /// The runs, as `--algorithm` spells them: "pinv,dc", "pinv,dc,dc+guard", "both".
+    pub algorithm: String,
+    /// `--pole-guard on`: guard every run.
+    pub pole_guard: bool,
+    /// `--pole-kappa`: the barrier's gain κ.
+    pub pole_kappa: f64,
+    /// `--damping none|adaptive|MU`.
+    pub damping: String,
     /// Pseudoinverse metric.
     pub pinv: PinvVariant,
     /// DC variant.
@@ -92,7 +114,10 @@ impl Default for Request {
     /// The paper's problem (Section 4).
     fn default() -> Self {
         Self {
-            which: Which::Both,
+            algorithm: "pinv,dc".into(),
+            pole_guard: false,
+            pole_kappa: crate::planner::DEFAULT_POLE_KAPPA,
+            damping: "none".into(),
             pinv: PinvVariant::L2,
             dc: DcVariant::Projected,
             target: vec![1.0, 1.0, -std::f64::consts::FRAC_PI_4],
@@ -102,7 +127,7 @@ impl Default for Request {
             steps: 1000,
             gamma: 0.02,
             tol: 1e-4,
-            max_iter: 2000,
+            max_iter: DEFAULT_MAX_ITER,
             lambda0: None,
         }
     }
@@ -115,8 +140,8 @@ pub struct Config {
     pub problem: Problem<{ ball::N }, { ball::R }>,
     /// γ, tolerance, cap.
     pub settings: Settings,
-    /// The algorithms to run, in order.
-    pub algorithms: Vec<Algorithm>,
+    /// The runs, in order.
+    pub runs: Vec<RunSpec>,
     /// λ0.
     pub lambda0: DVector<f64>,
 }
@@ -158,6 +183,66 @@ fn check_count(flag: &'static str, v: usize, lo: usize, hi: usize) -> Result<(),
     Ok(())
 }
 
+/// The runs of `--algorithm`: `pinv` and `dc` take their variants from `--pinv` and `--dc`,
+/// `pinv-euclidean` and `dc-restricted` name theirs; `+guard` (or `guard_all`) turns the pole
+/// guard on. 1 to [`RUNS_MAX`] distinct runs.
+pub fn parse_runs(list: &str, pinv: PinvVariant, dc: DcVariant, guard_all: bool) -> Result<Vec<RunSpec>, ConfigError> {
+    let bad = |problem: String| ConfigError::BadValue {
+        flag: "algorithm",
+        value: list.to_string(),
+        problem,
+        expected: RUN_NAMES.to_string(),
+    };
+    let words: Vec<&str> = list.split(',').map(str::trim).collect();
+    let words = if words == ["both"] { vec!["pinv", "dc"] } else { words };
+    let mut runs: Vec<RunSpec> = Vec::new();
+    for word in words {
+        let (base, guard) = match word.strip_suffix("+guard") {
+            Some(base) => (base, true),
+            None => (word, false),
+        };
+        let algorithm = match base {
+            "pinv" => Algorithm::Pinv(pinv),
+            "dc" => Algorithm::Dc(dc),
+            "pinv-euclidean" => Algorithm::Pinv(PinvVariant::Euclidean),
+            "dc-restricted" => Algorithm::Dc(DcVariant::Restricted),
+            "" => return Err(bad("an empty run name".into())),
+            other => return Err(bad(format!("unknown run '{other}'"))),
+        };
+        let pole_guard = guard || guard_all;
+        let name = if pole_guard { format!("{base}+guard") } else { base.to_string() };
+        if runs.iter().any(|r| r.name == name) {
+            return Err(bad(format!("'{name}' is listed twice")));
+        }
+        runs.push(RunSpec { name, algorithm, pole_guard });
+    }
+    if runs.len() > RUNS_MAX {
+        return Err(bad(format!("{} runs", runs.len())));
+    }
+    Ok(runs)
+}
+
+/// `--damping none|adaptive|MU`: none (μ = 0), the adaptive rule with [`ADAPTIVE_EPSILON`] and
+/// [`ADAPTIVE_MU_MAX`], or a fixed μ in [0, DAMPING_MAX].
+pub fn parse_damping(s: &str) -> Result<Damping, ConfigError> {
+    let bad = || ConfigError::BadValue {
+        flag: "damping",
+        value: s.to_string(),
+        problem: "not none, adaptive or a damping factor".into(),
+        expected: format!("none, adaptive, or a number μ in [0, {DAMPING_MAX:e}]"),
+    };
+    match s.trim() {
+        "none" => Ok(Damping::None),
+        "adaptive" => Ok(Damping::Adaptive { epsilon: ADAPTIVE_EPSILON, mu_max: ADAPTIVE_MU_MAX }),
+        t => match t.parse::<f64>() {
+            Ok(mu) if mu.is_finite() && (0.0..=DAMPING_MAX).contains(&mu) => {
+                Ok(if mu == 0.0 { Damping::None } else { Damping::Fixed(mu) })
+            }
+            _ => Err(bad()),
+        },
+    }
+}
+
 impl Request {
     /// Checks every value and builds the configuration.
     pub fn validate(&self) -> Result<Config, ConfigError> {
@@ -177,11 +262,9 @@ impl Request {
             }
             None => basis.paper_lambda0(),
         };
-        let algorithms = match self.which {
-            Which::Pinv => vec![Algorithm::Pinv(self.pinv)],
-            Which::Dc => vec![Algorithm::Dc(self.dc)],
-            Which::Both => vec![Algorithm::Pinv(self.pinv), Algorithm::Dc(self.dc)],
-        };
+        let runs = parse_runs(&self.algorithm, self.pinv, self.dc, self.pole_guard)?;
+        check_range("pole-kappa", self.pole_kappa, KAPPA_RANGE.0, KAPPA_RANGE.1, true)?;
+        let damping = parse_damping(&self.damping)?;
         Ok(Config {
             problem: Problem {
                 q0: SVector::from_column_slice(&self.q0),
@@ -190,8 +273,14 @@ impl Request {
                 harmonics: self.harmonics,
                 steps: self.steps,
             },
-            settings: Settings { gamma: self.gamma, tol: self.tol, max_iter: self.max_iter },
-            algorithms,
+            settings: Settings {
+                gamma: self.gamma,
+                tol: self.tol,
+                max_iter: self.max_iter,
+                damping,
+                pole_kappa: self.pole_kappa,
+            },
+            runs,
             lambda0,
         })
     }
@@ -207,7 +296,8 @@ mod tests {
         assert_eq!(c.lambda0.len(), 10);
         assert_eq!(c.lambda0[0], 1.0);
         assert_eq!(c.lambda0.iter().filter(|&&v| v != 0.0).count(), 1);
-        assert_eq!(c.algorithms.len(), 2);
+        assert_eq!(c.runs.len(), 2);
+        assert_eq!((c.runs[0].name.as_str(), c.runs[1].name.as_str()), ("pinv", "dc"));
     }
 
     #[test]

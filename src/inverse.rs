@@ -6,16 +6,24 @@
 //!   dynamically consistent inverse (2.7) with W = M, the Moore–Penrose inverse in L² restricted
 //!   to the basis with W = G0 = ∫PᵀP, the Euclidean pseudoinverse with W = I, and the DC inverse
 //!   restricted to the basis with W = ∫PᵀFP, the metric (3.5) on the basis;
-//! - the DC inverse as printed (3.9), projected onto the basis, takes X = G0⁻¹ S_Fᵀ Cᵀ and
-//!   Γ = D, the mobility matrix (3.10) (see [`crate::integration`] for S_F and D).
+//! - the DC inverse as printed (3.9), projected onto the basis, takes X = G0⁻¹ ∫PᵀF⁻¹BᵀΛ dt and
+//!   Γ = D, the mobility matrix (3.10) (see [`crate::integration`] for both).
 //!
-//! Every matrix is factorised by Cholesky; a matrix that is not positive definite or whose
-//! condition number passes [`MAX_CONDITION`] is reported as singular, never turned into NaN.
+//! Every symmetric matrix is solved in its **equilibrated** form: with S = diag(Γ)^-½,
+//! Γ⁻¹ = S (SΓS)⁻¹ S, and SΓS (unit diagonal) is factorised by Cholesky. Next to the pole one
+//! direction of D grows like 1/sin²q4 (eigenvalues 0.14, 2.7 and 2.1e7 at the paper's λ₄); the
+//! scaling takes that spread out of the factorisation, and the condition number that decides
+//! "singular" is that of SΓS. Damped least squares (Nakamura–Hanafusa, Wampler 1986) replaces
+//! (SΓS)⁻¹ by (SΓS + μ²I)⁻¹ in the same scale. A matrix that is not positive definite, or whose
+//! scaled condition number passes [`MAX_CONDITION`], is reported as singular, never turned into
+//! NaN.
 
-use nalgebra::{Cholesky, DMatrix, Dyn, SymmetricEigen};
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, SymmetricEigen};
 use thiserror::Error;
 
-/// Condition number past which a matrix is treated as singular.
+use crate::planner::Damping;
+
+/// Condition number of the equilibrated matrix past which it is treated as singular.
 pub const MAX_CONDITION: f64 = 1e14;
 
 /// A matrix the inverse needed could not be inverted.
@@ -24,7 +32,7 @@ pub const MAX_CONDITION: f64 = 1e14;
 pub struct SingularMatrix {
     /// Which matrix ("J W⁻¹ Jᵀ", "the mobility matrix D", "the metric W").
     pub what: &'static str,
-    /// Its condition number (∞ when it is not positive definite).
+    /// Its condition number after equilibration (∞ when it is not positive definite).
     pub condition: f64,
     /// The limit it passed.
     pub limit: f64,
@@ -38,34 +46,93 @@ fn describe_condition(condition: f64, limit: f64) -> String {
     }
 }
 
-/// A symmetric positive definite matrix, factorised, with its condition number.
+/// A symmetric positive definite matrix Γ, equilibrated (S Γ S with S = diag(Γ)^-½), possibly
+/// damped (S Γ S + μ²I), and factorised.
 pub struct SpdFactor {
     chol: Cholesky<f64, Dyn>,
-    /// λ_max / λ_min.
+    scale: DVector<f64>,
+    /// Condition number λ_max / λ_min of the equilibrated (undamped) matrix.
     pub condition: f64,
+    /// Smallest eigenvalue of the equilibrated (undamped) matrix (its smallest singular value
+    /// when it is positive semi-definite).
+    pub sigma_min: f64,
+    /// The damping μ applied (0: none).
+    pub mu: f64,
 }
 
 impl SpdFactor {
-    /// Factorises the symmetric matrix `m`, or reports it singular.
+    /// Factorises the symmetric matrix `m` without damping, or reports it singular.
     pub fn new(m: &DMatrix<f64>, what: &'static str) -> Result<Self, SingularMatrix> {
+        Self::damped(m, what, Damping::None)
+    }
+
+    /// Factorises S m S + μ²I (S = diag(m)^-½) with μ from `damping`, or reports it singular.
+    pub fn damped(m: &DMatrix<f64>, what: &'static str, damping: Damping) -> Result<Self, SingularMatrix> {
         let singular = |condition| SingularMatrix { what, condition, limit: MAX_CONDITION };
         if !m.iter().all(|v| v.is_finite()) {
             return Err(singular(f64::INFINITY));
         }
-        let sym = (m + m.transpose()) * 0.5;
+        let n = m.nrows();
+        // A zero (or negative) diagonal entry is left unscaled: the matrix is then singular,
+        // which only damping can mend.
+        let scale = DVector::from_fn(n, |i, _| {
+            let d = m[(i, i)];
+            if d > f64::MIN_POSITIVE {
+                1.0 / d.sqrt()
+            } else {
+                1.0
+            }
+        });
+        let mut sym = DMatrix::from_fn(n, n, |i, j| 0.5 * (m[(i, j)] + m[(j, i)]) * scale[i] * scale[j]);
         let eig = SymmetricEigen::new(sym.clone()).eigenvalues;
         let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &v| (lo.min(v), hi.max(v.abs())));
         let condition = if lo > 0.0 { hi / lo } else { f64::INFINITY };
-        if condition.is_nan() || condition > MAX_CONDITION {
+        let mu = damping_factor(damping, lo);
+        if mu > 0.0 {
+            for i in 0..n {
+                sym[(i, i)] += mu * mu;
+            }
+        } else if condition.is_nan() || condition > MAX_CONDITION {
             return Err(singular(condition));
         }
         let chol = Cholesky::new(sym).ok_or(singular(f64::INFINITY))?;
-        Ok(Self { chol, condition })
+        Ok(Self { chol, scale, condition, sigma_min: lo, mu })
     }
 
-    /// M⁻¹ B.
+    /// m⁻¹ B (or its damped counterpart S (SmS + μ²I)⁻¹ S B).
     pub fn solve(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
-        self.chol.solve(b)
+        let mut x = DMatrix::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)] * self.scale[i]);
+        self.chol.solve_mut(&mut x);
+        for i in 0..x.nrows() {
+            for j in 0..x.ncols() {
+                x[(i, j)] *= self.scale[i];
+            }
+        }
+        x
+    }
+
+    /// m⁻¹ v for one vector.
+    pub fn solve_vector(&self, v: &DVector<f64>) -> DVector<f64> {
+        let mut x = v.component_mul(&self.scale);
+        self.chol.solve_mut(&mut x);
+        x.component_mul(&self.scale)
+    }
+}
+
+/// μ for `damping` given σ, the smallest eigenvalue of the equilibrated matrix:
+/// μ² = (1 − (σ/ε)²)·μ_max² below ε and 0 above it for the adaptive rule (Chiaverini 1997).
+pub fn damping_factor(damping: Damping, sigma: f64) -> f64 {
+    match damping {
+        Damping::None => 0.0,
+        Damping::Fixed(mu) => mu,
+        Damping::Adaptive { epsilon, mu_max } => {
+            let s = sigma.max(0.0);
+            if s >= epsilon {
+                0.0
+            } else {
+                mu_max * (1.0 - (s / epsilon).powi(2)).sqrt()
+            }
+        }
     }
 }
 
@@ -74,8 +141,10 @@ impl SpdFactor {
 pub struct RightInverse {
     /// J#, s × r.
     pub matrix: DMatrix<f64>,
-    /// Condition number of Γ.
+    /// Condition number of the equilibrated Γ.
     pub condition: f64,
+    /// The damping μ applied.
+    pub mu: f64,
 }
 
 /// J# = X Γ⁻¹ for symmetric positive definite Γ (the shared core of every inverse here).
@@ -83,11 +152,12 @@ pub fn from_factors(
     x: &DMatrix<f64>,
     gamma: &DMatrix<f64>,
     what: &'static str,
+    damping: Damping,
 ) -> Result<RightInverse, SingularMatrix> {
-    let g = SpdFactor::new(gamma, what)?;
+    let g = SpdFactor::damped(gamma, what, damping)?;
     // X Γ⁻¹ = (Γ⁻¹ Xᵀ)ᵀ since Γ is symmetric.
     let matrix = g.solve(&x.transpose()).transpose();
-    Ok(RightInverse { matrix, condition: g.condition })
+    Ok(RightInverse { matrix, condition: g.condition, mu: g.mu })
 }
 
 /// The metric of a weighted right inverse.
@@ -98,25 +168,37 @@ pub enum Weight<'a> {
     Matrix(&'a SpdFactor),
 }
 
-/// The weighted right inverse J#_W = W⁻¹Jᵀ(J W⁻¹ Jᵀ)⁻¹ (2.7 with W = M).
-pub fn weighted_right_inverse(j: &DMatrix<f64>, w: Weight<'_>) -> Result<RightInverse, SingularMatrix> {
-    let x = match w {
-        Weight::Identity => j.transpose(),
-        Weight::Matrix(f) => f.solve(&j.transpose()),
-    };
+impl Weight<'_> {
+    /// W⁻¹ B.
+    pub fn solve(&self, b: &DMatrix<f64>) -> DMatrix<f64> {
+        match self {
+            Weight::Identity => b.clone(),
+            Weight::Matrix(f) => f.solve(b),
+        }
+    }
+}
+
+/// The weighted right inverse J#_W = W⁻¹Jᵀ(J W⁻¹ Jᵀ + damping)⁻¹ (2.7 with W = M).
+pub fn weighted_right_inverse(
+    j: &DMatrix<f64>,
+    w: &Weight<'_>,
+    damping: Damping,
+) -> Result<RightInverse, SingularMatrix> {
+    let x = w.solve(&j.transpose());
     let gamma = j * &x;
-    from_factors(&x, &gamma, "J W⁻¹ Jᵀ")
+    from_factors(&x, &gamma, "J W⁻¹ Jᵀ", damping)
 }
 
 /// The DC inverse as printed (3.9), projected onto the basis by G0⁻¹∫Pᵀ(·):
-/// J#_DC = G0⁻¹ (C S_F)ᵀ D⁻¹, where (C S_F)ᵀ = ∫₀ᵀ Pᵀ F⁻¹ Bᵀ Φᵀ(T,t) dt Cᵀ and D is (3.10).
+/// J#_DC = G0⁻¹ (∫ Pᵀ F⁻¹ Bᵀ Λ dt) D⁻¹, with D the mobility matrix (3.10).
 pub fn projected_dc_inverse(
     gram: &SpdFactor,
     jacobian_f: &DMatrix<f64>,
     mobility: &DMatrix<f64>,
+    damping: Damping,
 ) -> Result<RightInverse, SingularMatrix> {
     let x = gram.solve(&jacobian_f.transpose());
-    from_factors(&x, mobility, "the mobility matrix D")
+    from_factors(&x, mobility, "the mobility matrix D", damping)
 }
 
 /// Smallest singular value of a matrix (0 for an empty one).
@@ -143,7 +225,7 @@ mod tests {
         let mut it = Integrator::<5, 2, 3>::new(basis, 300);
         let lambda = DVector::from_fn(basis.len(), |_, _| lcg(seed));
         let q0 = SVector::<f64, 5>::new(0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_4, 0.0);
-        it.evaluate(&RollingBall::default(), &q0, &lambda, Extras { dc_projected: false, dc_restricted: true })
+        it.evaluate(&RollingBall::default(), &q0, &lambda, Extras { dc_restricted: true, ..Extras::default() })
             .unwrap();
         (it.jacobian.clone(), basis.gram(300), it.metric.clone())
     }
@@ -156,7 +238,7 @@ mod tests {
             let g0 = SpdFactor::new(&g0, "G0").unwrap();
             let wf = SpdFactor::new(&wf, "W_F").unwrap();
             for w in [Weight::Identity, Weight::Matrix(&g0), Weight::Matrix(&wf)] {
-                let inv = weighted_right_inverse(&j, w).unwrap();
+                let inv = weighted_right_inverse(&j, &w, Damping::None).unwrap();
                 let err = (&j * &inv.matrix - DMatrix::<f64>::identity(3, 3)).abs().max();
                 assert!(err < 1e-9, "J J# − I = {err:e}");
             }
@@ -176,8 +258,8 @@ mod tests {
                 (&j * &w_inv * (DMatrix::<f64>::identity(s, s) - j.transpose() * jsharp.transpose())).norm()
                     / (&j * &w_inv).norm()
             };
-            let dc = weighted_right_inverse(&j, Weight::Matrix(&wf)).unwrap();
-            let euclid = weighted_right_inverse(&j, Weight::Identity).unwrap();
+            let dc = weighted_right_inverse(&j, &Weight::Matrix(&wf), Damping::None).unwrap();
+            let euclid = weighted_right_inverse(&j, &Weight::Identity, Damping::None).unwrap();
             assert!(residual(&dc.matrix) < 1e-10, "DC residual {:e}", residual(&dc.matrix));
             assert!(residual(&euclid.matrix) > 1e-3, "Euclidean residual {:e}", residual(&euclid.matrix));
         }
@@ -195,7 +277,7 @@ mod tests {
         let q0 = SVector::<f64, 5>::new(0.0, 0.0, 0.0, 1.1, 0.0);
         let lambda = DVector::from_vec(vec![1.0, 0.2, -0.1, 0.05, 0.1, 0.3, -0.2, 0.1, 0.0, -0.1]);
         let mut it = Integrator::<5, 2, 3>::new(basis, steps);
-        it.evaluate(&ball, &q0, &lambda, Extras { dc_projected: true, dc_restricted: false }).unwrap();
+        it.evaluate(&ball, &q0, &lambda, Extras { dc_projected: true, ..Extras::default() }).unwrap();
         let h = it.dt();
 
         // Independent RK4 of (q, Φ) with controls evaluated directly.
@@ -256,7 +338,7 @@ mod tests {
         let g0 = SpdFactor::new(&basis.gram(steps), "G0").unwrap();
         let want = g0.solve(&DMatrix::from_column_slice(basis.len(), 1, p_du.as_slice()));
         let dm = DMatrix::from_column_slice(3, 3, it.mobility.as_slice());
-        let inv = projected_dc_inverse(&g0, &it.jacobian_f, &dm).unwrap();
+        let inv = projected_dc_inverse(&g0, &it.jacobian_f, &dm, Damping::None).unwrap();
         let got = &inv.matrix * DMatrix::from_column_slice(3, 1, e.as_slice());
         let rel = (&got - &want).norm() / want.norm();
         assert!(rel < 1e-6, "projected DC step: relative difference {rel:e}");
@@ -265,9 +347,90 @@ mod tests {
     #[test]
     fn singular_matrices_are_reported() {
         let j = DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 2.0, 0.0, 0.0]); // rank 1
-        let err = weighted_right_inverse(&j, Weight::Identity).unwrap_err();
+        let err = weighted_right_inverse(&j, &Weight::Identity, Damping::None).unwrap_err();
         assert_eq!(err.what, "J W⁻¹ Jᵀ");
         let nan = DMatrix::from_element(2, 2, f64::NAN);
         assert!(SpdFactor::new(&nan, "x").is_err());
+    }
+
+    /// A well-conditioned SPD 3 × 3 matrix.
+    fn base_matrix() -> DMatrix<f64> {
+        DMatrix::from_row_slice(3, 3, &[2.0, 0.3, -0.2, 0.3, 1.5, 0.1, -0.2, 0.1, 1.0])
+    }
+
+    #[test]
+    fn a_rank_one_spike_of_1e16_is_solved_to_1e_8() {
+        // Γ = A + σ e₃e₃ᵀ with σ = 1e16 (condition ≈ 1e16): the shape of D next to the pole,
+        // where one direction (mostly ψ) grows like 1/sin²q4. The inverse is known in closed
+        // form (Sherman–Morrison): Γ⁻¹ = A⁻¹ − σ A⁻¹e eᵀA⁻¹ / (1 + σ eᵀA⁻¹e).
+        let a = base_matrix();
+        let sigma = 1e16;
+        let e = DVector::from_vec(vec![0.0, 0.0, 1.0]);
+        let gamma = &a + sigma * &e * e.transpose();
+        let a_inv = a.clone().try_inverse().unwrap();
+        let c = e.dot(&(&a_inv * &e));
+        // Γ⁻¹b = A⁻¹r with r = b⊥ + e (b_e − σ eᵀA⁻¹b⊥)/(1 + σ eᵀA⁻¹e), b = b_e e + b⊥: the
+        // Sherman–Morrison formula rearranged so that no O(1) terms cancel to O(1/σ).
+        let known = |b: &DVector<f64>| {
+            let b_e = b.dot(&e);
+            let b_perp = b - b_e * &e;
+            let r = &b_perp + &e * ((b_e - sigma * e.dot(&(&a_inv * &b_perp))) / (1.0 + sigma * c));
+            &a_inv * r
+        };
+        let f = SpdFactor::new(&gamma, "Γ").expect("equilibrated, the spike is harmless");
+        assert!(f.condition < 10.0, "scaled condition {}", f.condition);
+        for b in [DVector::from_vec(vec![1.0, -2.0, 0.5]), DVector::from_vec(vec![0.0, 0.0, 1.0])] {
+            let x = f.solve_vector(&b);
+            let want = known(&b);
+            let rel = (&x - &want).norm() / want.norm();
+            assert!(rel < 1e-8, "relative error {rel:e}");
+        }
+    }
+
+    #[test]
+    fn zero_damping_is_exactly_the_undamped_step() {
+        let mut seed = 13;
+        let (j, g0, _) = random_case(&mut seed);
+        let g0 = SpdFactor::new(&g0, "G0").unwrap();
+        let plain = weighted_right_inverse(&j, &Weight::Matrix(&g0), Damping::None).unwrap();
+        let zero = weighted_right_inverse(&j, &Weight::Matrix(&g0), Damping::Fixed(0.0)).unwrap();
+        assert_eq!(plain.matrix, zero.matrix);
+        // Adaptive damping of a well-conditioned Γ is off: σ ≥ ε.
+        let adaptive = Damping::Adaptive { epsilon: 1e-6, mu_max: 0.1 };
+        let ad = weighted_right_inverse(&j, &Weight::Matrix(&g0), adaptive).unwrap();
+        assert_eq!(ad.mu, 0.0);
+        assert_eq!(plain.matrix, ad.matrix);
+    }
+
+    #[test]
+    fn damped_step_tends_to_the_undamped_one() {
+        let mut seed = 17;
+        let (j, _, _) = random_case(&mut seed);
+        let plain = weighted_right_inverse(&j, &Weight::Identity, Damping::None).unwrap().matrix;
+        let mut last = f64::INFINITY;
+        for mu in [1e-1, 1e-2, 1e-3, 1e-4, 1e-5] {
+            let damped = weighted_right_inverse(&j, &Weight::Identity, Damping::Fixed(mu)).unwrap().matrix;
+            let d = (&damped - &plain).norm() / plain.norm();
+            assert!(d < last, "μ = {mu}: difference {d:e} did not shrink from {last:e}");
+            last = d;
+        }
+        assert!(last < 1e-6, "{last:e}");
+    }
+
+    #[test]
+    fn damped_step_stays_bounded_on_a_singular_gamma() {
+        // J of rank 1: Γ = JJᵀ is singular; the undamped inverse refuses, the damped one gives
+        // a finite step whose size is bounded by ‖e‖ / (2μ) in the equilibrated scale.
+        let j = DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 2.0, 0.0, 0.0]);
+        assert!(weighted_right_inverse(&j, &Weight::Identity, Damping::None).is_err());
+        for mu in [1e-1, 1e-3, 1e-6] {
+            let inv = weighted_right_inverse(&j, &Weight::Identity, Damping::Fixed(mu)).unwrap();
+            assert!(inv.matrix.iter().all(|v| v.is_finite()));
+            let step = &inv.matrix * DVector::from_vec(vec![1.0, -1.0]);
+            assert!(step.norm() <= 1.0 / mu, "μ = {mu}: ‖J#e‖ = {}", step.norm());
+        }
+        let adaptive = Damping::Adaptive { epsilon: 1e-3, mu_max: 1e-2 };
+        let inv = weighted_right_inverse(&j, &Weight::Identity, adaptive).unwrap();
+        assert!((inv.mu - 1e-2).abs() < 1e-12, "full damping on a singular Γ: μ = {}", inv.mu);
     }
 }

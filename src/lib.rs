@@ -5,9 +5,11 @@
 //! - [`system`]: the driftless control system with output (3.1), as a trait;
 //! - [`ball`]: the rolling ball of Section 4;
 //! - [`basis`]: the truncated Fourier control basis;
-//! - [`integration`]: RK4 of the end-point map (3.2), its Jacobian (3.3), the mobility matrix (3.10);
+//! - [`integration`]: RK4 of the end-point map (3.2) and its discrete adjoint: the Jacobian (3.3),
+//!   the mobility matrix (3.10), the barrier gradient; [`integration::forward`] the reference;
 //! - [`inverse`]: the weighted right inverse, the pseudoinverse and the DC inverses (2.7, 3.9);
-//! - [`planner`]: the Jacobian algorithm (3.4);
+//! - [`planner`]: the Jacobian algorithm (3.4), with step rejection for the pole guard;
+//! - [`pole_guard`]: the null-space barrier that keeps paths off the pole (beyond the paper);
 //! - [`poles`]: pole crossings along paths;
 //! - [`report`]: the summary table and the JSON document;
 //! - [`orientation`]: the ball's orientation quaternion from (q3, q4, q5);
@@ -22,6 +24,7 @@ pub mod integration;
 pub mod inverse;
 pub mod orientation;
 pub mod planner;
+pub mod pole_guard;
 pub mod poles;
 pub mod recording;
 pub mod report;

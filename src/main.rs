@@ -5,21 +5,13 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Result;
-use clap::parser::ValueSource;
-use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 
-use endoplan::config::{self, Request, Which};
+use endoplan::config::{self, Request};
 use endoplan::planner::{DcVariant, PinvVariant};
 use endoplan::recording::{self, RerunRecorder};
 use endoplan::session;
 use endoplan::sinks;
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum AlgorithmArg {
-    Pinv,
-    Dc,
-    Both,
-}
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum PinvArg {
@@ -31,6 +23,12 @@ enum PinvArg {
 enum DcArg {
     Projected,
     Restricted,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum OnOff {
+    On,
+    Off,
 }
 
 /// A comma-separated list of numbers ("1,1,-0.785"), kept as one value.
@@ -55,9 +53,20 @@ fn parse_list(s: &str) -> Result<Numbers, String> {
 /// The planning problem and the algorithm's settings (defaults: the paper's Section 4).
 #[derive(Debug, Clone, Args)]
 struct PlanArgs {
-    /// Which inverse to run.
-    #[arg(long, value_enum, default_value = "both")]
-    algorithm: AlgorithmArg,
+    /// The runs side by side, 1 to 4, comma-separated: pinv, dc (variants from --pinv, --dc),
+    /// pinv-euclidean, dc-restricted, each optionally +guard (pole guard on); both = pinv,dc.
+    #[arg(long, value_name = "RUN,...", default_value = "pinv,dc")]
+    algorithm: String,
+    /// Pole guard for every run: a null-space barrier away from sin q4 = 0 and rejection of
+    /// steps whose path crosses a pole (off: the paper's algorithms).
+    #[arg(long, value_enum, default_value = "off")]
+    pole_guard: OnOff,
+    /// Gain κ of the pole guard's barrier, in (0, 1e6].
+    #[arg(long, default_value_t = endoplan::planner::DEFAULT_POLE_KAPPA, allow_hyphen_values = true)]
+    pole_kappa: f64,
+    /// Damped least squares for every inverse: none (the paper's), adaptive, or a fixed μ ≥ 0.
+    #[arg(long, value_name = "none|adaptive|MU", default_value = "none", allow_hyphen_values = true)]
+    damping: String,
     /// Desired output y_d = (x, y, ψ) at T.
     #[arg(long, value_name = "X,Y,PSI", value_parser = parse_list, allow_hyphen_values = true,
           default_value = "1,1,-0.7853981633974483")]
@@ -83,8 +92,8 @@ struct PlanArgs {
     /// Stop when ‖K(λ) − y_d‖ < tol; tol in [1e-13, 1000].
     #[arg(long, default_value_t = 1e-4, allow_hyphen_values = true)]
     tol: f64,
-    /// Most updates per algorithm, 0..=100000.
-    #[arg(long, default_value_t = 2000, allow_hyphen_values = true,
+    /// Most updates per run, 0..=100000.
+    #[arg(long, default_value_t = config::DEFAULT_MAX_ITER, allow_hyphen_values = true,
           value_parser = |s: &str| parse_count(s, 0, config::MAX_ITER_MAX))]
     max_iter: usize,
     /// Metric of the pseudoinverse: l2 (W = ∫PᵀP) or euclidean (W = I).
@@ -101,11 +110,10 @@ struct PlanArgs {
 impl PlanArgs {
     fn request(&self) -> Request {
         Request {
-            which: match self.algorithm {
-                AlgorithmArg::Pinv => Which::Pinv,
-                AlgorithmArg::Dc => Which::Dc,
-                AlgorithmArg::Both => Which::Both,
-            },
+            algorithm: self.algorithm.clone(),
+            pole_guard: self.pole_guard == OnOff::On,
+            pole_kappa: self.pole_kappa,
+            damping: self.damping.clone(),
             pinv: match self.pinv {
                 PinvArg::L2 => PinvVariant::L2,
                 PinvArg::Euclidean => PinvVariant::Euclidean,
@@ -136,16 +144,39 @@ struct Cli {
     command: Option<Command>,
     #[command(flatten)]
     plan: PlanArgs,
-    /// Print the results as one JSON document on stdout instead of the tables.
+    /// Print the results as one JSON document on stdout instead of the tables (without a sink
+    /// flag, nothing is recorded).
     #[arg(long)]
     json: bool,
+    /// Exit with code 3 unless every run converged (for CI); without it, a finished
+    /// exploration exits 0 whatever the runs' outcomes.
+    #[arg(long)]
+    require_convergence: bool,
     /// Record nothing (no viewer, no file): for scripts that only want the tables or --json.
     #[arg(long, conflicts_with_all = ["save", "spawn", "connect", "stdout"])]
     no_record: bool,
-    /// Where the Rerun recording goes. Without any of these: spawn the viewer if `rerun` is on
-    /// PATH, else save to endoplan.rrd.
     #[command(flatten)]
-    rerun: rerun::clap::RerunArgs,
+    sinks: SinkArgs,
+}
+
+/// Where the Rerun recording goes: Rerun's `RerunArgs` sinks, less its server flags (`--bind`,
+/// `--newest-first`, `--server-memory-limit`), which only act with `--serve` and so did nothing
+/// in this build. Without any of these (and without --json): spawn the viewer if `rerun` is on
+/// PATH, else save to endoplan.rrd. Several may be given at once.
+#[derive(Debug, Clone, Args)]
+struct SinkArgs {
+    /// Save the recording to an .rrd file (written atomically).
+    #[arg(long, value_name = "FILE.rrd")]
+    save: Option<std::path::PathBuf>,
+    /// Start a Rerun Viewer process and stream the recording to it.
+    #[arg(long)]
+    spawn: bool,
+    /// Stream to a running viewer (default rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL", num_args = 0..=1)]
+    connect: Option<Option<String>>,
+    /// Write the recording to stdout, to be piped into `rerun -` (the tables go to stderr).
+    #[arg(long, short = 'o')]
+    stdout: bool,
 }
 
 /// Subcommands; without one, `endoplan` solves the single problem of the flags.
@@ -224,28 +255,31 @@ fn run_sweep(args: &SweepArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The sinks the Rerun flags ask for, read from clap's matches (`RerunArgs` keeps its fields
-/// private); `--spawn` counts only when given explicitly (its default is true).
-fn sink_request(matches: &ArgMatches) -> sinks::SinkRequest {
-    let explicit = |id: &str| matches.value_source(id) == Some(ValueSource::CommandLine);
-    sinks::SinkRequest {
-        save: matches.get_one::<std::path::PathBuf>("save").cloned(),
-        spawn: explicit("spawn"),
-        connect: explicit("connect").then(|| matches.get_one::<String>("connect").cloned()),
-        stdout: matches.get_flag("stdout"),
+impl SinkArgs {
+    fn request(&self) -> sinks::SinkRequest {
+        sinks::SinkRequest {
+            save: self.save.clone(),
+            spawn: self.spawn,
+            connect: self.connect.clone(),
+            stdout: self.stdout,
+        }
+    }
+
+    fn any(&self) -> bool {
+        self.save.is_some() || self.spawn || self.connect.is_some() || self.stdout
     }
 }
 
-/// Opens the recording's sinks and its recorder, unless --no-record.
+/// Opens the recording's sinks and its recorder, unless --no-record (or --json without a sink).
 fn open_recording(
     cli: &Cli,
-    matches: &ArgMatches,
     config: &config::Config,
 ) -> Result<Option<(sinks::Recording, RerunRecorder)>, sinks::SinkError> {
-    if cli.no_record {
+    if cli.no_record || (cli.json && !cli.sinks.any()) {
         return Ok(None);
     }
-    let sinks = sinks::open(&sink_request(matches), cli.json, recording::blueprint::default_blueprint())?;
+    let blueprint = recording::blueprint::default_blueprint(&config.runs);
+    let sinks = sinks::open(&cli.sinks.request(), cli.json, blueprint)?;
     for w in &sinks.warnings {
         eprintln!("{w}");
     }
@@ -277,14 +311,14 @@ fn close_recording(sinks: sinks::Recording, recorder: RerunRecorder) -> Result<(
     Ok(())
 }
 
-fn run(cli: &Cli, matches: &ArgMatches) -> Result<ExitCode> {
+fn run(cli: &Cli) -> Result<ExitCode> {
     if let Some(Command::Sweep(args)) = &cli.command {
         return run_sweep(args);
     }
     let config = cli.plan.request().validate()?;
     let stop = interrupt_flag();
     // The recording's sinks are checked (and a --save file created) before anything is computed.
-    let mut recording = match open_recording(cli, matches, &config) {
+    let mut recording = match open_recording(cli, &config) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -308,7 +342,7 @@ fn run(cli: &Cli, matches: &ArgMatches) -> Result<ExitCode> {
     }
     let text =
         if cli.json { serde_json::to_string_pretty(&outcome.document(&config))? + "\n" } else { outcome.tables() };
-    if matches.get_flag("stdout") && !cli.no_record {
+    if cli.sinks.stdout && !cli.no_record {
         // stdout carries the recording (`--stdout`): the tables go to stderr.
         eprint!("{text}");
     } else {
@@ -318,7 +352,7 @@ fn run(cli: &Cli, matches: &ArgMatches) -> Result<ExitCode> {
         eprintln!("interrupted: the summary above is partial");
         return Ok(ExitCode::from(session::EXIT_INTERRUPTED));
     }
-    Ok(ExitCode::from(outcome.exit_code()))
+    Ok(ExitCode::from(outcome.exit_code(cli.require_convergence)))
 }
 
 /// The flag Ctrl-C raises: the first press stops after the current iteration, a second one
@@ -347,8 +381,8 @@ fn print_stdout(text: &str) -> Result<()> {
 }
 
 fn main() -> ExitCode {
-    let parsed = Cli::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m).map(|cli| (cli, m)));
-    let (cli, matches) = match parsed {
+    let parsed = Cli::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(parsed) => parsed,
         Err(e) => {
             if !e.use_stderr() {
@@ -363,7 +397,7 @@ fn main() -> ExitCode {
             return ExitCode::from(session::EXIT_BAD_INPUT);
         }
     };
-    match run(&cli, &matches) {
+    match run(&cli) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");

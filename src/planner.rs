@@ -11,10 +11,12 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector, SVector};
 use serde::Serialize;
+use thiserror::Error;
 
 use crate::basis::FourierBasis;
-use crate::integration::{Extras, Integrator};
-use crate::inverse::{self, RightInverse, SpdFactor, Weight};
+use crate::integration::{Extras, IntegrationError, Integrator};
+use crate::inverse::{self, RightInverse, SingularMatrix, SpdFactor, Weight};
+use crate::pole_guard;
 use crate::poles::{self, Crossing, PathSample};
 use crate::system::ControlSystem;
 
@@ -77,10 +79,81 @@ impl Algorithm {
     fn extras(self) -> Extras {
         match self {
             Algorithm::Pinv(_) => Extras::default(),
-            Algorithm::Dc(DcVariant::Projected) => Extras { dc_projected: true, dc_restricted: false },
-            Algorithm::Dc(DcVariant::Restricted) => Extras { dc_projected: false, dc_restricted: true },
+            Algorithm::Dc(DcVariant::Projected) => Extras { dc_projected: true, ..Extras::default() },
+            Algorithm::Dc(DcVariant::Restricted) => Extras { dc_restricted: true, ..Extras::default() },
         }
     }
+}
+
+impl Algorithm {
+    /// The run name of this inverse as `--algorithm` spells it when its variant is named
+    /// explicitly: `pinv`, `pinv-euclidean`, `dc`, `dc-restricted`.
+    pub fn run_name(self) -> &'static str {
+        match self {
+            Algorithm::Pinv(PinvVariant::L2) => "pinv",
+            Algorithm::Pinv(PinvVariant::Euclidean) => "pinv-euclidean",
+            Algorithm::Dc(DcVariant::Projected) => "dc",
+            Algorithm::Dc(DcVariant::Restricted) => "dc-restricted",
+        }
+    }
+}
+
+/// One run of a session: an inverse, with or without the pole guard, under the name the user
+/// wrote in `--algorithm` (`pinv`, `dc`, `pinv-euclidean`, `dc-restricted`, each optionally with
+/// `+guard`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunSpec {
+    /// The run as written, e.g. "dc+guard".
+    pub name: String,
+    /// The inverse.
+    pub algorithm: Algorithm,
+    /// Whether the pole guard (null-space barrier and step rejection) is on.
+    pub pole_guard: bool,
+}
+
+impl RunSpec {
+    /// The entity path segment of the run in recordings: the name with `+` written as `-`
+    /// (`dc+guard` → `dc-guard`), since `+` is not a plain entity path character.
+    pub fn key(&self) -> String {
+        self.name.replace('+', "-")
+    }
+}
+
+impl RunSpec {
+    /// The integrals a run needs beyond K and J: its inverse's, and with the guard the
+    /// barrier's gradient and the metric of its null-space projector (W_F for either DC).
+    fn extras(&self) -> Extras {
+        let mut e = self.algorithm.extras();
+        if self.pole_guard {
+            e.barrier = true;
+            e.dc_restricted |= matches!(self.algorithm, Algorithm::Dc(_));
+        }
+        e
+    }
+}
+
+impl From<Algorithm> for RunSpec {
+    /// The unguarded run of `algorithm`, named by [`Algorithm::key`] ("pinv" or "dc").
+    fn from(algorithm: Algorithm) -> Self {
+        Self { name: algorithm.key().to_string(), algorithm, pole_guard: false }
+    }
+}
+
+/// Damped least squares: Γ⁻¹ is replaced by (Γ + μ²I)⁻¹ in the equilibrated scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damping {
+    /// μ = 0: the paper's algorithm.
+    None,
+    /// μ² = 0 when σ ≥ ε, else (1 − (σ/ε)²)·μ_max², with σ the smallest singular value of the
+    /// equilibrated Γ (Maciejewski–Klein; Chiaverini 1997).
+    Adaptive {
+        /// The threshold ε on σ.
+        epsilon: f64,
+        /// The largest damping μ_max.
+        mu_max: f64,
+    },
+    /// A fixed μ.
+    Fixed(f64),
 }
 
 /// A motion planning problem: reach y_d = `target` at T = `horizon` from `q0`.
@@ -107,6 +180,28 @@ pub struct Settings {
     pub tol: f64,
     /// Most updates applied.
     pub max_iter: usize,
+    /// Damped least squares for every inverse (default: none, the paper's algorithm).
+    pub damping: Damping,
+    /// Gain κ of the pole guard's null-space barrier (used by guarded runs only).
+    pub pole_kappa: f64,
+}
+
+/// The default iteration cap: enough for the paper's DC run to reach its end.
+pub const DEFAULT_MAX_ITER: usize = 20_000;
+/// Default gain κ of the pole guard's barrier.
+pub const DEFAULT_POLE_KAPPA: f64 = 1e-3;
+
+impl Default for Settings {
+    /// The paper's γ = 0.02, tol = 1e-4, with the default cap, no damping and the default κ.
+    fn default() -> Self {
+        Self {
+            gamma: 0.02,
+            tol: 1e-4,
+            max_iter: DEFAULT_MAX_ITER,
+            damping: Damping::None,
+            pole_kappa: DEFAULT_POLE_KAPPA,
+        }
+    }
 }
 
 /// How a run ended.
@@ -119,6 +214,105 @@ pub enum Status {
     NotConverged,
     /// A step was undefined or non-finite; `reason` says which.
     Failed,
+}
+
+/// Why a run stopped before converging.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum StopReason {
+    /// The iteration cap was reached.
+    #[error("iteration cap {max_iter} reached")]
+    IterationCap {
+        /// The cap.
+        max_iter: usize,
+    },
+    /// The observer (Ctrl-C) stopped the run.
+    #[error("interrupted at iteration {k}")]
+    Interrupted {
+        /// The iteration.
+        k: usize,
+    },
+    /// The path or the step stopped being finite.
+    #[error("diverged at iteration {k}: {detail}")]
+    Diverged {
+        /// The iteration.
+        k: usize,
+        /// What became non-finite.
+        detail: String,
+    },
+    /// F(q) is singular at a sample of the path, so the DC inverse is undefined.
+    #[error("DC inverse undefined at iteration {k}: {source}")]
+    InertiaSingular {
+        /// The iteration.
+        k: usize,
+        /// Where and why.
+        source: IntegrationError,
+    },
+    /// The pole barrier is undefined: the path sits on the pole.
+    #[error("pole barrier undefined at iteration {k}: {source}")]
+    BarrierUndefined {
+        /// The iteration.
+        k: usize,
+        /// Where.
+        source: IntegrationError,
+    },
+    /// The matrix a pseudoinverse or the restricted DC inverse inverts is singular.
+    #[error("singular Jacobian at iteration {k}: {source}")]
+    SingularJacobian {
+        /// The iteration.
+        k: usize,
+        /// The matrix and its condition.
+        source: SingularMatrix,
+    },
+    /// The mobility matrix D of the projected DC inverse is singular.
+    #[error("singular mobility matrix at iteration {k}: {source}")]
+    SingularMobility {
+        /// The iteration.
+        k: usize,
+        /// The matrix and its condition.
+        source: SingularMatrix,
+    },
+    /// A metric (G0, W_F) could not be factorised.
+    #[error("singular metric at iteration {k}: {source}")]
+    SingularMetric {
+        /// The iteration.
+        k: usize,
+        /// The matrix and its condition.
+        source: SingularMatrix,
+    },
+    /// Every candidate step down to the floor of γ crossed a pole (pole guard).
+    #[error("no pole-free step at iteration {k} (γ halved down to {gamma_floor:.1e})")]
+    NoPoleFreeStep {
+        /// The iteration.
+        k: usize,
+        /// The smallest γ tried.
+        gamma_floor: f64,
+    },
+}
+
+impl StopReason {
+    /// A stable snake_case name for scripts (`"reason_kind"` in the JSON).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            StopReason::IterationCap { .. } => "iteration_cap",
+            StopReason::Interrupted { .. } => "interrupted",
+            StopReason::Diverged { .. } => "diverged",
+            StopReason::InertiaSingular { .. } => "inertia_singular",
+            StopReason::BarrierUndefined { .. } => "barrier_undefined",
+            StopReason::SingularJacobian { .. } => "singular_jacobian",
+            StopReason::SingularMobility { .. } => "singular_mobility",
+            StopReason::SingularMetric { .. } => "singular_metric",
+            StopReason::NoPoleFreeStep { .. } => "no_pole_free_step",
+        }
+    }
+
+    /// The reason an evaluation of λ_k failed.
+    fn of_evaluation(k: usize, e: IntegrationError) -> Self {
+        match e {
+            IntegrationError::NonFinite { .. } => StopReason::Diverged { k, detail: e.to_string() },
+            IntegrationError::SingularInertia { .. } => StopReason::InertiaSingular { k, source: e },
+            IntegrationError::OnPole { .. } => StopReason::BarrierUndefined { k, source: e },
+        }
+    }
 }
 
 /// What the observer sees of one θ-iteration k: the state λ_k and everything evaluated there.
@@ -147,17 +341,21 @@ pub struct IterationRecord<'a, const N: usize, const M: usize, const R: usize> {
     pub condition: Option<f64>,
     /// ‖λ_{k+1} − λ_k‖ = γ‖J# e_k‖ (None when no step is taken).
     pub step_norm: Option<f64>,
+    /// The damping μ applied to the step (None when no step is taken; 0 when undamped).
+    pub damping: Option<f64>,
+    /// Candidate steps rejected so far in this run (pole guard).
+    pub rejected_steps: usize,
 }
 
 /// The outcome of one run of the planner.
 #[derive(Debug, Clone)]
 pub struct Run<const N: usize, const M: usize, const R: usize> {
-    /// The inverse used.
-    pub algorithm: Algorithm,
+    /// The run: its name, inverse and guard.
+    pub spec: RunSpec,
     /// How it ended.
     pub status: Status,
     /// Why it failed or stopped early, if it did.
-    pub reason: Option<String>,
+    pub reason: Option<StopReason>,
     /// Updates applied.
     pub iterations: usize,
     /// The last evaluated λ.
@@ -176,6 +374,12 @@ pub struct Run<const N: usize, const M: usize, const R: usize> {
     pub crossings: Vec<Crossing>,
     /// Smallest |sin q_a| along it.
     pub min_abs_sin: Option<f64>,
+    /// Candidate steps the pole guard rejected.
+    pub rejected_steps: usize,
+    /// How many of the iterates λ_0..λ_K had a path that crossed a pole.
+    pub iterates_crossing: usize,
+    /// The smallest |sin q_a| over every iterate's path.
+    pub min_abs_sin_all: Option<f64>,
     /// Length of the ground path ∫√(x'² + y'²) dt (polygon through the samples).
     pub path_length: f64,
     /// ∫₀ᵀ |u|² dt = λᵀ G0 λ.
@@ -231,8 +435,8 @@ pub fn scaled_norm(v: &[f64]) -> f64 {
     m * v.iter().map(|x| (x / m) * (x / m)).sum::<f64>().sqrt()
 }
 
-/// The last fully evaluated state, kept so a failure later loses nothing.
-struct Snapshot<const N: usize, const M: usize, const R: usize> {
+/// One evaluated iterate λ_k: its path and what the run reports of it.
+struct Iterate<const N: usize, const M: usize, const R: usize> {
     lambda: DVector<f64>,
     error: SVector<f64, R>,
     trajectory: Vec<SVector<f64, N>>,
@@ -241,13 +445,64 @@ struct Snapshot<const N: usize, const M: usize, const R: usize> {
     min_abs_sin: Option<f64>,
 }
 
-/// Runs the planner (3.4) with `algorithm` from `lambda0`, calling `observer` once per
+impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
+    /// The iterate of the integrator's last forward pass at `lambda`.
+    fn of<S>(sys: &S, it: &Integrator<N, M, R>, lambda: &DVector<f64>, target: &SVector<f64, R>) -> Self
+    where
+        S: ControlSystem<N, M, R> + ?Sized,
+    {
+        let samples = path_samples(sys, it.dt(), &it.trajectory, &it.controls);
+        Self {
+            lambda: lambda.clone(),
+            error: it.output - target,
+            trajectory: it.trajectory.clone(),
+            controls: it.controls.clone(),
+            crossings: samples.as_deref().map(poles::find_crossings).unwrap_or_default(),
+            min_abs_sin: samples.as_deref().map(poles::min_abs_sin),
+        }
+    }
+}
+
+/// A step direction d (the update is λ ← λ − γ d) and how it was obtained.
+struct Step {
+    direction: DVector<f64>,
+    condition: f64,
+    mu: f64,
+}
+
+/// The running tallies of a run over its iterates.
+#[derive(Default)]
+struct Tally {
+    rejected_steps: usize,
+    iterates_crossing: usize,
+    min_abs_sin_all: Option<f64>,
+}
+
+impl Tally {
+    fn add<const N: usize, const M: usize, const R: usize>(&mut self, x: &Iterate<N, M, R>) {
+        if !x.crossings.is_empty() {
+            self.iterates_crossing += 1;
+        }
+        if let Some(m) = x.min_abs_sin {
+            self.min_abs_sin_all = Some(self.min_abs_sin_all.map_or(m, |a| a.min(m)));
+        }
+    }
+}
+
+/// Halvings of γ the pole guard tries before it gives up on a step (γ·2⁻²⁰ ≈ γ·1e-6).
+pub const MAX_HALVINGS: u32 = 20;
+
+/// Runs the planner (3.4) with `spec`'s inverse from `lambda0`, calling `observer` once per
 /// θ-iteration; the observer may stop the run by returning `ControlFlow::Break`.
+///
+/// With the pole guard on, the step is d = J#e − κ(I − J#_W J)W⁻¹∇h (the null-space barrier,
+/// see [`pole_guard`]), and a candidate λ − γd whose path crosses a pole while λ's does not is
+/// rejected: γ is halved for that step (at most [`MAX_HALVINGS`] times) and restored after it.
 pub fn solve<S, F, const N: usize, const M: usize, const R: usize>(
     sys: &S,
     problem: &Problem<N, R>,
     settings: &Settings,
-    algorithm: Algorithm,
+    spec: impl Into<RunSpec>,
     lambda0: &DVector<f64>,
     mut observer: F,
 ) -> Run<N, M, R>
@@ -257,106 +512,225 @@ where
 {
     let start = Instant::now();
     let mut observer_time = Duration::ZERO;
+    let spec = spec.into();
     let basis = FourierBasis::new(M, problem.harmonics, problem.horizon);
     let gram_matrix = basis.gram(problem.steps);
-    let mut integrator = Integrator::<N, M, R>::new(basis, problem.steps);
-    let dt = integrator.dt();
-    let extras = algorithm.extras();
-    let mut lambda = lambda0.clone();
-    let mut last: Option<Snapshot<N, M, R>> = None;
+    let mut it = Integrator::<N, M, R>::new(basis, problem.steps);
+    let extras = spec.extras();
+    let mut tally = Tally::default();
     let mut iterations = 0;
+    let mut current: Option<Iterate<N, M, R>> = None;
 
     let (status, reason) = 'run: {
         let gram = match SpdFactor::new(&gram_matrix, "the Gram matrix G0") {
             Ok(g) => g,
-            Err(e) => break 'run (Status::Failed, Some(format!("at iteration 0: {e}"))),
+            Err(source) => break 'run (Status::Failed, Some(StopReason::SingularMetric { k: 0, source })),
         };
+        if let Err(e) = it.evaluate(sys, &problem.q0, lambda0, extras) {
+            break 'run (Status::Failed, Some(StopReason::of_evaluation(0, e)));
+        }
+        let mut x = Iterate::of(sys, &it, lambda0, &problem.target);
         loop {
             let k = iterations;
-            if let Err(e) = integrator.evaluate(sys, &problem.q0, &lambda, extras) {
-                let what = match e {
-                    crate::integration::IntegrationError::NonFinite { .. } => "diverged",
-                    _ => "DC inverse undefined",
-                };
-                break 'run (Status::Failed, Some(format!("{what} at iteration {k}: {e}")));
-            }
-            let error = integrator.output - problem.target;
-            let error_norm = scaled_norm(error.as_slice());
-            let samples = path_samples(sys, dt, &integrator.trajectory, &integrator.controls);
-            let crossings = samples.as_deref().map(poles::find_crossings).unwrap_or_default();
-            let min_abs_sin = samples.as_deref().map(poles::min_abs_sin);
-            let snap = Snapshot {
-                lambda: lambda.clone(),
-                error,
-                trajectory: integrator.trajectory.clone(),
-                controls: integrator.controls.clone(),
-                crossings,
-                min_abs_sin,
-            };
-            let sigma_min = inverse::smallest_singular_value(&integrator.jacobian);
-
+            tally.add(&x);
+            let error_norm = scaled_norm(x.error.as_slice());
             let done = if error_norm < settings.tol {
                 Some((Status::Converged, None))
             } else if k >= settings.max_iter {
-                Some((Status::NotConverged, Some(format!("iteration cap {} reached", settings.max_iter))))
+                Some((Status::NotConverged, Some(StopReason::IterationCap { max_iter: settings.max_iter })))
             } else {
                 None
             };
-            let step = if done.is_none() {
-                match right_inverse(algorithm, &integrator, &gram) {
-                    Ok(inv) => {
-                        let delta = &inv.matrix * DVector::from_column_slice(error.as_slice()) * settings.gamma;
-                        if delta.iter().all(|v| v.is_finite()) {
-                            Ok((delta, inv.condition))
-                        } else {
-                            Err(format!("diverged at iteration {k}: the step Δλ is not finite"))
-                        }
-                    }
-                    Err(e) => Err(match algorithm {
-                        Algorithm::Dc(DcVariant::Projected) => {
-                            format!("singular mobility matrix at iteration {k}: {e}")
-                        }
-                        _ => format!("singular Jacobian at iteration {k}: {e}"),
-                    }),
-                }
-            } else {
-                Err(String::new())
-            };
-
+            let step =
+                if done.is_none() { Some(step_direction(&spec, settings, &it, &gram, &x.error, k)) } else { None };
+            let ok = step.as_ref().and_then(|s| s.as_ref().ok());
             let record = IterationRecord {
                 index: k,
-                lambda: &snap.lambda,
-                error,
+                lambda: &x.lambda,
+                error: x.error,
                 error_norm,
-                dt,
-                trajectory: &snap.trajectory,
-                controls: &snap.controls,
-                crossings: &snap.crossings,
-                min_abs_sin,
-                sigma_min,
-                condition: step.as_ref().ok().map(|s| s.1),
-                step_norm: step.as_ref().ok().map(|s| scaled_norm(s.0.as_slice())),
+                dt: it.dt(),
+                trajectory: &x.trajectory,
+                controls: &x.controls,
+                crossings: &x.crossings,
+                min_abs_sin: x.min_abs_sin,
+                sigma_min: inverse::smallest_singular_value(&it.jacobian),
+                condition: ok.map(|s| s.condition),
+                step_norm: ok.map(|s| settings.gamma * scaled_norm(s.direction.as_slice())),
+                damping: ok.map(|s| s.mu),
+                rejected_steps: tally.rejected_steps,
             };
             let t_obs = Instant::now();
             let flow = observer(&record);
             observer_time += t_obs.elapsed();
-            last = Some(snap);
             if let Some(done) = done {
+                current = Some(x);
                 break 'run done;
             }
-            let delta = match step {
-                Ok((delta, _)) => delta,
-                Err(reason) => break 'run (Status::Failed, Some(reason)),
+            let step = match step {
+                Some(Ok(step)) => step,
+                Some(Err(reason)) => {
+                    current = Some(x);
+                    break 'run (Status::Failed, Some(reason));
+                }
+                None => unreachable_step(),
             };
             if flow.is_break() {
-                break 'run (Status::NotConverged, Some(format!("interrupted at iteration {k}")));
+                current = Some(x);
+                break 'run (Status::NotConverged, Some(StopReason::Interrupted { k }));
             }
-            lambda -= delta;
-            iterations += 1;
+            match advance(sys, problem, settings, &spec, &mut it, &x, &step, k, &mut tally.rejected_steps) {
+                Ok(next) => {
+                    x = next;
+                    iterations += 1;
+                }
+                Err((reason, applied)) => {
+                    iterations += usize::from(applied);
+                    current = Some(x);
+                    break 'run (Status::Failed, Some(reason));
+                }
+            }
         }
     };
+    finish(
+        sys,
+        spec,
+        status,
+        reason,
+        iterations,
+        current,
+        lambda0,
+        &gram_matrix,
+        it.dt(),
+        tally,
+        start.elapsed().saturating_sub(observer_time),
+    )
+}
 
-    let snap = last.unwrap_or_else(|| Snapshot {
+/// `step` is computed whenever the run goes on, so this is never reached.
+#[cold]
+fn unreachable_step() -> Step {
+    Step { direction: DVector::zeros(0), condition: f64::NAN, mu: 0.0 }
+}
+
+/// From λ_k (`x`, evaluated in `it`), takes the step λ_{k+1} = λ_k − γ_k d and evaluates it.
+/// With the pole guard, a candidate whose path crosses a pole while λ_k's does not is rejected
+/// and γ_k halved. The error says whether the step was applied (a failed evaluation of λ_{k+1})
+/// or not (no pole-free step).
+#[allow(clippy::too_many_arguments)]
+fn advance<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    problem: &Problem<N, R>,
+    settings: &Settings,
+    spec: &RunSpec,
+    it: &mut Integrator<N, M, R>,
+    x: &Iterate<N, M, R>,
+    step: &Step,
+    k: usize,
+    rejected: &mut usize,
+) -> Result<Iterate<N, M, R>, (StopReason, bool)>
+where
+    S: ControlSystem<N, M, R> + ?Sized,
+{
+    let guard = spec.pole_guard && x.crossings.is_empty();
+    let mut gamma = settings.gamma;
+    for halvings in 0..=MAX_HALVINGS {
+        let candidate = &x.lambda - gamma * &step.direction;
+        if !candidate.iter().all(|v| v.is_finite()) {
+            let detail = "the step Δλ is not finite".to_string();
+            return Err((StopReason::Diverged { k, detail }, false));
+        }
+        if let Err(e) = it.forward(sys, &problem.q0, &candidate) {
+            if guard && halvings < MAX_HALVINGS {
+                // A candidate that blows up is no pole-free step either: try a shorter one.
+                *rejected += 1;
+                gamma *= 0.5;
+                continue;
+            }
+            return Err((StopReason::of_evaluation(k + 1, e), true));
+        }
+        let next = Iterate::of(sys, it, &candidate, &problem.target);
+        if guard && !next.crossings.is_empty() {
+            *rejected += 1;
+            gamma *= 0.5;
+            continue;
+        }
+        return match it.backward(sys, spec.extras()) {
+            Ok(()) => Ok(next),
+            Err(e) => Err((StopReason::of_evaluation(k + 1, e), true)),
+        };
+    }
+    Err((StopReason::NoPoleFreeStep { k, gamma_floor: settings.gamma * 0.5f64.powi(MAX_HALVINGS as i32) }, false))
+}
+
+/// d = J#(λ) e for `spec`'s inverse from the integrator's last evaluation, minus the pole
+/// guard's null-space barrier κ(I − J#_W J)W⁻¹∇h when the guard is on.
+fn step_direction<const N: usize, const M: usize, const R: usize>(
+    spec: &RunSpec,
+    settings: &Settings,
+    it: &Integrator<N, M, R>,
+    gram: &SpdFactor,
+    error: &SVector<f64, R>,
+    k: usize,
+) -> Result<Step, StopReason> {
+    let singular = |source: SingularMatrix| match spec.algorithm {
+        Algorithm::Dc(DcVariant::Projected) => StopReason::SingularMobility { k, source },
+        _ => StopReason::SingularJacobian { k, source },
+    };
+    let metric = match spec.extras().dc_restricted {
+        true => Some(
+            SpdFactor::new(&it.metric, "the DC metric ∫PᵀFP")
+                .map_err(|source| StopReason::SingularMetric { k, source })?,
+        ),
+        false => None,
+    };
+    let inv = right_inverse_with(spec.algorithm, it, gram, metric.as_ref(), settings.damping).map_err(singular)?;
+    let e = DMatrix::from_column_slice(R, 1, error.as_slice());
+    let mut direction = DVector::from_column_slice((&inv.matrix * e).as_slice());
+    if spec.pole_guard {
+        let w = null_space_metric(spec.algorithm, gram, metric.as_ref());
+        let push = pole_guard::null_space_barrier(&it.jacobian, &w, &it.barrier_gradient, settings.damping)
+            .map_err(singular)?;
+        direction -= settings.pole_kappa * push;
+    }
+    if !direction.iter().all(|v| v.is_finite()) {
+        return Err(StopReason::Diverged { k, detail: "the step Δλ is not finite".into() });
+    }
+    Ok(Step { direction, condition: inv.condition, mu: inv.mu })
+}
+
+/// The metric W of the guard's null-space projector I − J#_W J: G0 for the L² pseudoinverse, I
+/// for the Euclidean one, W_F = ∫PᵀFP for both DC inverses (for the projected DC, whose J# is
+/// not an exact right inverse of the λ-Jacobian, the restricted DC's projector keeps the barrier
+/// out of the output to first order).
+fn null_space_metric<'a>(algorithm: Algorithm, gram: &'a SpdFactor, metric: Option<&'a SpdFactor>) -> Weight<'a> {
+    match (algorithm, metric) {
+        (Algorithm::Pinv(PinvVariant::Euclidean), _) => Weight::Identity,
+        (Algorithm::Dc(_), Some(w)) => Weight::Matrix(w),
+        _ => Weight::Matrix(gram),
+    }
+}
+
+/// The summary of a run that stopped with `status` and `reason` at `current` (None when not even
+/// λ0 could be evaluated).
+#[allow(clippy::too_many_arguments)]
+fn finish<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    spec: RunSpec,
+    status: Status,
+    reason: Option<StopReason>,
+    iterations: usize,
+    current: Option<Iterate<N, M, R>>,
+    lambda0: &DVector<f64>,
+    gram: &DMatrix<f64>,
+    dt: f64,
+    tally: Tally,
+    wall_time: Duration,
+) -> Run<N, M, R>
+where
+    S: ControlSystem<N, M, R> + ?Sized,
+{
+    let x = current.unwrap_or_else(|| Iterate {
         lambda: lambda0.clone(),
         error: SVector::from_element(f64::NAN),
         trajectory: Vec::new(),
@@ -364,43 +738,63 @@ where
         crossings: Vec::new(),
         min_abs_sin: None,
     });
-    let path_length = path_length(sys, &snap.trajectory);
-    let control_energy = (snap.lambda.transpose() * &gram_matrix * &snap.lambda)[(0, 0)];
+    let path_length = path_length(sys, &x.trajectory);
+    let control_energy = (x.lambda.transpose() * gram * &x.lambda)[(0, 0)];
     Run {
-        algorithm,
+        spec,
         status,
         reason,
         iterations,
-        error_norm: scaled_norm(snap.error.as_slice()),
-        error: snap.error,
-        lambda: snap.lambda,
+        error_norm: scaled_norm(x.error.as_slice()),
+        error: x.error,
+        lambda: x.lambda,
         dt,
-        trajectory: snap.trajectory,
-        controls: snap.controls,
-        crossings: snap.crossings,
-        min_abs_sin: snap.min_abs_sin,
+        trajectory: x.trajectory,
+        controls: x.controls,
+        crossings: x.crossings,
+        min_abs_sin: x.min_abs_sin,
+        rejected_steps: tally.rejected_steps,
+        iterates_crossing: tally.iterates_crossing,
+        min_abs_sin_all: tally.min_abs_sin_all,
         path_length,
         control_energy,
-        wall_time: start.elapsed().saturating_sub(observer_time),
+        wall_time,
     }
 }
 
-/// J#(λ) for `algorithm` from the integrator's last evaluation.
+/// J#(λ) for `algorithm` from the integrator's last evaluation, undamped.
 pub fn right_inverse<const N: usize, const M: usize, const R: usize>(
     algorithm: Algorithm,
     it: &Integrator<N, M, R>,
     gram: &SpdFactor,
-) -> Result<RightInverse, inverse::SingularMatrix> {
-    match algorithm {
-        Algorithm::Pinv(PinvVariant::Euclidean) => inverse::weighted_right_inverse(&it.jacobian, Weight::Identity),
-        Algorithm::Pinv(PinvVariant::L2) => inverse::weighted_right_inverse(&it.jacobian, Weight::Matrix(gram)),
-        Algorithm::Dc(DcVariant::Restricted) => {
-            let w = SpdFactor::new(&it.metric, "the DC metric ∫PᵀFP")?;
-            inverse::weighted_right_inverse(&it.jacobian, Weight::Matrix(&w))
+) -> Result<RightInverse, SingularMatrix> {
+    let metric = match algorithm {
+        Algorithm::Dc(DcVariant::Restricted) => Some(SpdFactor::new(&it.metric, "the DC metric ∫PᵀFP")?),
+        _ => None,
+    };
+    right_inverse_with(algorithm, it, gram, metric.as_ref(), Damping::None)
+}
+
+/// J#(λ) for `algorithm` with `damping`; `metric` is W_F, factorised (needed by the restricted
+/// DC inverse).
+fn right_inverse_with<const N: usize, const M: usize, const R: usize>(
+    algorithm: Algorithm,
+    it: &Integrator<N, M, R>,
+    gram: &SpdFactor,
+    metric: Option<&SpdFactor>,
+    damping: Damping,
+) -> Result<RightInverse, SingularMatrix> {
+    match (algorithm, metric) {
+        (Algorithm::Pinv(PinvVariant::Euclidean), _) => {
+            inverse::weighted_right_inverse(&it.jacobian, &Weight::Identity, damping)
         }
-        Algorithm::Dc(DcVariant::Projected) => {
+        (Algorithm::Dc(DcVariant::Restricted), Some(w)) => {
+            inverse::weighted_right_inverse(&it.jacobian, &Weight::Matrix(w), damping)
+        }
+        (Algorithm::Dc(DcVariant::Projected), _) => {
             let d = DMatrix::from_column_slice(R, R, it.mobility.as_slice());
-            inverse::projected_dc_inverse(gram, &it.jacobian_f, &d)
+            inverse::projected_dc_inverse(gram, &it.jacobian_f, &d, damping)
         }
+        _ => inverse::weighted_right_inverse(&it.jacobian, &Weight::Matrix(gram), damping),
     }
 }

@@ -6,7 +6,7 @@ use std::fmt::Write as _;
 use serde::Serialize;
 
 use crate::config::Config;
-use crate::planner::{Run, Status};
+use crate::planner::{Run, Status, StopReason};
 use crate::poles::Crossing;
 
 /// The problem's parameters, as they appear in the JSON document.
@@ -39,6 +39,10 @@ pub struct ProblemJson {
 /// One run, as it appears in the JSON document.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RunJson {
+    /// The run as written in `--algorithm` ("pinv", "dc+guard", …).
+    pub name: String,
+    /// Whether the pole guard was on.
+    pub pole_guard: bool,
     /// "pinv" or "dc".
     pub algorithm: &'static str,
     /// "l2", "euclidean", "projected" or "restricted".
@@ -47,6 +51,8 @@ pub struct RunJson {
     pub status: Status,
     /// Why it failed or stopped, if it did.
     pub reason: Option<String>,
+    /// The reason's stable snake_case name ("iteration_cap", "singular_mobility", …).
+    pub reason_kind: Option<&'static str>,
     /// Updates applied.
     pub iterations: usize,
     /// ‖e‖ at the last evaluated λ (null if none was evaluated).
@@ -59,6 +65,12 @@ pub struct RunJson {
     pub crossings: Vec<Crossing>,
     /// Smallest |sin q4| along its path.
     pub min_abs_sin_q4: Option<f64>,
+    /// Candidate steps the pole guard rejected.
+    pub rejected_steps: usize,
+    /// How many of the iterates λ_0..λ_K had a path that crossed a pole.
+    pub iterates_crossing: usize,
+    /// Smallest |sin q4| over every iterate's path.
+    pub min_abs_sin_q4_all: Option<f64>,
     /// Ground path length.
     pub path_length: f64,
     /// ∫|u|² dt.
@@ -104,16 +116,22 @@ impl RunJson {
     /// The JSON form of `run`.
     pub fn new<const N: usize, const M: usize, const R: usize>(run: &Run<N, M, R>) -> Self {
         Self {
-            algorithm: run.algorithm.key(),
-            variant: run.algorithm.variant(),
+            name: run.spec.name.clone(),
+            pole_guard: run.spec.pole_guard,
+            algorithm: run.spec.algorithm.key(),
+            variant: run.spec.algorithm.variant(),
             status: run.status,
-            reason: run.reason.clone(),
+            reason: run.reason.as_ref().map(ToString::to_string),
+            reason_kind: run.reason.as_ref().map(StopReason::kind),
             iterations: run.iterations,
             final_error: finite(run.error_norm),
             final_error_vector: run.error.iter().map(|&v| finite(v)).collect(),
             lambda: run.lambda.iter().copied().collect(),
             crossings: run.crossings.clone(),
             min_abs_sin_q4: run.min_abs_sin.and_then(finite),
+            rejected_steps: run.rejected_steps,
+            iterates_crossing: run.iterates_crossing,
+            min_abs_sin_q4_all: run.min_abs_sin_all.and_then(finite),
             path_length: run.path_length,
             control_energy: run.control_energy,
             wall_time_s: run.wall_time.as_secs_f64(),
@@ -134,7 +152,9 @@ pub fn status_word(status: Status) -> &'static str {
 pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, R>]) -> String {
     let mut s = String::new();
     for run in runs {
-        let _ = writeln!(s, "== {} ({}, {})", run.algorithm.label(), run.algorithm.key(), run.algorithm.variant());
+        let alg = run.spec.algorithm;
+        let guard = if run.spec.pole_guard { ", pole guard on" } else { "" };
+        let _ = writeln!(s, "== {}: {} ({}{guard})", run.spec.name, alg.label(), alg.variant());
         let status = match &run.reason {
             Some(r) => format!("{} — {r}", status_word(run.status)),
             None => status_word(run.status).to_string(),
@@ -167,6 +187,11 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
         if let Some(m) = run.min_abs_sin {
             let _ = writeln!(s, "  min |sin q4|        {m:.3e}");
         }
+        let _ = writeln!(s, "  iterates crossing   {} of {}", run.iterates_crossing, run.iterations + 1);
+        if let Some(m) = run.min_abs_sin_all {
+            let _ = writeln!(s, "  min |sin q4|, all   {m:.3e}   (over every iterate's path)");
+        }
+        let _ = writeln!(s, "  rejected steps      {}", run.rejected_steps);
         let _ = writeln!(s, "  path length         {:.4}", run.path_length);
         let _ = writeln!(s, "  control energy      {:.4}   (∫|u|² dt)", run.control_energy);
         let _ = writeln!(s, "  wall time           {:.3} s", run.wall_time.as_secs_f64());

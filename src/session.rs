@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::ball::{self, RollingBall};
 use crate::config::Config;
-use crate::planner::{self, Algorithm, IterationRecord, Run, Status};
+use crate::planner::{self, IterationRecord, Run, RunSpec, Status};
 use crate::report::{self, Document, ProblemJson, RunJson};
 
 /// A run of the rolling ball.
@@ -17,7 +17,7 @@ pub type BallIteration<'a> = IterationRecord<'a, { ball::N }, { ball::M }, { bal
 /// Receives every iteration of every run, and every finished run.
 pub trait Recorder {
     /// Called once per θ-iteration; `Break` stops that run after this iteration.
-    fn iteration(&mut self, algorithm: Algorithm, record: &BallIteration<'_>) -> ControlFlow<()>;
+    fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()>;
     /// Called when a run has ended.
     fn finished(&mut self, _run: &BallRun) {}
 }
@@ -26,7 +26,7 @@ pub trait Recorder {
 pub struct NoRecording;
 
 impl Recorder for NoRecording {
-    fn iteration(&mut self, _: Algorithm, _: &BallIteration<'_>) -> ControlFlow<()> {
+    fn iteration(&mut self, _: &RunSpec, _: &BallIteration<'_>) -> ControlFlow<()> {
         ControlFlow::Continue(())
     }
 }
@@ -48,8 +48,8 @@ impl<'a> Interruptible<'a> {
 }
 
 impl Recorder for Interruptible<'_> {
-    fn iteration(&mut self, algorithm: Algorithm, record: &BallIteration<'_>) -> ControlFlow<()> {
-        let flow = self.inner.iteration(algorithm, record);
+    fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()> {
+        let flow = self.inner.iteration(run, record);
         if self.stop.load(Ordering::SeqCst) {
             self.interrupted = true;
             return ControlFlow::Break(());
@@ -80,13 +80,13 @@ impl<'a> Progress<'a> {
 }
 
 impl Recorder for Progress<'_> {
-    fn iteration(&mut self, algorithm: Algorithm, record: &BallIteration<'_>) -> ControlFlow<()> {
+    fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()> {
         if self.enabled && self.last.elapsed() >= std::time::Duration::from_secs(1) {
             self.last = std::time::Instant::now();
             self.shown = true;
-            eprint!("\r{}: iteration {}, ‖e‖ = {:.3e}    ", algorithm.key(), record.index, record.error_norm);
+            eprint!("\r{}: iteration {}, ‖e‖ = {:.3e}    ", run.name, record.index, record.error_norm);
         }
-        self.inner.iteration(algorithm, record)
+        self.inner.iteration(run, record)
     }
 
     fn finished(&mut self, run: &BallRun) {
@@ -98,11 +98,12 @@ impl Recorder for Progress<'_> {
     }
 }
 
-/// Exit code when every run converged.
+/// Exit code when the exploration ran to its end (with `--require-convergence`: and every run
+/// converged).
 pub const EXIT_CONVERGED: u8 = 0;
 /// Exit code for bad input (also clap's).
 pub const EXIT_BAD_INPUT: u8 = 2;
-/// Exit code when some run did not converge or failed.
+/// Exit code with `--require-convergence` when some run did not converge or failed.
 pub const EXIT_NOT_CONVERGED: u8 = 3;
 /// Exit code for a runtime error (writing output, reaching a viewer).
 pub const EXIT_RUNTIME_ERROR: u8 = 1;
@@ -126,9 +127,10 @@ impl Outcome {
         report::tables(&self.runs)
     }
 
-    /// 0 if every run converged, else [`EXIT_NOT_CONVERGED`].
-    pub fn exit_code(&self) -> u8 {
-        if self.runs.iter().all(|r| r.status == Status::Converged) {
+    /// 0 when the exploration ran to its end, whatever the runs' outcomes; with
+    /// `require_convergence`, [`EXIT_NOT_CONVERGED`] unless every run converged.
+    pub fn exit_code(&self, require_convergence: bool) -> u8 {
+        if !require_convergence || self.runs.iter().all(|r| r.status == Status::Converged) {
             EXIT_CONVERGED
         } else {
             EXIT_NOT_CONVERGED
@@ -140,11 +142,11 @@ impl Outcome {
 pub fn run(config: &Config, recorder: &mut dyn Recorder) -> Outcome {
     let ball = RollingBall::default();
     let runs = config
-        .algorithms
+        .runs
         .iter()
-        .map(|&alg| {
-            let run = planner::solve(&ball, &config.problem, &config.settings, alg, &config.lambda0, |rec| {
-                recorder.iteration(alg, rec)
+        .map(|spec| {
+            let run = planner::solve(&ball, &config.problem, &config.settings, spec.clone(), &config.lambda0, |rec| {
+                recorder.iteration(spec, rec)
             });
             recorder.finished(&run);
             run

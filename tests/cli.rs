@@ -75,7 +75,7 @@ fn bad_values_get_one_line_naming_the_problem() {
         (vec!["--lambda0", &thirteen], "needs 10"),
         (vec!["--lambda0", "nan,0,0,0,0,0,0,0,0,0"], "--lambda0"),
         // choices
-        (vec!["--algorithm", "newton"], "possible values"),
+        (vec!["--algorithm", "newton"], "--algorithm"),
         (vec!["--pinv", "l1"], "--pinv"),
         (vec!["--dc", "full"], "--dc"),
     ];
@@ -92,9 +92,12 @@ fn bad_values_get_one_line_naming_the_problem() {
 }
 
 #[test]
-fn not_converged_is_honest_and_has_its_own_exit_code() {
+fn not_converged_is_honest_and_has_its_own_exit_code_on_request() {
     let (doc, code) = json(&["--max-iter", "5"]);
+    assert_eq!(code, 0, "a finished exploration exits 0");
+    let (doc3, code) = json(&["--max-iter", "5", "--require-convergence"]);
     assert_eq!(code, 3);
+    assert_eq!(doc3["runs"].as_array().unwrap().len(), doc["runs"].as_array().unwrap().len());
     for r in doc["runs"].as_array().unwrap() {
         assert_ne!(r["status"], "converged");
         assert!(r["iterations"].as_u64().unwrap() <= 5);
@@ -122,7 +125,7 @@ fn zero_iterations_when_lambda0_already_meets_the_tolerance() {
 fn singular_dc_metric_at_the_start_fails_dc_and_keeps_pinv() {
     // On the North Pole (q4 = 0) F is singular; with u2 ≡ 1 the ball rolls off it, so the
     // pseudoinverse has a well-defined Jacobian there.
-    let (doc, code) = json(&["--q0", "0,0,0,0,0", "--lambda0", "1,0,0,0,0,1,0,0,0,0"]);
+    let (doc, code) = json(&["--q0", "0,0,0,0,0", "--lambda0", "1,0,0,0,0,1,0,0,0,0", "--require-convergence"]);
     assert_eq!(code, 3);
     let dc = &doc["runs"][1];
     assert_eq!(dc["status"], "failed");
@@ -137,7 +140,7 @@ fn singular_dc_metric_at_the_start_fails_dc_and_keeps_pinv() {
 fn rank_deficient_jacobian_is_a_clear_status() {
     // λ0 = 0: no motion, and J only sees the constant terms: rank 2 < 3.
     let (doc, code) = json(&["--lambda0", "0,0,0,0,0,0,0,0,0,0"]);
-    assert_eq!(code, 3);
+    assert_eq!(code, 0, "the exploration ran to its end");
     for r in doc["runs"].as_array().unwrap() {
         assert_eq!(r["status"], "failed");
         let reason = r["reason"].as_str().unwrap();

@@ -78,7 +78,7 @@ fn an_overflowing_step_stops_at_its_iteration_and_keeps_the_last_finite_one() {
     // From λ = 0 (q(T) = 1) towards y_d = 1e300, one full step sets λ_{1,0} ≈ 1e300 and
     // exp(1e300) overflows at iteration 1.
     for alg in ALL {
-        let settings = Settings { gamma: 1.0, tol: 1e-6, max_iter: 50 };
+        let settings = Settings { gamma: 1.0, tol: 1e-6, max_iter: 50, ..Settings::default() };
         let mut last_seen = None;
         let run = planner::solve(&Exponential, &problem(1.0, 1e300), &settings, alg, &DVector::zeros(3), |rec| {
             assert!(rec.error_norm.is_finite());
@@ -86,7 +86,7 @@ fn an_overflowing_step_stops_at_its_iteration_and_keeps_the_last_finite_one() {
             ControlFlow::Continue(())
         });
         assert_eq!(run.status, Status::Failed, "{alg:?}");
-        let reason = run.reason.as_deref().unwrap_or_default();
+        let reason = run.reason.as_ref().map(ToString::to_string).unwrap_or_default();
         assert!(reason.contains("diverged at iteration 1"), "{alg:?}: {reason}");
         assert_eq!(last_seen, Some(0));
         assert_eq!(run.iterations, 1);
@@ -100,11 +100,11 @@ fn an_overflowing_step_stops_at_its_iteration_and_keeps_the_last_finite_one() {
 #[test]
 fn a_finite_time_blow_up_at_the_start_is_diverged_at_iteration_0() {
     // q0 = 2 with u ≡ 1: q(t) = 2 / (1 − 2t) blows up at t = 0.5 < T.
-    let settings = Settings { gamma: 0.1, tol: 1e-6, max_iter: 10 };
+    let settings = Settings { gamma: 0.1, tol: 1e-6, max_iter: 10, ..Settings::default() };
     let lambda0 = DVector::from_vec(vec![1.0, 0.0, 0.0]);
     let run = planner::solve(&Riccati, &problem(2.0, 1.0), &settings, ALL[0], &lambda0, |_| ControlFlow::Continue(()));
     assert_eq!(run.status, Status::Failed);
-    let reason = run.reason.unwrap_or_default();
+    let reason = run.reason.map(|r| r.to_string()).unwrap_or_default();
     assert!(reason.contains("diverged at iteration 0"), "{reason}");
     assert_eq!(run.iterations, 0);
     assert!(run.trajectory.is_empty(), "nothing finite was evaluated");
@@ -113,7 +113,7 @@ fn a_finite_time_blow_up_at_the_start_is_diverged_at_iteration_0() {
 #[test]
 fn the_planner_solves_other_systems_too() {
     // Nothing in the planner assumes the ball: q' = q·u reaches y_d = e from q0 = 1 (∫u = 1).
-    let settings = Settings { gamma: 0.5, tol: 1e-9, max_iter: 200 };
+    let settings = Settings { gamma: 0.5, tol: 1e-9, max_iter: 200, ..Settings::default() };
     for alg in ALL {
         let run = planner::solve(
             &Exponential,

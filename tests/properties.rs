@@ -68,7 +68,7 @@ proptest! {
     #[test]
     fn planner_steps_are_finite_or_reported(c in case(), gamma in 0.01f64..1.0) {
         let alg = ALGORITHMS[c.algorithm];
-        let settings = Settings { gamma, tol: 1e-4, max_iter: 6 };
+        let settings = Settings { gamma, tol: 1e-4, max_iter: 6, ..Settings::default() };
         let lambda0 = DVector::from_vec(c.lambda.clone());
         let mut seen = 0;
         let run = planner::solve(&RollingBall::default(), &problem(&c), &settings, alg, &lambda0, |rec| {
@@ -82,7 +82,7 @@ proptest! {
         });
         prop_assert!(run.lambda.iter().all(|v| v.is_finite()));
         match run.status {
-            Status::Failed => prop_assert!(run.reason.as_deref().is_some_and(|r| r.contains("iteration"))),
+            Status::Failed => prop_assert!(run.reason.as_ref().is_some_and(|r| r.to_string().contains("iteration"))),
             Status::NotConverged => prop_assert_eq!(run.iterations, settings.max_iter),
             Status::Converged => prop_assert!(run.error_norm < settings.tol),
         }
@@ -96,7 +96,7 @@ proptest! {
         let basis = FourierBasis::new(2, c.harmonics, c.horizon);
         let mut it = Integrator::<5, 2, 3>::new(basis, c.steps);
         let lambda = DVector::from_vec(c.lambda.clone());
-        let ok = it.evaluate(&RollingBall::default(), &problem(&c).q0, &lambda, Extras { dc_projected: false, dc_restricted: true });
+        let ok = it.evaluate(&RollingBall::default(), &problem(&c).q0, &lambda, Extras { dc_restricted: true, ..Extras::default() });
         prop_assume!(ok.is_ok());
         let gram = SpdFactor::new(&basis.gram(c.steps), "G0").unwrap();
         for alg in [ALGORITHMS[0], ALGORITHMS[1], ALGORITHMS[3]] {

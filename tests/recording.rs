@@ -272,7 +272,7 @@ fn a_finished_run_replaces_the_old_file_and_leaves_no_temporary() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("out.rrd");
     std::fs::write(&path, b"the old recording").unwrap();
-    endoplan().args(["--max-iter", "5", "--save"]).arg(&path).assert().code(3);
+    endoplan().args(["--max-iter", "5", "--save"]).arg(&path).assert().code(0);
     let names: Vec<String> =
         std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert_eq!(names, vec!["out.rrd".to_string()]);
@@ -291,7 +291,7 @@ fn spawn_without_a_viewer_still_saves_the_file() {
     let path = dir.path().join("out.rrd");
     let out = endoplan().args(["--spawn", "--max-iter", "5", "--save"]).arg(&path).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "the session's own exit code: {err}");
+    assert_eq!(out.status.code(), Some(0), "the session's own exit code: {err}");
     assert!(err.contains("pip install rerun-sdk"), "{err}");
     assert!(!read_chunks(&path).is_empty());
 }
@@ -315,7 +315,7 @@ fn connect_where_nothing_listens_still_saves_the_file() {
     let path = dir.path().join("out.rrd");
     let url = format!("rerun+http://127.0.0.1:{}/proxy", free_port());
     let out = endoplan().args(["--max-iter", "5", "--connect", &url, "--save"]).arg(&path).output().unwrap();
-    assert_eq!(out.status.code(), Some(3), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!read_chunks(&path).is_empty());
 }
 
@@ -328,20 +328,30 @@ fn stdout_sink_and_json_together_are_refused() {
 #[test]
 fn without_a_sink_flag_or_viewer_the_default_file_is_saved() {
     let dir = tempfile::tempdir().unwrap();
-    let out = endoplan().current_dir(dir.path()).args(["--max-iter", "5", "--json"]).output().unwrap();
+    let out = endoplan().current_dir(dir.path()).args(["--max-iter", "5"]).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(err.contains("rerun endoplan.rrd"), "says how to open it: {err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    serde_json::from_slice::<Value>(&out.stdout).expect("stdout stays the JSON document");
     assert!(!read_chunks(&dir.path().join("endoplan.rrd")).is_empty());
+}
+
+#[test]
+fn json_without_a_sink_flag_prints_json_only() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = endoplan().current_dir(dir.path()).args(["--max-iter", "5", "--json"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.is_empty(), "nothing but the JSON: {err}");
+    serde_json::from_slice::<Value>(&out.stdout).expect("stdout is the JSON document");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no file written");
 }
 
 #[test]
 fn no_record_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let out = endoplan().current_dir(dir.path()).args(["--max-iter", "5", "--no-record"]).output().unwrap();
-    assert_eq!(out.status.code(), Some(3));
+    assert_eq!(out.status.code(), Some(0));
     assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }

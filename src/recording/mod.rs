@@ -53,7 +53,7 @@ use rerun::{
 use crate::ball::RollingBall;
 use crate::config::Config;
 use crate::orientation::orientation_of_state;
-use crate::planner::Algorithm;
+use crate::planner::RunSpec;
 use crate::poles::{Crossing, Pole};
 use crate::report::{status_word, ProblemJson, RunJson};
 use crate::session::{BallIteration, BallRun, Recorder};
@@ -161,8 +161,9 @@ impl RerunRecorder {
             grid.push(vec![[x as f32, lo_y as f32, 0.0], [x as f32, hi_y as f32, 0.0]]);
             grid.push(vec![[lo_x as f32, y as f32, 0.0], [hi_x as f32, y as f32, 0.0]]);
         }
-        for alg in &config.algorithms {
-            let key = alg.key();
+        for run in &config.runs {
+            let key = run.key();
+            let key = key.as_str();
             let res = self.rec.log_static(
                 format!("/{key}/ball/mesh"),
                 &Mesh3D::new(mesh.positions.iter().copied())
@@ -208,6 +209,7 @@ impl RerunRecorder {
                 ("sigma_min", "σ_min(J)"),
                 ("condition", "cond"),
                 ("step_norm", "‖Δλ‖"),
+                ("damping", "μ"),
             ] {
                 // Lines and markers: a run of a few iterations (the DC failing early) stays visible
                 // next to one of hundreds.
@@ -348,7 +350,7 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[RunJson]) -> String {
         let _ = writeln!(
             s,
             "| {} ({}) | {} | {} | {} | {} | {} | {:.4} | {:.4} | {:.3} |",
-            r.algorithm,
+            r.name,
             r.variant,
             status_word(r.status),
             r.iterations,
@@ -362,15 +364,16 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[RunJson]) -> String {
     }
     for r in runs {
         if let Some(reason) = &r.reason {
-            let _ = writeln!(s, "\n**{}**: {reason}", r.algorithm);
+            let _ = writeln!(s, "\n**{}**: {reason}", r.name);
         }
     }
     s
 }
 
 impl Recorder for RerunRecorder {
-    fn iteration(&mut self, algorithm: Algorithm, record: &BallIteration<'_>) -> ControlFlow<()> {
-        let key = algorithm.key();
+    fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()> {
+        let key = run.key();
+        let key = key.as_str();
         let color = algorithm_color(key);
         self.rec.set_time_sequence("iteration", record.index as i64);
         self.last_logged = Some(record.index);
@@ -427,11 +430,13 @@ impl Recorder for RerunRecorder {
         self.log_scalar(key, "sigma_min", Some(record.sigma_min));
         self.log_scalar(key, "condition", record.condition);
         self.log_scalar(key, "step_norm", record.step_norm);
+        self.log_scalar(key, "damping", record.damping);
         ControlFlow::Continue(())
     }
 
     fn finished(&mut self, run: &BallRun) {
-        let key = run.algorithm.key();
+        let key = run.spec.key();
+        let key = key.as_str();
         let color = algorithm_color(key);
         let json = RunJson::new(run);
         let status = match &run.reason {

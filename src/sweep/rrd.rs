@@ -99,11 +99,12 @@ fn point_radius(problems: &[ProblemResult]) -> f32 {
 }
 
 fn name(results: &SweepResults, a: usize) -> String {
-    results.summary.algorithms.get(a).map_or_else(String::new, |s| format!("{} ({})", s.algorithm, s.variant))
+    results.summary.algorithms.get(a).map_or_else(String::new, |s| format!("{} ({})", s.name, s.variant))
 }
 
-fn key(results: &SweepResults, a: usize) -> &'static str {
-    results.summary.algorithms.get(a).map_or("run", |s| s.algorithm)
+/// The run's entity path segment (its name with `+` as `-`, as in the single run).
+fn key(results: &SweepResults, a: usize) -> String {
+    results.summary.algorithms.get(a).map_or_else(|| "run".to_string(), |s| s.name.replace('+', "-"))
 }
 
 /// The layout: the algorithms' ground planes side by side, plots and summary below.
@@ -230,7 +231,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     let n_alg = results.summary.algorithms.len();
     for a in 0..n_alg {
         let k = key(results, a);
-        rec.log_static(k, &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        rec.log_static(k.as_str(), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
         let rows: Vec<(usize, &ProblemResult, &super::RunRow)> =
             problems.iter().enumerate().filter_map(|(i, p)| p.runs.get(a).map(|r| (i, p, r))).collect();
         let z = |i: usize| layer[i] as f32 * lift;
@@ -260,7 +261,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     for a in 0..n_alg {
         rec.log_static(
             format!("plots/{}", key(results, a)),
-            &SeriesLines::new().with_colors([algorithm_color(key(results, a))]).with_names([name(results, a)]),
+            &SeriesLines::new().with_colors([algorithm_color(&key(results, a))]).with_names([name(results, a)]),
         )?;
     }
     for (i, p) in problems.iter().enumerate() {
@@ -275,7 +276,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
                 format!("histograms/{}", key(results, a)),
                 &BarChart::new(c.as_slice())
                     .with_abscissa(starts.as_slice())
-                    .with_color(algorithm_color(key(results, a))),
+                    .with_color(algorithm_color(&key(results, a))),
             )?;
         }
     }

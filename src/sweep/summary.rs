@@ -39,6 +39,8 @@ pub fn percentile(v: &[f64], p: f64) -> Option<f64> {
 /// One algorithm's figures over the whole sweep.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct AlgorithmSummary {
+    /// The run's name ("pinv", "dc+guard", …).
+    pub name: String,
     /// "pinv" or "dc".
     pub algorithm: &'static str,
     /// Its variant.
@@ -49,6 +51,8 @@ pub struct AlgorithmSummary {
     pub converged: usize,
     /// Converged runs whose final path crosses a pole.
     pub converged_through_pole: usize,
+    /// Converged runs none of whose iterates λ_0..λ_K had a path through a pole.
+    pub converged_never_crossed: usize,
     /// Runs that hit the iteration cap.
     pub not_converged: usize,
     /// Runs that failed.
@@ -133,7 +137,10 @@ pub fn summarize(results: &[ProblemResult]) -> Summary {
             let lengths: Vec<f64> = conv.iter().map(|r| r.json.path_length).collect();
             let energies: Vec<f64> = conv.iter().map(|r| r.json.control_energy).collect();
             let first = runs.first().map(|r| (r.json.algorithm, r.json.variant)).unwrap_or(("", ""));
+            let never_crossed = conv.iter().filter(|r| r.json.iterates_crossing == 0).count();
             AlgorithmSummary {
+                name: runs.first().map(|r| r.json.name.clone()).unwrap_or_default(),
+                converged_never_crossed: never_crossed,
                 algorithm: first.0,
                 variant: first.1,
                 runs: runs.len(),
@@ -215,11 +222,12 @@ impl Summary {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{:<18} {:>6} {:>10} {:>13} {:>10} {:>8} {:>9} {:>9} {:>10} {:>11}",
-            "algorithm",
+            "{:<28} {:>6} {:>10} {:>13} {:>14} {:>10} {:>8} {:>9} {:>9} {:>10} {:>11}",
+            "run",
             "runs",
             "converged",
             "through pole",
+            "never crossed",
             "not conv.",
             "failed",
             "iter med",
@@ -230,11 +238,12 @@ impl Summary {
         for a in &self.algorithms {
             let _ = writeln!(
                 s,
-                "{:<18} {:>6} {:>10} {:>13} {:>10} {:>8} {:>9} {:>9} {:>10} {:>11}",
-                format!("{} ({})", a.algorithm, a.variant),
+                "{:<28} {:>6} {:>10} {:>13} {:>14} {:>10} {:>8} {:>9} {:>9} {:>10} {:>11}",
+                format!("{} ({})", a.name, a.variant),
                 a.runs,
                 pct(Some(a.success_rate)),
                 pct(a.pole_share),
+                format!("{}/{}", a.converged_never_crossed, a.runs),
                 a.not_converged,
                 a.failed,
                 num(a.median_iterations, 1),
@@ -246,11 +255,12 @@ impl Summary {
         let _ = writeln!(
             s,
             "converged = success rate; through pole = share of the converged runs whose final path crosses a pole;\n\
+             never crossed = converged runs none of whose iterates crossed a pole (of all runs);\n\
              iterations, path length and energy are over the converged runs."
         );
         if !self.disagreements.is_empty() {
             let names: Vec<String> =
-                self.algorithms.iter().take(2).map(|a| format!("{} ({})", a.algorithm, a.variant)).collect();
+                self.algorithms.iter().take(2).map(|a| format!("{} ({})", a.name, a.variant)).collect();
             let _ =
                 writeln!(s, "\nlargest disagreements (converged with vs without a pole first, then other differing outcomes, then relative path-length difference):");
             let _ = writeln!(

@@ -1,0 +1,430 @@
+//! The end-point map K(λ) (3.2), its Jacobian (3.3) and the DC inverse's integrals (3.9)/(3.10),
+//! by fixed-step RK4 and the *discrete adjoint* (costate) of that RK4 scheme.
+//!
+//! A **forward pass** integrates q' = G(q)P(t)λ alone and keeps the four stage states of every
+//! step. A **backward pass** carries the costate Λ (n × r, Λ(T) = Cᵀ(T)), the discrete analogue
+//! of Λ(t) = Φᵀ(T,t)Cᵀ(T), through the transposed RK4 stages. Writing g_i for the adjoint of
+//! the stage derivative k_i of a step (so that ∂(C q_N)/∂u_i = g_iᵀ B_i) and b = (1, 2, 2, 1)/6:
+//!
+//! - J = Σ_steps Σ_i g_iᵀ B_i P(t_i), the exact derivative of the discrete end-point map (3.3);
+//! - D = Σ Σ_i (1 / h b_i) · g_iᵀ B_i F_i⁻¹ B_iᵀ g_i, the mobility matrix (3.10) as a quadrature
+//!   of Λ̃ᵀ B F⁻¹ Bᵀ Λ̃ with the non-negative weights h b_i, Λ̃_i = g_i / (h b_i): positive
+//!   semi-definite by construction wherever F⁻¹ is (a Lyapunov equation integrated by RK4 is
+//!   not, next to the pole, where F⁻¹ ∝ 1/sin²q4 spikes within one step);
+//! - the projected DC step's integral ∫ Pᵀ F⁻¹ Bᵀ Λ dt = Σ Σ_i P(t_i)ᵀ F_i⁻¹ B_iᵀ g_i, kept as
+//!   its transpose [`Integrator::jacobian_f`] (r × s);
+//! - for the pole guard, ∇h of h(λ) = Σ Σ_i h b_i log sin²q_a(Q_i) (the quadrature of
+//!   ∫ log sin²q4 dt) through a second costate μ with that running cost;
+//! - for the restricted DC inverse, W_F = Σ Σ_i h b_i P(t_i)ᵀ F_i P(t_i), the metric (3.5).
+//!
+//! The forward-sensitivity method in [`forward`] computes J and C·S_F the classic way and is
+//! kept as the reference for tests and the benchmark. φ(t) is cached per node and midpoint; the
+//! passes allocate nothing.
+
+pub mod forward;
+
+use nalgebra::{Cholesky, DMatrix, DVector, SMatrix, SVector};
+use thiserror::Error;
+
+use crate::basis::FourierBasis;
+use crate::system::ControlSystem;
+
+/// Why an evaluation of the end-point map failed.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum IntegrationError {
+    /// F(q) cannot be inverted at a sample, so F⁻¹ in (3.9)/(3.10) is undefined.
+    #[error("the non-holonomic inertia F(q) is singular at t = {t:.6}: {detail}")]
+    SingularInertia {
+        /// Time of the sample.
+        t: f64,
+        /// The system's description of the singularity.
+        detail: String,
+    },
+    /// The state or its sensitivities stopped being finite.
+    #[error("the trajectory became non-finite at t = {t:.6}")]
+    NonFinite {
+        /// First time at which a non-finite value was seen.
+        t: f64,
+    },
+    /// The pole barrier log sin²q_a is undefined on the singularity itself.
+    #[error("the pole barrier is undefined at t = {t:.6}: the path sits on the pole")]
+    OnPole {
+        /// Time of the sample.
+        t: f64,
+    },
+}
+
+/// Which integrals beyond K and J the backward pass must carry.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Extras {
+    /// D and ∫PᵀF⁻¹BᵀΛ, for the DC inverse as printed (3.9)/(3.10).
+    pub dc_projected: bool,
+    /// W_F = ∫ Pᵀ F P dt, for the DC inverse restricted to the basis (3.5).
+    pub dc_restricted: bool,
+    /// ∇h, the gradient of the pole barrier h = ∫ log sin²q_a dt.
+    pub barrier: bool,
+}
+
+/// RK4 weights b_i.
+const B: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
+
+/// Reusable RK4 integrator of the end-point map and its adjoint for one system, basis and step
+/// count. After [`Integrator::forward`] the trajectory, controls and output are set; after
+/// [`Integrator::backward`] also J and the requested extras.
+pub struct Integrator<const N: usize, const M: usize, const R: usize> {
+    /// The control basis.
+    pub basis: FourierBasis,
+    /// Number of RK4 steps on [0, T].
+    pub steps: usize,
+    /// q(t_j) on the grid t_j = jT/N, j = 0..=N.
+    pub trajectory: Vec<SVector<f64, N>>,
+    /// u(t_j) on the grid.
+    pub controls: Vec<SVector<f64, M>>,
+    /// y = k(q(T)), the end point K(λ).
+    pub output: SVector<f64, R>,
+    /// J(λ), r × s (3.3).
+    pub jacobian: DMatrix<f64>,
+    /// (∫ Pᵀ F⁻¹ Bᵀ Λ dt)ᵀ, r × s (only with `Extras::dc_projected`).
+    pub jacobian_f: DMatrix<f64>,
+    /// The mobility matrix D (3.10) (only with `Extras::dc_projected`).
+    pub mobility: SMatrix<f64, R, R>,
+    /// W_F = ∫ Pᵀ F P dt, s × s (only with `Extras::dc_restricted`).
+    pub metric: DMatrix<f64>,
+    /// ∇h (only with `Extras::barrier`).
+    pub barrier_gradient: DVector<f64>,
+    /// Stage states Q_1..Q_4 of every step.
+    stages: Vec<[SVector<f64, N>; 4]>,
+    /// u at every step's midpoint.
+    mid_controls: Vec<SVector<f64, M>>,
+    /// φ(t_j), j = 0..=N, then φ(t_j + h/2), j = 0..N, each `per_control` long.
+    phi_nodes: Vec<f64>,
+    phi_mid: Vec<f64>,
+}
+
+/// What the backward pass accumulates at one time point before it is spread over the basis
+/// functions φ(t) of that time: Σ g_iᵀB_i (for J), Σ g_iᵀB_iF_i⁻¹ (for ∫PᵀF⁻¹BᵀΛ), Σ μ_iᵀB_i
+/// (for ∇h) and Σ h b_i F_i (for W_F).
+#[derive(Clone, Copy)]
+struct TimeCoefficients<const M: usize, const R: usize> {
+    j: SMatrix<f64, R, M>,
+    jf: SMatrix<f64, R, M>,
+    barrier: SMatrix<f64, 1, M>,
+    inertia: SMatrix<f64, M, M>,
+}
+
+impl<const M: usize, const R: usize> TimeCoefficients<M, R> {
+    fn zero() -> Self {
+        Self { j: SMatrix::zeros(), jf: SMatrix::zeros(), barrier: SMatrix::zeros(), inertia: SMatrix::zeros() }
+    }
+}
+
+impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
+    /// Allocates every buffer for `basis` and `steps` RK4 steps, and tabulates φ on the grid.
+    pub fn new(basis: FourierBasis, steps: usize) -> Self {
+        let s = basis.len();
+        let p = basis.per_control();
+        let h = basis.horizon / steps as f64;
+        let mut phi_nodes = vec![0.0; (steps + 1) * p];
+        let mut phi_mid = vec![0.0; steps * p];
+        for j in 0..=steps {
+            basis.phi_into(j as f64 * h, &mut phi_nodes[j * p..(j + 1) * p]);
+            if j < steps {
+                basis.phi_into((j as f64 + 0.5) * h, &mut phi_mid[j * p..(j + 1) * p]);
+            }
+        }
+        Self {
+            basis,
+            steps,
+            trajectory: Vec::with_capacity(steps + 1),
+            controls: Vec::with_capacity(steps + 1),
+            output: SVector::zeros(),
+            jacobian: DMatrix::zeros(R, s),
+            jacobian_f: DMatrix::zeros(R, s),
+            mobility: SMatrix::zeros(),
+            metric: DMatrix::zeros(s, s),
+            barrier_gradient: DVector::zeros(s),
+            stages: Vec::with_capacity(steps),
+            mid_controls: Vec::with_capacity(steps),
+            phi_nodes,
+            phi_mid,
+        }
+    }
+
+    /// Step length T/N.
+    pub fn dt(&self) -> f64 {
+        self.basis.horizon / self.steps as f64
+    }
+
+    /// Time of grid sample j.
+    pub fn time(&self, j: usize) -> f64 {
+        j as f64 * self.dt()
+    }
+
+    fn phi_node(&self, j: usize) -> &[f64] {
+        let p = self.basis.per_control();
+        &self.phi_nodes[j * p..(j + 1) * p]
+    }
+
+    fn phi_midpoint(&self, j: usize) -> &[f64] {
+        let p = self.basis.per_control();
+        &self.phi_mid[j * p..(j + 1) * p]
+    }
+
+    /// Forward and backward pass: K(λ), J(λ) and the requested extras.
+    pub fn evaluate<S: ControlSystem<N, M, R> + ?Sized>(
+        &mut self,
+        sys: &S,
+        q0: &SVector<f64, N>,
+        lambda: &DVector<f64>,
+        extras: Extras,
+    ) -> Result<(), IntegrationError> {
+        self.forward(sys, q0, lambda)?;
+        self.backward(sys, extras)
+    }
+
+    /// The forward pass: classic RK4 of q' = G(q) P(t) λ from `q0`, keeping the stage states;
+    /// sets the trajectory, the controls and K(λ).
+    pub fn forward<S: ControlSystem<N, M, R> + ?Sized>(
+        &mut self,
+        sys: &S,
+        q0: &SVector<f64, N>,
+        lambda: &DVector<f64>,
+    ) -> Result<(), IntegrationError> {
+        let h = self.dt();
+        let basis = self.basis;
+        self.trajectory.clear();
+        self.controls.clear();
+        self.stages.clear();
+        self.mid_controls.clear();
+        let mut q = *q0;
+        let mut u0 = basis.control_from_phi::<M>(lambda, self.phi_node(0));
+        for j in 0..self.steps {
+            let um = basis.control_from_phi::<M>(lambda, self.phi_midpoint(j));
+            let u1 = basis.control_from_phi::<M>(lambda, self.phi_node(j + 1));
+            let q1 = q;
+            let k1 = sys.g(&q1) * u0;
+            let q2 = q + (0.5 * h) * k1;
+            let k2 = sys.g(&q2) * um;
+            let q3 = q + (0.5 * h) * k2;
+            let k3 = sys.g(&q3) * um;
+            let q4 = q + h * k3;
+            let k4 = sys.g(&q4) * u1;
+            self.trajectory.push(q);
+            self.controls.push(u0);
+            self.stages.push([q1, q2, q3, q4]);
+            self.mid_controls.push(um);
+            q += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            if !q.iter().all(|v| v.is_finite()) {
+                return Err(IntegrationError::NonFinite { t: (j + 1) as f64 * h });
+            }
+            u0 = u1;
+        }
+        self.trajectory.push(q);
+        self.controls.push(u0);
+        self.output = sys.k(&q);
+        if !self.output.iter().all(|v| v.is_finite()) {
+            return Err(IntegrationError::NonFinite { t: self.basis.horizon });
+        }
+        Ok(())
+    }
+
+    /// The backward pass over the last forward pass: the discrete adjoint of RK4 (see the
+    /// module docs), giving J and the requested extras.
+    pub fn backward<S: ControlSystem<N, M, R> + ?Sized>(
+        &mut self,
+        sys: &S,
+        extras: Extras,
+    ) -> Result<(), IntegrationError> {
+        let h = self.dt();
+        self.jacobian.fill(0.0);
+        self.jacobian_f.fill(0.0);
+        self.metric.fill(0.0);
+        self.barrier_gradient.fill(0.0);
+        let mut d = SMatrix::<f64, R, R>::zeros();
+        let q_end = self.trajectory[self.steps];
+        let mut lam: SMatrix<f64, N, R> = sys.c(&q_end).transpose();
+        let mut mu = SVector::<f64, N>::zeros();
+        let watched = if extras.barrier { sys.singular_angle().map(|s| s.angle) } else { None };
+        // The coefficients of node j + 1 (its stage-1 share from step j + 1 is already in).
+        let mut node = TimeCoefficients::<M, R>::zero();
+        for j in (0..self.steps).rev() {
+            let t = j as f64 * h;
+            let stages = self.stages[j];
+            let us = [self.controls[j], self.mid_controls[j], self.mid_controls[j], self.controls[j + 1]];
+            let times = [t, t + 0.5 * h, t + 0.5 * h, t + h];
+            let (lam_next, mu_next) = (lam, mu);
+            // Adjoints of the stage derivatives, last stage first: g_4 = h b_4 Λ',
+            // g_i = h b_i Λ' + h a_{i+1,i} z_{i+1}, with z_i = A_iᵀ g_i (+ the barrier's source).
+            let mut z = SMatrix::<f64, N, R>::zeros();
+            let mut zm = SVector::<f64, N>::zeros();
+            let mut mid = TimeCoefficients::<M, R>::zero();
+            let mut first = TimeCoefficients::<M, R>::zero();
+            for i in (0..4).rev() {
+                let coupling = [0.5, 0.5, 1.0, 0.0][i] * h; // how Q_{i+1} depends on k_i
+                let g = (h * B[i]) * lam_next + coupling * z;
+                let gm = (h * B[i]) * mu_next + coupling * zm;
+                let qi = &stages[i];
+                let b = sys.g(qi);
+                let a = sys.a(qi, &us[i]);
+                z = a.transpose() * g;
+                zm = a.transpose() * gm;
+                if let Some(angle) = watched {
+                    let (s, c) = qi[angle].sin_cos();
+                    if s == 0.0 {
+                        return Err(IntegrationError::OnPole { t: times[i] });
+                    }
+                    zm[angle] += h * B[i] * 2.0 * c / s;
+                }
+                lam += z;
+                mu += zm;
+                let target = match i {
+                    0 => &mut first,
+                    3 => &mut node,
+                    _ => &mut mid,
+                };
+                let gb = g.transpose() * b;
+                target.j += gb;
+                if extras.barrier {
+                    target.barrier += gm.transpose() * b;
+                }
+                if extras.dc_projected {
+                    let f_inv = match invert_inertia(sys, qi, times[i]) {
+                        Ok(f) => f,
+                        Err(e) => return Err(self.first_singular_inertia(sys).unwrap_or(e)),
+                    };
+                    let gbf = gb * f_inv;
+                    target.jf += gbf;
+                    d += (gbf * gb.transpose()) / (h * B[i]);
+                }
+                if extras.dc_restricted {
+                    target.inertia += sys.inertia(qi) * (h * B[i]);
+                }
+            }
+            self.spread(&node, j + 1, false, extras);
+            self.spread(&mid, j, true, extras);
+            node = first;
+            if !lam.iter().all(|v| v.is_finite()) || !mu.iter().all(|v| v.is_finite()) {
+                return Err(IntegrationError::NonFinite { t });
+            }
+        }
+        self.spread(&node, 0, false, extras);
+        if extras.dc_projected {
+            // The end point itself must be a sample where F is invertible too.
+            invert_inertia(sys, &q_end, self.basis.horizon)?;
+            self.mobility = (d + d.transpose()) * 0.5;
+        }
+        if extras.dc_restricted {
+            symmetrize_from_upper(&mut self.metric);
+        }
+        let finite = self.jacobian.iter().all(|v| v.is_finite())
+            && (!extras.dc_projected
+                || (self.jacobian_f.iter().all(|v| v.is_finite()) && self.mobility.iter().all(|v| v.is_finite())))
+            && (!extras.dc_restricted || self.metric.iter().all(|v| v.is_finite()))
+            && (!extras.barrier || self.barrier_gradient.iter().all(|v| v.is_finite()));
+        if !finite {
+            return Err(IntegrationError::NonFinite { t: self.basis.horizon });
+        }
+        Ok(())
+    }
+
+    /// The earliest stage of the last forward pass where F is singular, as the error to report
+    /// (the backward pass meets the singular samples latest first).
+    fn first_singular_inertia<S: ControlSystem<N, M, R> + ?Sized>(&self, sys: &S) -> Option<IntegrationError> {
+        let h = self.dt();
+        self.stages.iter().enumerate().find_map(|(j, st)| {
+            let times = [0.0, 0.5, 0.5, 1.0].map(|c| (j as f64 + c) * h);
+            (0..4).find_map(|i| invert_inertia(sys, &st[i], times[i]).err())
+        })
+    }
+
+    /// Adds one time point's coefficients times φ(t) into J, ∫PᵀF⁻¹BᵀΛ, ∇h and W_F: column
+    /// c·p + l of J gets coef.j[:, c] φ_l, and so on (u = P λ stacks the controls' blocks).
+    fn spread(&mut self, coef: &TimeCoefficients<M, R>, j: usize, midpoint: bool, extras: Extras) {
+        let p = self.basis.per_control();
+        let phi = if midpoint { &self.phi_mid[j * p..(j + 1) * p] } else { &self.phi_nodes[j * p..(j + 1) * p] };
+        for c in 0..M {
+            for (l, &f) in phi.iter().enumerate() {
+                let col = c * p + l;
+                for r in 0..R {
+                    self.jacobian[(r, col)] += coef.j[(r, c)] * f;
+                }
+                if extras.dc_projected {
+                    for r in 0..R {
+                        self.jacobian_f[(r, col)] += coef.jf[(r, c)] * f;
+                    }
+                }
+                if extras.barrier {
+                    self.barrier_gradient[col] += coef.barrier[(0, c)] * f;
+                }
+            }
+        }
+        if extras.dc_restricted {
+            add_weighted_outer::<M>(&mut self.metric, &coef.inertia, phi, p);
+        }
+    }
+}
+
+/// Copies the upper triangle of a square matrix onto its lower one.
+pub(crate) fn symmetrize_from_upper(m: &mut DMatrix<f64>) {
+    let n = m.nrows();
+    for c in 0..n {
+        for r in 0..c {
+            m[(c, r)] = m[(r, c)];
+        }
+    }
+}
+
+/// acc += Pᵀ F_w P at one time point, upper triangle only: block (i, k), i ≤ k, of Pᵀ F_w P is
+/// F_w[i, k] φ φᵀ, and in the diagonal blocks only the entries a ≤ b are added. `F_w` is
+/// symmetric (a weighted sum of symmetric inertias), so the lower triangle follows by symmetry.
+/// Column-major: each inner loop runs down one contiguous column segment.
+pub(crate) fn add_weighted_outer<const M: usize>(
+    acc: &mut DMatrix<f64>,
+    fw: &SMatrix<f64, M, M>,
+    phi: &[f64],
+    p: usize,
+) {
+    let s = acc.nrows();
+    let data = acc.as_mut_slice();
+    for k in 0..M {
+        for i in 0..=k {
+            let f = fw[(i, k)];
+            if f == 0.0 {
+                continue;
+            }
+            for (b, &phb) in phi.iter().enumerate() {
+                let fb = f * phb;
+                let rows = if i == k { b + 1 } else { p };
+                let start = (k * p + b) * s + i * p;
+                for (x, &pha) in data[start..start + rows].iter_mut().zip(phi) {
+                    *x += fb * pha;
+                }
+            }
+        }
+    }
+}
+
+/// F⁻¹(q) by Cholesky, or an error when F is singular to working precision: not positive
+/// definite, or its Cholesky factor's diagonal spans more than 1/ε in square.
+pub fn invert_inertia<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    q: &SVector<f64, N>,
+    t: f64,
+) -> Result<SMatrix<f64, M, M>, IntegrationError>
+where
+    S: ControlSystem<N, M, R> + ?Sized,
+{
+    let f = sys.inertia(q);
+    let singular = || IntegrationError::SingularInertia { t, detail: sys.describe_singular_inertia(q) };
+    let chol = Cholesky::new(f).ok_or_else(singular)?;
+    let d = chol.l_dirty().diagonal();
+    let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &v| (lo.min(v.abs()), hi.max(v.abs())));
+    // NaN compares as not greater: a NaN factor is singular too.
+    if (lo * lo).partial_cmp(&(f64::EPSILON * hi * hi)) != Some(std::cmp::Ordering::Greater) {
+        return Err(singular());
+    }
+    Ok(chol.inverse())
+}
+
+#[cfg(test)]
+mod tests;
