@@ -37,15 +37,10 @@ impl Default for RollingBall {
     }
 }
 
-impl ControlSystem<N, M, R> for RollingBall {
-    fn name(&self) -> &'static str {
-        "rolling ball"
-    }
-
-    fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
+impl RollingBall {
+    /// G(q) from (sin q4, cos q4) and (sin q5, cos q5).
+    fn g_trig(&self, (s4, c4): (f64, f64), (s5, c5): (f64, f64)) -> SMatrix<f64, N, M> {
         let r = self.radius;
-        let (s4, c4) = q[3].sin_cos();
-        let (s5, c5) = q[4].sin_cos();
         SMatrix::<f64, N, M>::new(
             r * s4 * s5,
             r * c5, //
@@ -60,14 +55,9 @@ impl ControlSystem<N, M, R> for RollingBall {
         )
     }
 
-    fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
-        SVector::<f64, R>::new(q[0], q[1], q[4])
-    }
-
-    fn a(&self, q: &SVector<f64, N>, u: &SVector<f64, M>) -> SMatrix<f64, N, N> {
+    /// A(q, u) = ∂(G(q)u)/∂q from the same sines and cosines.
+    fn a_trig(&self, (s4, c4): (f64, f64), (s5, c5): (f64, f64), u: &SVector<f64, M>) -> SMatrix<f64, N, N> {
         let r = self.radius;
-        let (s4, c4) = q[3].sin_cos();
-        let (s5, c5) = q[4].sin_cos();
         let (u1, u2) = (u[0], u[1]);
         let mut a = SMatrix::<f64, N, N>::zeros();
         a[(0, 3)] = r * u1 * c4 * s5;
@@ -76,6 +66,36 @@ impl ControlSystem<N, M, R> for RollingBall {
         a[(1, 4)] = r * u1 * s4 * s5 + r * u2 * c5;
         a[(4, 3)] = u1 * s4;
         a
+    }
+}
+
+impl ControlSystem<N, M, R> for RollingBall {
+    fn name(&self) -> &'static str {
+        "rolling ball"
+    }
+
+    fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
+        self.g_trig(q[3].sin_cos(), q[4].sin_cos())
+    }
+
+    /// G holds R sin q4 sin q5, −R sin q4 cos q5, R cos q5, R sin q5 and −cos q4: the sines and
+    /// cosines A needs, without calling sin_cos again.
+    fn a_given_g(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>, u: &SVector<f64, M>) -> SMatrix<f64, N, N> {
+        let r = self.radius;
+        if r == 0.0 {
+            return self.a(q, u);
+        }
+        let (s5, c5) = (g[(1, 1)] / r, g[(0, 1)] / r);
+        let s4 = (g[(0, 0)] * s5 - g[(1, 0)] * c5) / r;
+        self.a_trig((s4, -g[(4, 0)]), (s5, c5), u)
+    }
+
+    fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
+        SVector::<f64, R>::new(q[0], q[1], q[4])
+    }
+
+    fn a(&self, q: &SVector<f64, N>, u: &SVector<f64, M>) -> SMatrix<f64, N, N> {
+        self.a_trig(q[3].sin_cos(), q[4].sin_cos(), u)
     }
 
     fn c(&self, _q: &SVector<f64, N>) -> SMatrix<f64, R, N> {
@@ -126,6 +146,15 @@ mod tests {
             let fd = fd_jacobian(|x| ball.g(x) * u, &q, 1e-6);
             let a = ball.a(&q, &u);
             assert!((a - fd).abs().max() < 1e-8, "A mismatch at q={q:?}: {a} vs {fd}");
+        }
+    }
+
+    #[test]
+    fn a_given_g_equals_a() {
+        let ball = RollingBall::default();
+        for (q, u) in sample_states() {
+            let a = ball.a_given_g(&q, &ball.g(&q), &u);
+            assert!((a - ball.a(&q, &u)).abs().max() < 1e-14, "{a} vs {}", ball.a(&q, &u));
         }
     }
 

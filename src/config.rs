@@ -31,9 +31,9 @@ pub const KAPPA_RANGE: (f64, f64) = (0.0, 1e6);
 pub const DAMPING_MAX: f64 = 1e6;
 /// ε of `--damping adaptive`: damping starts when the smallest singular value of the
 /// equilibrated Γ (unit diagonal, so σ ≤ 1) falls below it.
-pub const ADAPTIVE_EPSILON: f64 = 1e-3;
+pub const ADAPTIVE_EPSILON: f64 = 1e-2;
 /// μ_max of `--damping adaptive`.
-pub const ADAPTIVE_MU_MAX: f64 = 1e-2;
+pub const ADAPTIVE_MU_MAX: f64 = 1e-3;
 /// The accepted run names of `--algorithm`, in words.
 pub const RUN_NAMES: &str =
     "a comma-separated list of 1 to 4 runs from pinv, dc, pinv-euclidean, dc-restricted, each optionally with +guard (or both = pinv,dc)";
@@ -222,18 +222,34 @@ pub fn parse_runs(list: &str, pinv: PinvVariant, dc: DcVariant, guard_all: bool)
     Ok(runs)
 }
 
-/// `--damping none|adaptive|MU`: none (μ = 0), the adaptive rule with [`ADAPTIVE_EPSILON`] and
-/// [`ADAPTIVE_MU_MAX`], or a fixed μ in [0, DAMPING_MAX].
+/// `--damping none|adaptive[:EPS:MU_MAX]|MU`: none (μ = 0), the adaptive rule with
+/// [`ADAPTIVE_EPSILON`] and [`ADAPTIVE_MU_MAX`] (or the given ε and μ_max), or a fixed μ in
+/// [0, DAMPING_MAX].
 pub fn parse_damping(s: &str) -> Result<Damping, ConfigError> {
-    let bad = || ConfigError::BadValue {
+    let bad = || {
+        ConfigError::BadValue {
         flag: "damping",
         value: s.to_string(),
         problem: "not none, adaptive or a damping factor".into(),
-        expected: format!("none, adaptive, or a number μ in [0, {DAMPING_MAX:e}]"),
+        expected: format!("none, adaptive, adaptive:EPS:MU_MAX with EPS in (0, 1] and MU_MAX in (0, {DAMPING_MAX:e}], or a number μ in [0, {DAMPING_MAX:e}]"),
+    }
+    };
+    let number = |t: &str, lo_open: f64, hi: f64| {
+        t.trim().parse::<f64>().ok().filter(|v| v.is_finite() && *v > lo_open && *v <= hi)
     };
     match s.trim() {
         "none" => Ok(Damping::None),
         "adaptive" => Ok(Damping::Adaptive { epsilon: ADAPTIVE_EPSILON, mu_max: ADAPTIVE_MU_MAX }),
+        t if t.starts_with("adaptive:") => {
+            let parts: Vec<&str> = t["adaptive:".len()..].split(':').collect();
+            match parts.as_slice() {
+                [e, m] => match (number(e, 0.0, 1.0), number(m, 0.0, DAMPING_MAX)) {
+                    (Some(epsilon), Some(mu_max)) => Ok(Damping::Adaptive { epsilon, mu_max }),
+                    _ => Err(bad()),
+                },
+                _ => Err(bad()),
+            }
+        }
         t => match t.parse::<f64>() {
             Ok(mu) if mu.is_finite() && (0.0..=DAMPING_MAX).contains(&mu) => {
                 Ok(if mu == 0.0 { Damping::None } else { Damping::Fixed(mu) })

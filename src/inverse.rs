@@ -433,4 +433,107 @@ mod tests {
         let inv = weighted_right_inverse(&j, &Weight::Identity, adaptive).unwrap();
         assert!((inv.mu - 1e-2).abs() < 1e-12, "full damping on a singular Γ: μ = {}", inv.mu);
     }
+
+    /// D (3.10) the long way: an independent RK4 of (q, Φ(t, 0)) with `fine` steps, Φ(T, t_k) =
+    /// Φ(T, 0)Φ(t_k, 0)⁻¹, and Simpson's rule over all `fine` + 1 samples.
+    fn long_way_mobility(q0: &SVector<f64, 5>, lambda: &DVector<f64>, basis: FourierBasis, fine: usize) -> SMatrix3 {
+        use crate::system::ControlSystem;
+        let ball = RollingBall::default();
+        let h = basis.horizon / fine as f64;
+        let f = |t: f64, q: &SVector<f64, 5>| ball.g(q) * basis.control::<2>(lambda, t);
+        let a = |t: f64, q: &SVector<f64, 5>| ball.a(q, &basis.control::<2>(lambda, t));
+        let (mut q, mut phi) = (*q0, nalgebra::SMatrix::<f64, 5, 5>::identity());
+        let (mut qs, mut phis) = (vec![q], vec![phi]);
+        for j in 0..fine {
+            let t = j as f64 * h;
+            let (k1, p1) = (f(t, &q), a(t, &q) * phi);
+            let q2 = q + 0.5 * h * k1;
+            let (k2, p2) = (f(t + 0.5 * h, &q2), a(t + 0.5 * h, &q2) * (phi + 0.5 * h * p1));
+            let q3 = q + 0.5 * h * k2;
+            let (k3, p3) = (f(t + 0.5 * h, &q3), a(t + 0.5 * h, &q3) * (phi + 0.5 * h * p2));
+            let q4 = q + h * k3;
+            let (k4, p4) = (f(t + h, &q4), a(t + h, &q4) * (phi + h * p3));
+            q += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            phi += h / 6.0 * (p1 + 2.0 * p2 + 2.0 * p3 + p4);
+            qs.push(q);
+            phis.push(phi);
+        }
+        let c = ball.c(&q);
+        let mut d = SMatrix3::zeros();
+        for k in 0..=fine {
+            let w = if k == 0 || k == fine {
+                1.0
+            } else if k % 2 == 1 {
+                4.0
+            } else {
+                2.0
+            } * h
+                / 3.0;
+            let cphib = c * phi * phis[k].try_inverse().unwrap() * ball.g(&qs[k]);
+            d += w * cphib * ball.inertia(&qs[k]).try_inverse().unwrap() * cphib.transpose();
+        }
+        d
+    }
+
+    type SMatrix3 = nalgebra::SMatrix<f64, 3, 3>;
+
+    #[test]
+    fn mobility_matrix_next_to_the_pole_is_positive_definite_and_agrees_with_the_long_way() {
+        // The paper's DC run: its first iterate whose path passes within 1e-4 of the pole (it
+        // reaches one within a few iterations, where the Lyapunov-integrated D was indefinite).
+        use crate::planner::{self, Algorithm, DcVariant, Problem, Settings};
+        use std::ops::ControlFlow;
+        let basis = FourierBasis::new(2, 2, 2.0);
+        let q0 = SVector::<f64, 5>::new(0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_4, 0.0);
+        let problem = Problem {
+            q0,
+            target: SVector::<f64, 3>::new(1.0, 1.0, -std::f64::consts::FRAC_PI_4),
+            horizon: 2.0,
+            harmonics: 2,
+            steps: 1000,
+        };
+        let settings = Settings { max_iter: 40, ..Settings::default() };
+        let mut near = None;
+        planner::solve(
+            &RollingBall::default(),
+            &problem,
+            &settings,
+            Algorithm::Dc(DcVariant::Projected),
+            &basis.paper_lambda0(),
+            |rec| {
+                if near.is_none() && rec.min_abs_sin.is_some_and(|m| m < 1e-4) {
+                    near = Some((rec.lambda.clone(), rec.min_abs_sin));
+                }
+                ControlFlow::Continue(())
+            },
+        );
+        let (lambda, min_sin) = near.expect("an iterate within 1e-4 of the pole");
+        let mut it = Integrator::<5, 2, 3>::new(basis, 1000);
+        it.evaluate(&RollingBall::default(), &q0, &lambda, Extras { dc_projected: true, ..Extras::default() }).unwrap();
+        let d = it.mobility;
+        let eig = nalgebra::SymmetricEigen::new(d).eigenvalues;
+        assert!(eig.min() > 0.0, "D must be positive definite: eigenvalues {eig:?} (min |sin q4| {min_sin:?})");
+        let dm = DMatrix::from_column_slice(3, 3, d.as_slice());
+        assert!(SpdFactor::new(&dm, "D").is_ok(), "and solvable");
+        // The long way on the same samples (nodes and midpoints: 2N Simpson intervals). Compared
+        // in D's own scale, S(D − D_long)S with S = diag(D_long)^-½, since one direction of D is
+        // 1e7 times the others.
+        let long = long_way_mobility(&q0, &lambda, basis, 2000);
+        let s = SMatrix3::from_diagonal(&long.diagonal().map(|v| 1.0 / v.sqrt()));
+        let rel = (s * (d - long) * s).norm();
+        // The measurement behind the choice of solver (README): plain Cholesky of D against the
+        // equilibrated one, on e = (1, 1, 1).
+        let e = DVector::from_element(3, 1.0);
+        let plain = dm.clone().cholesky().map(|c| c.solve(&e));
+        let equilibrated = SpdFactor::new(&dm, "D").map(|f| f.solve_vector(&e));
+        if let (Some(p), Ok(q)) = (&plain, &equilibrated) {
+            eprintln!("plain vs equilibrated Cholesky: relative difference {:e}", (p - q).norm() / q.norm());
+        }
+        eprintln!("min |sin q4| {min_sin:?}: D eigenvalues {eig:?}, scaled difference to the long way {rel:e}");
+        assert!(
+            rel < 1e-2,
+            "D vs long way: scaled difference {rel:e}; eigenvalues {eig:?}, long {:?}",
+            nalgebra::SymmetricEigen::new(long).eigenvalues
+        );
+    }
 }

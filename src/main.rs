@@ -64,8 +64,9 @@ struct PlanArgs {
     /// Gain κ of the pole guard's barrier, in (0, 1e6].
     #[arg(long, default_value_t = endoplan::planner::DEFAULT_POLE_KAPPA, allow_hyphen_values = true)]
     pole_kappa: f64,
-    /// Damped least squares for every inverse: none (the paper's), adaptive, or a fixed μ ≥ 0.
-    #[arg(long, value_name = "none|adaptive|MU", default_value = "none", allow_hyphen_values = true)]
+    /// Damped least squares for every inverse: none (the paper's), adaptive (μ from the smallest
+    /// singular value of the equilibrated Γ; adaptive:EPS:MU_MAX sets ε and μ_max), or a fixed μ.
+    #[arg(long, value_name = "none|adaptive[:EPS:MU_MAX]|MU", default_value = "none", allow_hyphen_values = true)]
     damping: String,
     /// Desired output y_d = (x, y, ψ) at T.
     #[arg(long, value_name = "X,Y,PSI", value_parser = parse_list, allow_hyphen_values = true,

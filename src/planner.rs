@@ -189,7 +189,7 @@ pub struct Settings {
 /// The default iteration cap: enough for the paper's DC run to reach its end.
 pub const DEFAULT_MAX_ITER: usize = 20_000;
 /// Default gain κ of the pole guard's barrier.
-pub const DEFAULT_POLE_KAPPA: f64 = 1e-3;
+pub const DEFAULT_POLE_KAPPA: f64 = 1.0;
 
 impl Default for Settings {
     /// The paper's γ = 0.02, tol = 1e-4, with the default cap, no damping and the default κ.
@@ -398,19 +398,30 @@ pub fn path_samples<S, const N: usize, const M: usize, const R: usize>(
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {
+    let rates: Vec<SVector<f64, N>> = trajectory.iter().zip(controls).map(|(q, u)| sys.g(q) * u).collect();
+    samples_with_rates(sys, dt, trajectory, &rates)
+}
+
+/// [`path_samples`] from rates q'(t_j) that the integrator already has.
+fn samples_with_rates<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    dt: f64,
+    trajectory: &[SVector<f64, N>],
+    rates: &[SVector<f64, N>],
+) -> Option<Vec<PathSample>>
+where
+    S: ControlSystem<N, M, R> + ?Sized,
+{
     let sa = sys.singular_angle()?;
     Some(
         trajectory
             .iter()
-            .zip(controls)
+            .zip(rates)
             .enumerate()
-            .map(|(j, (q, u))| {
-                let dq = sys.g(q) * u;
-                PathSample {
-                    t: j as f64 * dt,
-                    value: [q[sa.angle], q[sa.x], q[sa.y]],
-                    rate: [dq[sa.angle], dq[sa.x], dq[sa.y]],
-                }
+            .map(|(j, (q, dq))| PathSample {
+                t: j as f64 * dt,
+                value: [q[sa.angle], q[sa.x], q[sa.y]],
+                rate: [dq[sa.angle], dq[sa.x], dq[sa.y]],
             })
             .collect(),
     )
@@ -451,7 +462,7 @@ impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
     where
         S: ControlSystem<N, M, R> + ?Sized,
     {
-        let samples = path_samples(sys, it.dt(), &it.trajectory, &it.controls);
+        let samples = samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates);
         Self {
             lambda: lambda.clone(),
             error: it.output - target,

@@ -80,6 +80,8 @@ pub struct Integrator<const N: usize, const M: usize, const R: usize> {
     pub trajectory: Vec<SVector<f64, N>>,
     /// u(t_j) on the grid.
     pub controls: Vec<SVector<f64, M>>,
+    /// q'(t_j) = G(q(t_j)) u(t_j) on the grid (for crossing detection).
+    pub rates: Vec<SVector<f64, N>>,
     /// y = k(q(T)), the end point K(λ).
     pub output: SVector<f64, R>,
     /// J(λ), r × s (3.3).
@@ -94,6 +96,8 @@ pub struct Integrator<const N: usize, const M: usize, const R: usize> {
     pub barrier_gradient: DVector<f64>,
     /// Stage states Q_1..Q_4 of every step.
     stages: Vec<[SVector<f64, N>; 4]>,
+    /// G(Q_1)..G(Q_4) of every step.
+    stage_g: Vec<[SMatrix<f64, N, M>; 4]>,
     /// u at every step's midpoint.
     mid_controls: Vec<SVector<f64, M>>,
     /// φ(t_j), j = 0..=N, then φ(t_j + h/2), j = 0..N, each `per_control` long.
@@ -137,6 +141,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             steps,
             trajectory: Vec::with_capacity(steps + 1),
             controls: Vec::with_capacity(steps + 1),
+            rates: Vec::with_capacity(steps + 1),
             output: SVector::zeros(),
             jacobian: DMatrix::zeros(R, s),
             jacobian_f: DMatrix::zeros(R, s),
@@ -144,6 +149,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             metric: DMatrix::zeros(s, s),
             barrier_gradient: DVector::zeros(s),
             stages: Vec::with_capacity(steps),
+            stage_g: Vec::with_capacity(steps),
             mid_controls: Vec::with_capacity(steps),
             phi_nodes,
             phi_mid,
@@ -194,7 +200,9 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         let basis = self.basis;
         self.trajectory.clear();
         self.controls.clear();
+        self.rates.clear();
         self.stages.clear();
+        self.stage_g.clear();
         self.mid_controls.clear();
         let mut q = *q0;
         let mut u0 = basis.control_from_phi::<M>(lambda, self.phi_node(0));
@@ -202,16 +210,22 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             let um = basis.control_from_phi::<M>(lambda, self.phi_midpoint(j));
             let u1 = basis.control_from_phi::<M>(lambda, self.phi_node(j + 1));
             let q1 = q;
-            let k1 = sys.g(&q1) * u0;
+            let g1 = sys.g(&q1);
+            let k1 = g1 * u0;
             let q2 = q + (0.5 * h) * k1;
-            let k2 = sys.g(&q2) * um;
+            let g2 = sys.g(&q2);
+            let k2 = g2 * um;
             let q3 = q + (0.5 * h) * k2;
-            let k3 = sys.g(&q3) * um;
+            let g3 = sys.g(&q3);
+            let k3 = g3 * um;
             let q4 = q + h * k3;
-            let k4 = sys.g(&q4) * u1;
+            let g4 = sys.g(&q4);
+            let k4 = g4 * u1;
             self.trajectory.push(q);
             self.controls.push(u0);
+            self.rates.push(k1);
             self.stages.push([q1, q2, q3, q4]);
+            self.stage_g.push([g1, g2, g3, g4]);
             self.mid_controls.push(um);
             q += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
             if !q.iter().all(|v| v.is_finite()) {
@@ -221,6 +235,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         }
         self.trajectory.push(q);
         self.controls.push(u0);
+        self.rates.push(sys.g(&q) * u0);
         self.output = sys.k(&q);
         if !self.output.iter().all(|v| v.is_finite()) {
             return Err(IntegrationError::NonFinite { t: self.basis.horizon });
@@ -262,21 +277,11 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             for i in (0..4).rev() {
                 let coupling = [0.5, 0.5, 1.0, 0.0][i] * h; // how Q_{i+1} depends on k_i
                 let g = (h * B[i]) * lam_next + coupling * z;
-                let gm = (h * B[i]) * mu_next + coupling * zm;
                 let qi = &stages[i];
-                let b = sys.g(qi);
-                let a = sys.a(qi, &us[i]);
-                z = a.transpose() * g;
-                zm = a.transpose() * gm;
-                if let Some(angle) = watched {
-                    let (s, c) = qi[angle].sin_cos();
-                    if s == 0.0 {
-                        return Err(IntegrationError::OnPole { t: times[i] });
-                    }
-                    zm[angle] += h * B[i] * 2.0 * c / s;
-                }
+                let b = self.stage_g[j][i];
+                let at = sys.a_given_g(qi, &b, &us[i]).transpose();
+                z = at * g;
                 lam += z;
-                mu += zm;
                 let target = match i {
                     0 => &mut first,
                     3 => &mut node,
@@ -284,7 +289,16 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
                 };
                 let gb = g.transpose() * b;
                 target.j += gb;
-                if extras.barrier {
+                if let Some(angle) = watched {
+                    // The barrier's costate: the same recursion with the running cost's source.
+                    let gm = (h * B[i]) * mu_next + coupling * zm;
+                    zm = at * gm;
+                    let (s, c) = qi[angle].sin_cos();
+                    if s == 0.0 {
+                        return Err(IntegrationError::OnPole { t: times[i] });
+                    }
+                    zm[angle] += h * B[i] * 2.0 * c / s;
+                    mu += zm;
                     target.barrier += gm.transpose() * b;
                 }
                 if extras.dc_projected {
@@ -342,24 +356,29 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
     fn spread(&mut self, coef: &TimeCoefficients<M, R>, j: usize, midpoint: bool, extras: Extras) {
         let p = self.basis.per_control();
         let phi = if midpoint { &self.phi_mid[j * p..(j + 1) * p] } else { &self.phi_nodes[j * p..(j + 1) * p] };
-        for c in 0..M {
-            for (l, &f) in phi.iter().enumerate() {
-                let col = c * p + l;
-                for r in 0..R {
-                    self.jacobian[(r, col)] += coef.j[(r, c)] * f;
-                }
-                if extras.dc_projected {
-                    for r in 0..R {
-                        self.jacobian_f[(r, col)] += coef.jf[(r, c)] * f;
-                    }
-                }
-                if extras.barrier {
-                    self.barrier_gradient[col] += coef.barrier[(0, c)] * f;
-                }
-            }
+        add_outer::<M, R>(self.jacobian.as_mut_slice(), &coef.j, phi);
+        if extras.dc_projected {
+            add_outer::<M, R>(self.jacobian_f.as_mut_slice(), &coef.jf, phi);
+        }
+        if extras.barrier {
+            add_outer::<M, 1>(self.barrier_gradient.as_mut_slice(), &coef.barrier, phi);
         }
         if extras.dc_restricted {
             add_weighted_outer::<M>(&mut self.metric, &coef.inertia, phi, p);
+        }
+    }
+}
+
+/// out += coef ⊗ φ for a column-major R × (M·p) matrix: column c·p + l gets coef[:, c] φ_l.
+fn add_outer<const M: usize, const R: usize>(out: &mut [f64], coef: &SMatrix<f64, R, M>, phi: &[f64]) {
+    let p = phi.len();
+    for c in 0..M {
+        let col = coef.column(c);
+        for (l, &f) in phi.iter().enumerate() {
+            let start = (c * p + l) * R;
+            for (o, &v) in out[start..start + R].iter_mut().zip(col.iter()) {
+                *o += v * f;
+            }
         }
     }
 }
