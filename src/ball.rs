@@ -79,15 +79,31 @@ impl ControlSystem<N, M, R> for RollingBall {
     }
 
     /// G holds R sin q4 sin q5, −R sin q4 cos q5, R cos q5, R sin q5 and −cos q4: the sines and
-    /// cosines A needs, without calling sin_cos again.
-    fn a_given_g(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>, u: &SVector<f64, M>) -> SMatrix<f64, N, N> {
+    /// cosines A needs, without calling sin_cos again. Only rows 3 and 4 of Aᵀ are non-zero:
+    /// (Aᵀx)_3 = a_03 x_0 + a_13 x_1 + a_43 x_4 and (Aᵀx)_4 = a_04 x_0 + a_14 x_1.
+    fn a_transpose_mul<const K: usize>(
+        &self,
+        q: &SVector<f64, N>,
+        g: &SMatrix<f64, N, M>,
+        u: &SVector<f64, M>,
+        x: &SMatrix<f64, N, K>,
+    ) -> SMatrix<f64, N, K> {
         let r = self.radius;
         if r == 0.0 {
-            return self.a(q, u);
+            return self.a(q, u).transpose() * x;
         }
-        let (s5, c5) = (g[(1, 1)] / r, g[(0, 1)] / r);
-        let s4 = (g[(0, 0)] * s5 - g[(1, 0)] * c5) / r;
-        self.a_trig((s4, -g[(4, 0)]), (s5, c5), u)
+        // G's entries: g00 = R s4 s5, g10 = −R s4 c5, g01 = R c5, g11 = R s5, g40 = −c4.
+        let (rs4s5, rs4c5, rc5, rs5, c4) = (g[(0, 0)], -g[(1, 0)], g[(0, 1)], g[(1, 1)], -g[(4, 0)]);
+        let s4 = (rs4s5 * rs5 + rs4c5 * rc5) / (r * r);
+        let (u1, u2) = (u[0], u[1]);
+        let (a03, a13, a43) = (u1 * c4 * rs5, -u1 * c4 * rc5, u1 * s4);
+        let (a04, a14) = (u1 * rs4c5 - u2 * rs5, u1 * rs4s5 + u2 * rc5);
+        let mut out = SMatrix::<f64, N, K>::zeros();
+        for k in 0..K {
+            out[(3, k)] = a03 * x[(0, k)] + a13 * x[(1, k)] + a43 * x[(4, k)];
+            out[(4, k)] = a04 * x[(0, k)] + a14 * x[(1, k)];
+        }
+        out
     }
 
     fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
@@ -150,11 +166,13 @@ mod tests {
     }
 
     #[test]
-    fn a_given_g_equals_a() {
+    fn sparse_a_transpose_product_equals_the_dense_one() {
         let ball = RollingBall::default();
-        for (q, u) in sample_states() {
-            let a = ball.a_given_g(&q, &ball.g(&q), &u);
-            assert!((a - ball.a(&q, &u)).abs().max() < 1e-14, "{a} vs {}", ball.a(&q, &u));
+        for (i, (q, u)) in sample_states().into_iter().enumerate() {
+            let x = SMatrix::<f64, N, 3>::from_fn(|r, c| ((r * 3 + c + i) as f64).sin());
+            let fast = ball.a_transpose_mul(&q, &ball.g(&q), &u, &x);
+            let dense = ball.a(&q, &u).transpose() * x;
+            assert!((fast - dense).abs().max() < 1e-14, "{fast} vs {dense}");
         }
     }
 

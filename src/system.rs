@@ -35,10 +35,17 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
     /// A(q, u) = ∂(G(q)u)/∂q, the state matrix of the linear approximation (Section 3).
     fn a(&self, q: &SVector<f64, N>, u: &SVector<f64, M>) -> SMatrix<f64, N, N>;
 
-    /// A(q, u) when G(q) at the same q is already known (the adjoint pass keeps the forward
-    /// pass's G); systems override it to reuse what G holds (the ball's sines and cosines).
-    fn a_given_g(&self, q: &SVector<f64, N>, _g: &SMatrix<f64, N, M>, u: &SVector<f64, M>) -> SMatrix<f64, N, N> {
-        self.a(q, u)
+    /// Aᵀ(q, u) X for a costate X (n × K), when G(q) at the same q is already known (the
+    /// adjoint pass keeps the forward pass's G). Systems override it to reuse what G holds and
+    /// to skip A's zeros (the ball's A has 5 non-zero entries of 25).
+    fn a_transpose_mul<const K: usize>(
+        &self,
+        q: &SVector<f64, N>,
+        _g: &SMatrix<f64, N, M>,
+        u: &SVector<f64, M>,
+        x: &SMatrix<f64, N, K>,
+    ) -> SMatrix<f64, N, K> {
+        self.a(q, u).transpose() * x
     }
 
     /// C(q) = ∂k(q)/∂q, the output matrix of the linear approximation (Section 3).

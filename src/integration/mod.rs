@@ -279,8 +279,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
                 let g = (h * B[i]) * lam_next + coupling * z;
                 let qi = &stages[i];
                 let b = self.stage_g[j][i];
-                let at = sys.a_given_g(qi, &b, &us[i]).transpose();
-                z = at * g;
+                z = sys.a_transpose_mul(qi, &b, &us[i], &g);
                 lam += z;
                 let target = match i {
                     0 => &mut first,
@@ -292,7 +291,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
                 if let Some(angle) = watched {
                     // The barrier's costate: the same recursion with the running cost's source.
                     let gm = (h * B[i]) * mu_next + coupling * zm;
-                    zm = at * gm;
+                    zm = sys.a_transpose_mul(qi, &b, &us[i], &gm);
                     let (s, c) = qi[angle].sin_cos();
                     if s == 0.0 {
                         return Err(IntegrationError::OnPole { t: times[i] });
