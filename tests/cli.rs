@@ -76,6 +76,26 @@ fn bad_values_get_one_line_naming_the_problem() {
         (vec!["--lambda0", "nan,0,0,0,0,0,0,0,0,0"], "--lambda0"),
         // choices
         (vec!["--algorithm", "newton"], "--algorithm"),
+        (vec!["--algorithm", "pinv,newton"], "unknown run 'newton'"),
+        (vec!["--algorithm", "pinv,,dc"], "--algorithm"),
+        (vec!["--algorithm", ""], "--algorithm"),
+        (vec!["--algorithm", "pinv,pinv"], "listed twice"),
+        (vec!["--algorithm", "dc+guard+guard"], "--algorithm"),
+        (vec!["--algorithm", "pinv,dc,pinv-euclidean,dc-restricted,dc+guard"], "1 to 4 runs"),
+        // the pole guard and damping
+        (vec!["--pole-guard", "maybe"], "--pole-guard"),
+        (vec!["--pole-kappa", "0"], "--pole-kappa"),
+        (vec!["--pole-kappa", "-1"], "(0, 1000000]"),
+        (vec!["--pole-kappa", "nan"], "--pole-kappa"),
+        (vec!["--pole-kappa", "inf"], "--pole-kappa"),
+        (vec!["--pole-kappa", "x"], "--pole-kappa"),
+        (vec!["--damping", "-0.1"], "--damping"),
+        (vec!["--damping", "nan"], "--damping"),
+        (vec!["--damping", "inf"], "--damping"),
+        (vec!["--damping", "strong"], "adaptive"),
+        (vec!["--damping", "adaptive:0:1e-3"], "--damping"),
+        (vec!["--damping", "adaptive:1e-2"], "--damping"),
+        (vec!["--damping", "adaptive:2:1e-3"], "EPS in (0, 1]"),
         (vec!["--pinv", "l1"], "--pinv"),
         (vec!["--dc", "full"], "--dc"),
     ];
@@ -179,4 +199,40 @@ fn ctrl_c_stops_after_the_current_iteration_and_exits_130() {
     assert_eq!(first["status"], "not_converged");
     assert!(first["reason"].as_str().unwrap().contains("interrupted"));
     assert!(first["iterations"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn runs_side_by_side_are_named_as_written() {
+    let (doc, code) = json(&["--algorithm", "pinv,dc,dc+guard", "--max-iter", "3"]);
+    assert_eq!(code, 0);
+    let runs = doc["runs"].as_array().unwrap();
+    let names: Vec<&str> = runs.iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["pinv", "dc", "dc+guard"]);
+    let guards: Vec<bool> = runs.iter().map(|r| r["pole_guard"].as_bool().unwrap()).collect();
+    assert_eq!(guards, [false, false, true]);
+    assert_eq!(runs[2]["algorithm"], "dc");
+    assert_eq!(runs[2]["variant"], "projected");
+    for r in runs {
+        assert_eq!(r["reason_kind"], "iteration_cap", "{r}");
+        assert!(r["rejected_steps"].is_u64() && r["iterates_crossing"].is_u64());
+    }
+    // `both` is pinv,dc; --pole-guard on guards every run; the variants come from --pinv/--dc.
+    let (both, _) = json(&["--algorithm", "both", "--max-iter", "1"]);
+    let names: Vec<&str> = both["runs"].as_array().unwrap().iter().map(|r| r["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["pinv", "dc"]);
+    let (guarded, _) = json(&["--pole-guard", "on", "--pinv", "euclidean", "--max-iter", "1"]);
+    let runs = guarded["runs"].as_array().unwrap();
+    assert!(runs.iter().all(|r| r["pole_guard"] == true));
+    assert_eq!(runs[0]["name"], "pinv+guard");
+    assert_eq!(runs[0]["variant"], "euclidean");
+}
+
+#[test]
+fn damping_is_logged_and_zero_damping_is_the_paper_step() {
+    // μ = 0 must give exactly the undamped run; a large μ must change it.
+    let (plain, _) = json(&["--algorithm", "pinv", "--max-iter", "20"]);
+    let (zero, _) = json(&["--algorithm", "pinv", "--max-iter", "20", "--damping", "0"]);
+    let (big, _) = json(&["--algorithm", "pinv", "--max-iter", "20", "--damping", "10"]);
+    assert_eq!(plain["runs"][0]["lambda"], zero["runs"][0]["lambda"]);
+    assert_ne!(plain["runs"][0]["lambda"], big["runs"][0]["lambda"]);
 }

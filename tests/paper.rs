@@ -117,6 +117,24 @@ fn restricted_dc_converges_and_reports_its_crossings() {
     check_report_is_honest(dc);
 }
 
+#[test]
+fn with_the_pole_guard_both_converge_and_no_iterate_crosses() {
+    // Beyond the paper: the null-space barrier plus step rejection. Every iterate's path is
+    // pole-free (as counted by the run), and the final path re-integrated independently here
+    // has no sign change of sin q4.
+    let doc = endoplan(&["--pole-guard", "on"]);
+    let runs = doc["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for r in runs {
+        assert_eq!(r["pole_guard"], true);
+        assert_eq!(r["status"], "converged", "{r}");
+        assert_eq!(r["iterates_crossing"], 0, "{r}");
+        assert!(r["crossings"].as_array().unwrap().is_empty());
+        assert!(r["min_abs_sin_q4_all"].as_f64().unwrap() > 0.0);
+        check_report_is_honest(r);
+    }
+}
+
 /// The paper's claim as stated in Section 4. It does not hold for either DC variant at the
 /// paper's parameters (see README, "Result on the paper's problem"); run it with
 /// `cargo test --test paper -- --ignored` to see it fail.

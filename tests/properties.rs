@@ -132,3 +132,41 @@ proptest! {
         }
     }
 }
+
+/// A pole-free start: q4 of q0 well inside (0, π), small controls.
+fn guarded_case() -> impl Strategy<Value = (Case, f64)> {
+    (0usize..4, 100usize..=300, 0.5f64..4.0, 0.3f64..2.8, 0.1f64..1.0).prop_flat_map(|(algorithm, steps, horizon, q4, gamma)| {
+        (prop::array::uniform3(-1.5f64..1.5), prop::collection::vec(-0.3f64..0.3, 10)).prop_map(move |(target, mut lambda)| {
+            lambda[0] += 1.0;
+            let case = Case { q0: [0.0, 0.0, 0.0, q4, 0.0], target, horizon, harmonics: 2, steps, lambda, algorithm };
+            (case, gamma)
+        })
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// With the pole guard, once an iterate's path is pole-free no accepted iterate crosses a
+    /// pole, whatever the inverse, target, horizon, grid and step.
+    #[test]
+    fn the_pole_guard_never_accepts_a_crossing((c, gamma) in guarded_case()) {
+        let spec = planner::RunSpec { name: "guarded".into(), algorithm: ALGORITHMS[c.algorithm], pole_guard: true };
+        let settings = Settings { gamma, tol: 1e-6, max_iter: 15, ..Settings::default() };
+        let lambda0 = DVector::from_vec(c.lambda.clone());
+        let mut free_from = None;
+        let mut violations = Vec::new();
+        let run = planner::solve(&RollingBall::default(), &problem(&c), &settings, spec, &lambda0, |rec| {
+            match (free_from, rec.crossings.is_empty()) {
+                (None, true) => free_from = Some(rec.index),
+                (Some(_), false) => violations.push(rec.index),
+                _ => {}
+            }
+            ControlFlow::Continue(())
+        });
+        prop_assert!(violations.is_empty(), "iterates {violations:?} cross after a pole-free one ({:?})", run.reason);
+        if free_from == Some(0) {
+            prop_assert_eq!(run.iterates_crossing, 0);
+        }
+    }
+}
