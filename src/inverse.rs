@@ -529,6 +529,9 @@ mod tests {
         if let (Some(p), Ok(q)) = (&plain, &equilibrated) {
             eprintln!("plain vs equilibrated Cholesky: relative difference {:e}", (p - q).norm() / q.norm());
         }
+        if let Ok(f) = SpdFactor::new(&dm, "D") {
+            eprintln!("condition of D {:e}, of the equilibrated D {:e}", eig.max() / eig.min(), f.condition);
+        }
         eprintln!("min |sin q4| {min_sin:?}: D eigenvalues {eig:?}, scaled difference to the long way {rel:e}");
         assert!(
             rel < 1e-2,

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Per-iteration time of endoplan against the speed peer, CasADi 3.8 JIT-compiled at -O3
+# (../shared/tools/casadi_peer.py: the paper's problem with the Euclidean pseudoinverse, RK4 rolled
+# with mapaccum, J by CasADi's AD), measured in one run at the same N, alternating the two, with
+# medians of REPS repetitions. Both report wall time / iterations of the whole solve.
+#
+#   bash benches/vs_casadi.sh            # N = 500 and 1000, REPS = 5
+#   NS="250 500 1000 2000" REPS=7 bash benches/vs_casadi.sh
+#
+# Needs: the Rust toolchain, python3 with venv; installs casadi==3.8.2 and numpy into .venv-casadi.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PEER=${PEER:-../shared/tools/casadi_peer.py}
+VENV=${CASADI_VENV:-.venv-casadi}
+NS=${NS:-"500 1000"}
+REPS=${REPS:-5}
+if [[ ! -x $VENV/bin/python ]] || ! "$VENV/bin/python" -c "import casadi" 2>/dev/null; then
+  python3 -m venv "$VENV"
+  "$VENV/bin/pip" install --quiet casadi==3.8.2 numpy
+fi
+cargo build --quiet
+BIN=./target/debug/endoplan
+median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
+printf '%6s %12s %14s %12s %10s %10s\n' N "endoplan ms" "casadi jit ms" ratio "it (ours)" "it (peer)"
+for n in $NS; do
+  ours=() peer=() it_ours="" it_peer=""
+  for _ in $(seq "$REPS"); do
+    doc=$("$BIN" --no-record --json --algorithm pinv-euclidean --steps "$n")
+    ours+=("$(python3 -c 'import json,sys; r=json.load(sys.stdin)["runs"][0]; print(1e3*r["wall_time_s"]/max(r["iterations"],1), r["iterations"])' <<<"$doc")")
+    out=$("$VENV/bin/python" "$PEER" --N "$n" --mode jit)
+    peer+=("$(python3 -c 'import json,sys; d=json.load(sys.stdin); print(d["per_iteration_ms"], d["iterations"])' <<<"$out")")
+  done
+  m_ours=$(printf '%s\n' "${ours[@]}" | cut -d' ' -f1 | median)
+  m_peer=$(printf '%s\n' "${peer[@]}" | cut -d' ' -f1 | median)
+  it_ours=$(printf '%s\n' "${ours[@]}" | head -1 | cut -d' ' -f2)
+  it_peer=$(printf '%s\n' "${peer[@]}" | head -1 | cut -d' ' -f2)
+  printf '%6s %12.4f %14.4f %11.1f× %10s %10s\n' "$n" "$m_ours" "$m_peer" "$(python3 -c "print($m_peer/$m_ours)")" "$it_ours" "$it_peer"
+done
