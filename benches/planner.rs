@@ -1,10 +1,8 @@
-//! Benchmarks (`cargo bench`): one full solve of the paper's problem per algorithm, and one
-//! evaluation of the end-point map with its Jacobian at N = 1000, h = 2 (plain, and with each
-//! DC variant's extra integrals). After criterion's own report, a short table gives each median
-//! and, for the evaluations, the cost per RK4 step (median / N).
-//!
-//! Note: the projected DC inverse (the default `--dc`) fails on the paper's problem at iteration
-//! 4 (singular mobility matrix), so its "full solve" is four iterations and a failure.
+//! Benchmarks (`cargo bench`): one full solve of the paper's problem per inverse, and one
+//! evaluation of the end-point map with its Jacobian at N = 1000, h = 2 — by the adjoint method
+//! (what the planner uses) and by the forward-sensitivity reference side by side, plain and with
+//! each inverse's extra integrals. After criterion's own report, a short table gives each median,
+//! the cost per RK4 step (median / N) and the adjoint's speed-up over the forward method.
 
 use std::hint::black_box;
 use std::ops::ControlFlow;
