@@ -545,46 +545,21 @@ where
             let k = iterations;
             tally.add(&x);
             let error_norm = scaled_norm(x.error.as_slice());
-            let done = if error_norm < settings.tol {
-                Some((Status::Converged, None))
-            } else if k >= settings.max_iter {
-                Some((Status::NotConverged, Some(StopReason::IterationCap { max_iter: settings.max_iter })))
-            } else {
-                None
+            // The step, or how the run ends here.
+            let next: Result<Step, (Status, Option<StopReason>)> = match stop_check(error_norm, k, settings) {
+                Some(end) => Err(end),
+                None => step_direction(&spec, settings, &it, &gram, &x.error, k).map_err(|r| (Status::Failed, Some(r))),
             };
-            let step =
-                if done.is_none() { Some(step_direction(&spec, settings, &it, &gram, &x.error, k)) } else { None };
-            let ok = step.as_ref().and_then(|s| s.as_ref().ok());
-            let record = IterationRecord {
-                index: k,
-                lambda: &x.lambda,
-                error: x.error,
-                error_norm,
-                dt: it.dt(),
-                trajectory: &x.trajectory,
-                controls: &x.controls,
-                crossings: &x.crossings,
-                min_abs_sin: x.min_abs_sin,
-                sigma_min: inverse::smallest_singular_value(&it.jacobian),
-                condition: ok.map(|s| s.condition),
-                step_norm: ok.map(|s| settings.gamma * scaled_norm(s.direction.as_slice())),
-                damping: ok.map(|s| s.mu),
-                rejected_steps: tally.rejected_steps,
-            };
+            let record = iteration_record(k, &x, error_norm, &it, next.as_ref().ok(), settings, tally.rejected_steps);
             let t_obs = Instant::now();
             let flow = observer(&record);
             observer_time += t_obs.elapsed();
-            if let Some(done) = done {
-                current = Some(x);
-                break 'run done;
-            }
-            let step = match step {
-                Some(Ok(step)) => step,
-                Some(Err(reason)) => {
+            let step = match next {
+                Ok(step) => step,
+                Err(end) => {
                     current = Some(x);
-                    break 'run (Status::Failed, Some(reason));
+                    break 'run end;
                 }
-                None => unreachable_step(),
             };
             if flow.is_break() {
                 current = Some(x);
@@ -618,10 +593,43 @@ where
     )
 }
 
-/// `step` is computed whenever the run goes on, so this is never reached.
-#[cold]
-fn unreachable_step() -> Step {
-    Step { direction: DVector::zeros(0), condition: f64::NAN, mu: 0.0 }
+/// Converged (‖e‖ < tol) or at the cap, or None to go on.
+fn stop_check(error_norm: f64, k: usize, settings: &Settings) -> Option<(Status, Option<StopReason>)> {
+    if error_norm < settings.tol {
+        Some((Status::Converged, None))
+    } else if k >= settings.max_iter {
+        Some((Status::NotConverged, Some(StopReason::IterationCap { max_iter: settings.max_iter })))
+    } else {
+        None
+    }
+}
+
+/// What the observer sees of iterate k, with the step taken from it if there is one.
+fn iteration_record<'a, const N: usize, const M: usize, const R: usize>(
+    k: usize,
+    x: &'a Iterate<N, M, R>,
+    error_norm: f64,
+    it: &Integrator<N, M, R>,
+    step: Option<&Step>,
+    settings: &Settings,
+    rejected_steps: usize,
+) -> IterationRecord<'a, N, M, R> {
+    IterationRecord {
+        index: k,
+        lambda: &x.lambda,
+        error: x.error,
+        error_norm,
+        dt: it.dt(),
+        trajectory: &x.trajectory,
+        controls: &x.controls,
+        crossings: &x.crossings,
+        min_abs_sin: x.min_abs_sin,
+        sigma_min: inverse::smallest_singular_value(&it.jacobian),
+        condition: step.map(|s| s.condition),
+        step_norm: step.map(|s| settings.gamma * scaled_norm(s.direction.as_slice())),
+        damping: step.map(|s| s.mu),
+        rejected_steps,
+    }
 }
 
 /// From λ_k (`x`, evaluated in `it`), takes the step λ_{k+1} = λ_k − γ_k d and evaluates it.

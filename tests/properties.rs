@@ -135,13 +135,18 @@ proptest! {
 
 /// A pole-free start: q4 of q0 well inside (0, π), small controls.
 fn guarded_case() -> impl Strategy<Value = (Case, f64)> {
-    (0usize..4, 100usize..=300, 0.5f64..4.0, 0.3f64..2.8, 0.1f64..1.0).prop_flat_map(|(algorithm, steps, horizon, q4, gamma)| {
-        (prop::array::uniform3(-1.5f64..1.5), prop::collection::vec(-0.3f64..0.3, 10)).prop_map(move |(target, mut lambda)| {
-            lambda[0] += 1.0;
-            let case = Case { q0: [0.0, 0.0, 0.0, q4, 0.0], target, horizon, harmonics: 2, steps, lambda, algorithm };
-            (case, gamma)
-        })
-    })
+    (0usize..4, 100usize..=300, 0.5f64..4.0, 0.3f64..2.8, 0.1f64..1.0).prop_flat_map(
+        |(algorithm, steps, horizon, q4, gamma)| {
+            (prop::array::uniform3(-1.5f64..1.5), prop::collection::vec(-0.3f64..0.3, 10)).prop_map(
+                move |(target, mut lambda)| {
+                    lambda[0] += 1.0;
+                    let case =
+                        Case { q0: [0.0, 0.0, 0.0, q4, 0.0], target, horizon, harmonics: 2, steps, lambda, algorithm };
+                    (case, gamma)
+                },
+            )
+        },
+    )
 }
 
 proptest! {

@@ -116,6 +116,15 @@ struct TimeCoefficients<const M: usize, const R: usize> {
     inertia: SMatrix<f64, M, M>,
 }
 
+/// The backward pass's running state: the costate Λ, the barrier's costate μ (when `watched` is
+/// the barrier's angle), and the mobility matrix accumulated so far.
+struct Costate<const N: usize, const R: usize> {
+    lam: SMatrix<f64, N, R>,
+    mu: SVector<f64, N>,
+    watched: Option<usize>,
+    d: SMatrix<f64, R, R>,
+}
+
 impl<const M: usize, const R: usize> TimeCoefficients<M, R> {
     fn zero() -> Self {
         Self { j: SMatrix::zeros(), jf: SMatrix::zeros(), barrier: SMatrix::zeros(), inertia: SMatrix::zeros() }
@@ -255,76 +264,30 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         self.jacobian_f.fill(0.0);
         self.metric.fill(0.0);
         self.barrier_gradient.fill(0.0);
-        let mut d = SMatrix::<f64, R, R>::zeros();
         let q_end = self.trajectory[self.steps];
-        let mut lam: SMatrix<f64, N, R> = sys.c(&q_end).transpose();
-        let mut mu = SVector::<f64, N>::zeros();
-        let watched = if extras.barrier { sys.singular_angle().map(|s| s.angle) } else { None };
+        let mut co = Costate::<N, R> {
+            lam: sys.c(&q_end).transpose(),
+            mu: SVector::zeros(),
+            watched: if extras.barrier { sys.singular_angle().map(|s| s.angle) } else { None },
+            d: SMatrix::zeros(),
+        };
         // The coefficients of node j + 1 (its stage-1 share from step j + 1 is already in).
         let mut node = TimeCoefficients::<M, R>::zero();
         for j in (0..self.steps).rev() {
-            let t = j as f64 * h;
-            let stages = self.stages[j];
-            let us = [self.controls[j], self.mid_controls[j], self.mid_controls[j], self.controls[j + 1]];
-            let times = [t, t + 0.5 * h, t + 0.5 * h, t + h];
-            let (lam_next, mu_next) = (lam, mu);
-            // Adjoints of the stage derivatives, last stage first: g_4 = h b_4 Λ',
-            // g_i = h b_i Λ' + h a_{i+1,i} z_{i+1}, with z_i = A_iᵀ g_i (+ the barrier's source).
-            let mut z = SMatrix::<f64, N, R>::zeros();
-            let mut zm = SVector::<f64, N>::zeros();
-            let mut mid = TimeCoefficients::<M, R>::zero();
-            let mut first = TimeCoefficients::<M, R>::zero();
-            for i in (0..4).rev() {
-                let coupling = [0.5, 0.5, 1.0, 0.0][i] * h; // how Q_{i+1} depends on k_i
-                let g = (h * B[i]) * lam_next + coupling * z;
-                let qi = &stages[i];
-                let b = self.stage_g[j][i];
-                z = sys.a_transpose_mul(qi, &b, &us[i], &g);
-                lam += z;
-                let target = match i {
-                    0 => &mut first,
-                    3 => &mut node,
-                    _ => &mut mid,
-                };
-                let gb = g.transpose() * b;
-                target.j += gb;
-                if let Some(angle) = watched {
-                    // The barrier's costate: the same recursion with the running cost's source.
-                    let gm = (h * B[i]) * mu_next + coupling * zm;
-                    zm = sys.a_transpose_mul(qi, &b, &us[i], &gm);
-                    let (s, c) = qi[angle].sin_cos();
-                    if s == 0.0 {
-                        return Err(IntegrationError::OnPole { t: times[i] });
-                    }
-                    zm[angle] += h * B[i] * 2.0 * c / s;
-                    mu += zm;
-                    target.barrier += gm.transpose() * b;
-                }
-                if extras.dc_projected {
-                    let f_inv = match invert_inertia(sys, qi, times[i]) {
-                        Ok(f) => f,
-                        Err(e) => return Err(self.first_singular_inertia(sys).unwrap_or(e)),
-                    };
-                    let gbf = gb * f_inv;
-                    target.jf += gbf;
-                    d += (gbf * gb.transpose()) / (h * B[i]);
-                }
-                if extras.dc_restricted {
-                    target.inertia += sys.inertia(qi) * (h * B[i]);
-                }
-            }
+            let (mut mid, mut first) = (TimeCoefficients::zero(), TimeCoefficients::zero());
+            self.backward_step(sys, j, extras, &mut co, [&mut first, &mut mid, &mut node])?;
             self.spread(&node, j + 1, false, extras);
             self.spread(&mid, j, true, extras);
             node = first;
-            if !lam.iter().all(|v| v.is_finite()) || !mu.iter().all(|v| v.is_finite()) {
-                return Err(IntegrationError::NonFinite { t });
+            if !co.lam.iter().all(|v| v.is_finite()) || !co.mu.iter().all(|v| v.is_finite()) {
+                return Err(IntegrationError::NonFinite { t: j as f64 * h });
             }
         }
         self.spread(&node, 0, false, extras);
         if extras.dc_projected {
             // The end point itself must be a sample where F is invertible too.
             invert_inertia(sys, &q_end, self.basis.horizon)?;
-            self.mobility = (d + d.transpose()) * 0.5;
+            self.mobility = (co.d + co.d.transpose()) * 0.5;
         }
         if extras.dc_restricted {
             symmetrize_from_upper(&mut self.metric);
@@ -336,6 +299,67 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             && (!extras.barrier || self.barrier_gradient.iter().all(|v| v.is_finite()));
         if !finite {
             return Err(IntegrationError::NonFinite { t: self.basis.horizon });
+        }
+        Ok(())
+    }
+
+    /// One step j of the backward pass, last stage first: g_4 = h b_4 Λ',
+    /// g_i = h b_i Λ' + h a_{i+1,i} z_{i+1}, z_i = A_iᵀ g_i, Λ = Λ' + Σ z_i (and the same for the
+    /// barrier's costate μ with the running cost's source h b_i ∇log sin²q_a). Each stage's share
+    /// goes to the coefficients of its time point: `targets` = [node j, midpoint, node j + 1].
+    fn backward_step<S: ControlSystem<N, M, R> + ?Sized>(
+        &self,
+        sys: &S,
+        j: usize,
+        extras: Extras,
+        co: &mut Costate<N, R>,
+        targets: [&mut TimeCoefficients<M, R>; 3],
+    ) -> Result<(), IntegrationError> {
+        let h = self.dt();
+        let t = j as f64 * h;
+        let us = [self.controls[j], self.mid_controls[j], self.mid_controls[j], self.controls[j + 1]];
+        let times = [t, t + 0.5 * h, t + 0.5 * h, t + h];
+        let (lam_next, mu_next) = (co.lam, co.mu);
+        let mut z = SMatrix::<f64, N, R>::zeros();
+        let mut zm = SVector::<f64, N>::zeros();
+        let [first, mid, node] = targets;
+        for i in (0..4).rev() {
+            let coupling = [0.5, 0.5, 1.0, 0.0][i] * h; // how Q_{i+1} depends on k_i
+            let g = (h * B[i]) * lam_next + coupling * z;
+            let qi = &self.stages[j][i];
+            let b = self.stage_g[j][i];
+            z = sys.a_transpose_mul(qi, &b, &us[i], &g);
+            co.lam += z;
+            let target = match i {
+                0 => &mut *first,
+                3 => &mut *node,
+                _ => &mut *mid,
+            };
+            let gb = g.transpose() * b;
+            target.j += gb;
+            if let Some(angle) = co.watched {
+                let gm = (h * B[i]) * mu_next + coupling * zm;
+                zm = sys.a_transpose_mul(qi, &b, &us[i], &gm);
+                let (s, c) = qi[angle].sin_cos();
+                if s == 0.0 {
+                    return Err(IntegrationError::OnPole { t: times[i] });
+                }
+                zm[angle] += h * B[i] * 2.0 * c / s;
+                co.mu += zm;
+                target.barrier += gm.transpose() * b;
+            }
+            if extras.dc_projected {
+                let f_inv = match invert_inertia(sys, qi, times[i]) {
+                    Ok(f) => f,
+                    Err(e) => return Err(self.first_singular_inertia(sys).unwrap_or(e)),
+                };
+                let gbf = gb * f_inv;
+                target.jf += gbf;
+                co.d += (gbf * gb.transpose()) / (h * B[i]);
+            }
+            if extras.dc_restricted {
+                target.inertia += sys.inertia(qi) * (h * B[i]);
+            }
         }
         Ok(())
     }

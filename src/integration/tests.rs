@@ -1,4 +1,4 @@
-//! Tests of the adjoint integrator: against central differences, the forward-sensitivity
+//! Tests of the adjoint integrator (included by `mod.rs` under #[cfg(test)]): against central differences, the forward-sensitivity
 //! reference, independent quadratures, and on the pole.
 
 use nalgebra::{DMatrix, DVector, SVector};
