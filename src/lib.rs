@@ -17,6 +17,11 @@
 //! - [`sinks`]: where the recording goes (atomic `.rrd` file, viewer, stdout);
 //! - [`sweep`]: many problems in parallel, their summary, JSON, CSV and recording.
 
+pub use ball::RollingBall;
+pub use planner::{
+    solve, Algorithm, Damping, DcVariant, PinvVariant, Problem, Run, RunSpec, Settings, Status, StopReason,
+};
+
 pub mod ball;
 pub mod basis;
 pub mod config;

@@ -509,6 +509,29 @@ pub const MAX_HALVINGS: u32 = 20;
 /// With the pole guard on, the step is d = J#e − κ(I − J#_W J)W⁻¹∇h (the null-space barrier,
 /// see [`pole_guard`]), and a candidate λ − γd whose path crosses a pole while λ's does not is
 /// rejected: γ is halved for that step (at most [`MAX_HALVINGS`] times) and restored after it.
+///
+/// ```
+/// use std::ops::ControlFlow;
+/// use endoplan::{solve, Algorithm, PinvVariant, Problem, RollingBall, Settings, Status};
+/// use nalgebra::{DVector, SVector};
+///
+/// // The paper's ball from q4 = π/4 to (x, y, ψ) = (0.2, 0.1, 0) in T = 2 with the L² pseudoinverse.
+/// let problem = Problem {
+///     q0: SVector::from([0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_4, 0.0]),
+///     target: SVector::from([0.2, 0.1, 0.0]),
+///     horizon: 2.0,
+///     harmonics: 2,
+///     steps: 200,
+/// };
+/// let settings = Settings { gamma: 0.5, ..Settings::default() };
+/// let mut lambda0 = DVector::zeros(10);
+/// lambda0[0] = 1.0;
+/// let run = solve(&RollingBall::default(), &problem, &settings, Algorithm::Pinv(PinvVariant::L2), &lambda0, |_| {
+///     ControlFlow::Continue(())
+/// });
+/// assert_eq!(run.status, Status::Converged);
+/// assert!(run.error_norm < settings.tol);
+/// ```
 pub fn solve<S, F, const N: usize, const M: usize, const R: usize>(
     sys: &S,
     problem: &Problem<N, R>,
