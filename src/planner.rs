@@ -280,7 +280,7 @@ pub enum StopReason {
         source: SingularMatrix,
     },
     /// Every candidate step down to the floor of γ crossed a pole (pole guard).
-    #[error("no pole-free step at iteration {k} (γ halved down to {gamma_floor:.1e})")]
+    #[error("no pole-free step at iteration {k} (correction and push halved down to γ = {gamma_floor:.1e})")]
     NoPoleFreeStep {
         /// The iteration.
         k: usize,
@@ -476,9 +476,19 @@ impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
 
 /// A step direction d (the update is λ ← λ − γ d) and how it was obtained.
 struct Step {
-    direction: DVector<f64>,
+    /// The output correction J#e.
+    correction: DVector<f64>,
+    /// The pole guard's push κ(I − J#_W J)W⁻¹∇h (zero without the guard).
+    push: DVector<f64>,
     condition: f64,
     mu: f64,
+}
+
+impl Step {
+    /// d = J#e − κ(I − J#_W J)W⁻¹∇h: the update is λ ← λ − γ d.
+    fn direction(&self) -> DVector<f64> {
+        &self.correction - &self.push
+    }
 }
 
 /// The running tallies of a run over its iterates.
@@ -500,7 +510,8 @@ impl Tally {
     }
 }
 
-/// Halvings of γ the pole guard tries before it gives up on a step (γ·2⁻²⁰ ≈ γ·1e-6).
+/// Halvings the pole guard tries of each part of a rejected step (γ·2⁻²⁰ ≈ γ·1e-6): first of
+/// the output correction, then of the barrier's push.
 pub const MAX_HALVINGS: u32 = 20;
 
 /// Runs the planner (3.4) with `spec`'s inverse from `lambda0`, calling `observer` once per
@@ -508,7 +519,8 @@ pub const MAX_HALVINGS: u32 = 20;
 ///
 /// With the pole guard on, the step is d = J#e − κ(I − J#_W J)W⁻¹∇h (the null-space barrier,
 /// see [`pole_guard`]), and a candidate λ − γd whose path crosses a pole while λ's does not is
-/// rejected: γ is halved for that step (at most [`MAX_HALVINGS`] times) and restored after it.
+/// rejected: the next candidate halves the correction γJ#e (at most [`MAX_HALVINGS`] times) with
+/// the barrier's push at full γ, then halves the push; γ is restored at the next iteration.
 ///
 /// ```
 /// use std::ops::ControlFlow;
@@ -649,15 +661,15 @@ fn iteration_record<'a, const N: usize, const M: usize, const R: usize>(
         min_abs_sin: x.min_abs_sin,
         sigma_min: inverse::smallest_singular_value(&it.jacobian),
         condition: step.map(|s| s.condition),
-        step_norm: step.map(|s| settings.gamma * scaled_norm(s.direction.as_slice())),
+        step_norm: step.map(|s| settings.gamma * scaled_norm(s.direction().as_slice())),
         damping: step.map(|s| s.mu),
         rejected_steps,
     }
 }
 
-/// From λ_k (`x`, evaluated in `it`), takes the step λ_{k+1} = λ_k − γ_k d and evaluates it.
+/// From λ_k (`x`, evaluated in `it`), takes the step λ_{k+1} = λ_k − γ d and evaluates it.
 /// With the pole guard, a candidate whose path crosses a pole while λ_k's does not is rejected
-/// and γ_k halved. The error says whether the step was applied (a failed evaluation of λ_{k+1})
+/// and a shorter one tried (see [`solve`]). The error says whether the step was applied (a failed evaluation of λ_{k+1})
 /// or not (no pole-free step).
 #[allow(clippy::too_many_arguments)]
 fn advance<S, const N: usize, const M: usize, const R: usize>(
@@ -675,18 +687,25 @@ where
     S: ControlSystem<N, M, R> + ?Sized,
 {
     let guard = spec.pole_guard && x.crossings.is_empty();
-    let mut gamma = settings.gamma;
-    for halvings in 0..=MAX_HALVINGS {
-        let candidate = &x.lambda - gamma * &step.direction;
+    let attempts = if guard { 2 * MAX_HALVINGS + 1 } else { 1 };
+    for attempt in 0..attempts {
+        // Rejections first halve the output correction only, keeping the barrier's full push so
+        // that near the pole the step turns away from it; then, with the correction at its
+        // floor, they halve the push too (a push that overshoots).
+        let (gc, gp) = if attempt <= MAX_HALVINGS {
+            (settings.gamma * 0.5f64.powi(attempt as i32), settings.gamma)
+        } else {
+            (0.0, settings.gamma * 0.5f64.powi((attempt - MAX_HALVINGS) as i32))
+        };
+        let candidate = &x.lambda - gc * &step.correction + gp * &step.push;
         if !candidate.iter().all(|v| v.is_finite()) {
             let detail = "the step Δλ is not finite".to_string();
             return Err((StopReason::Diverged { k, detail }, false));
         }
         if let Err(e) = it.forward(sys, &problem.q0, &candidate) {
-            if guard && halvings < MAX_HALVINGS {
+            if attempt + 1 < attempts {
                 // A candidate that blows up is no pole-free step either: try a shorter one.
                 *rejected += 1;
-                gamma *= 0.5;
                 continue;
             }
             return Err((StopReason::of_evaluation(k + 1, e), true));
@@ -694,7 +713,6 @@ where
         let next = Iterate::of(sys, it, &candidate, &problem.target);
         if guard && !next.crossings.is_empty() {
             *rejected += 1;
-            gamma *= 0.5;
             continue;
         }
         return match it.backward(sys, spec.extras()) {
@@ -728,17 +746,19 @@ fn step_direction<const N: usize, const M: usize, const R: usize>(
     };
     let inv = right_inverse_with(spec.algorithm, it, gram, metric.as_ref(), settings.damping).map_err(singular)?;
     let e = DMatrix::from_column_slice(R, 1, error.as_slice());
-    let mut direction = DVector::from_column_slice((&inv.matrix * e).as_slice());
-    if spec.pole_guard {
+    let correction = DVector::from_column_slice((&inv.matrix * e).as_slice());
+    let push = if spec.pole_guard {
         let w = null_space_metric(spec.algorithm, gram, metric.as_ref());
-        let push = pole_guard::null_space_barrier(&it.jacobian, &w, &it.barrier_gradient, settings.damping)
-            .map_err(singular)?;
-        direction -= settings.pole_kappa * push;
-    }
-    if !direction.iter().all(|v| v.is_finite()) {
+        settings.pole_kappa
+            * pole_guard::null_space_barrier(&it.jacobian, &w, &it.barrier_gradient, settings.damping)
+                .map_err(singular)?
+    } else {
+        DVector::zeros(correction.len())
+    };
+    if !correction.iter().chain(push.iter()).all(|v| v.is_finite()) {
         return Err(StopReason::Diverged { k, detail: "the step Δλ is not finite".into() });
     }
-    Ok(Step { direction, condition: inv.condition, mu: inv.mu })
+    Ok(Step { correction, push, condition: inv.condition, mu: inv.mu })
 }
 
 /// The metric W of the guard's null-space projector I − J#_W J: G0 for the L² pseudoinverse, I
