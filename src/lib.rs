@@ -2,6 +2,7 @@
 //! space, with the Jacobian pseudoinverse and the dynamically consistent (DC) Jacobian inverse.
 //!
 //! Where things are:
+//! - [`atomic_file`]: every output file is written to a temporary sibling, synced and renamed;
 //! - [`system`]: the driftless control system with output (3.1), as a trait;
 //! - [`ball`]: the rolling ball of Section 4;
 //! - [`basis`]: the truncated Fourier control basis;
@@ -17,6 +18,7 @@
 //! - [`sinks`]: where the recording goes (atomic `.rrd` file, viewer, stdout);
 //! - [`sweep`]: many problems in parallel, their summary, JSON, CSV and recording.
 
+pub mod atomic_file;
 pub mod ball;
 pub mod basis;
 pub mod config;

@@ -5,12 +5,12 @@
 //! `rerun::clap::RerunArgs`); [`SinkRequest`] is what they ask for, and [`open`] checks everything
 //! that can be checked before the planner runs:
 //!
-//! - `--save FILE`: the parent directory must exist, FILE must not be a directory, and a temporary
-//!   file `.FILE.PID.tmp` is created beside it (which proves the location is writable). The
-//!   recording is written there and renamed onto FILE by [`Recording::finish`], only after the
-//!   stream was flushed and closed (the footer is written when the last stream handle drops). A
-//!   run that is killed leaves the old FILE (or nothing) plus, at worst, the temporary file;
-//!   never a truncated FILE.
+//! - `--save FILE`: the parent directory must exist, FILE must not be a directory, and a uniquely
+//!   named temporary file `.FILE.XXXXXX.tmp` is created beside it ([`crate::atomic_file`], which
+//!   proves the location is writable). The recording is written there and synced and renamed
+//!   onto FILE by [`Recording::finish`], only after the stream was flushed and closed (the footer
+//!   is written when the last stream handle drops). A run that is killed leaves the old FILE (or
+//!   nothing) plus, at worst, the temporary file; never a truncated FILE.
 //! - `--spawn`: a `rerun` executable must be on PATH.
 //! - `--connect [URL]`: something must accept TCP connections at URL's host and port.
 //! - no sink flag: spawn the viewer when `rerun` is on PATH, else save to [`DEFAULT_FILE`].
@@ -27,6 +27,8 @@ use rerun::sink::{FileSink, GrpcSink, LogSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use thiserror::Error;
 
+use crate::atomic_file::{AtomicFile, AtomicFileError};
+
 /// The file written when no sink flag is given and no viewer is installed.
 pub const DEFAULT_FILE: &str = "endoplan.rrd";
 /// Where `--connect` without a URL connects (the viewer's default gRPC address).
@@ -34,13 +36,6 @@ pub const DEFAULT_CONNECT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 /// How to get the official viewer, in one line.
 pub const INSTALL_HINT: &str =
     "install the Rerun Viewer with `pip install rerun-sdk==0.36.3` or `cargo install rerun-cli --version 0.36.3 --locked`";
-
-/// The temporary file `.NAME.PID.tmp` beside `path` that an output is written to and then renamed
-/// onto `path` once complete (used for every file endoplan writes).
-pub fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
-}
 
 /// What the user asked for on the command line.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
@@ -129,45 +124,32 @@ pub enum SinkError {
 
 /// A `--save` target and its temporary sibling.
 #[derive(Debug)]
-struct AtomicFile {
-    path: PathBuf,
-    tmp: PathBuf,
+struct SaveFile {
+    file: AtomicFile,
     /// True when the file is the default (no sink flag), to print how to open it.
     default: bool,
 }
 
-impl AtomicFile {
+impl SaveFile {
     /// Checks the target and creates the temporary file beside it.
     fn prepare(path: &Path, default: bool) -> Result<Self, SinkError> {
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if !dir.is_dir() {
-            return Err(SinkError::NoSuchDirectory { path: path.to_path_buf(), dir });
-        }
-        if path.is_dir() {
-            return Err(SinkError::IsDirectory { path: path.to_path_buf() });
-        }
-        let tmp = temp_path(path);
-        std::fs::OpenOptions::new()
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&tmp)
-            .map_err(|e| SinkError::NotWritable { path: path.to_path_buf(), reason: e.to_string() })?;
-        Ok(Self { path: path.to_path_buf(), tmp, default })
+        let file = AtomicFile::create(path).map_err(|e| match e {
+            AtomicFileError::NoSuchDirectory { dir } => SinkError::NoSuchDirectory { path: path.to_path_buf(), dir },
+            AtomicFileError::IsDirectory { .. } => SinkError::IsDirectory { path: path.to_path_buf() },
+            other => SinkError::NotWritable { path: path.to_path_buf(), reason: other.to_string() },
+        })?;
+        Ok(Self { file, default })
     }
 
-    fn discard(&self) {
-        let _ = std::fs::remove_file(&self.tmp);
+    fn path(&self) -> PathBuf {
+        self.file.path().to_path_buf()
     }
 }
 
 /// An open recording stream and what must happen when it is closed.
 pub struct Recording {
     stream: Option<RecordingStream>,
-    file: Option<AtomicFile>,
+    file: Option<SaveFile>,
     /// Lines for stderr about sinks that were dropped (viewer problems when `--save` was given).
     pub warnings: Vec<String>,
     /// Where the data goes, in words (for one line on stderr).
@@ -190,30 +172,29 @@ impl Recording {
             let _ = stream.flush_blocking();
             drop(stream);
         }
-        let Some(file) = self.file.take() else { return Ok(None) };
-        let written = std::fs::metadata(&file.tmp).map(|m| m.len()).unwrap_or(0);
-        if written == 0 {
-            file.discard();
-            return Err(SinkError::NotWritable { path: file.path.clone(), reason: "nothing was written".into() });
+        let Some(SaveFile { file, default }) = self.file.take() else { return Ok(None) };
+        let path = file.path().to_path_buf();
+        if file.written() == 0 {
+            return Err(SinkError::NotWritable { path, reason: "nothing was written".into() });
         }
-        std::fs::rename(&file.tmp, &file.path).map_err(|e| SinkError::Rename {
-            tmp: file.tmp.clone(),
-            path: file.path.clone(),
-            reason: e.to_string(),
+        file.commit().map_err(|e| match e {
+            AtomicFileError::Persist { tmp, path, source } => {
+                SinkError::Rename { tmp, path, reason: source.to_string() }
+            }
+            other => SinkError::NotWritable { path: path.clone(), reason: other.to_string() },
         })?;
-        Ok(Some((file.path.clone(), file.default)))
+        Ok(Some((path, default)))
     }
 }
 
 impl Drop for Recording {
-    /// A recording dropped without [`Recording::finish`] (an error path) leaves no temporary file.
+    /// A recording dropped without [`Recording::finish`] (an error path) leaves no temporary file
+    /// (dropping the [`AtomicFile`] removes it).
     fn drop(&mut self) {
         if let Some(stream) = self.stream.take() {
             drop(stream);
         }
-        if let Some(file) = self.file.take() {
-            file.discard();
-        }
+        self.file.take();
     }
 }
 
@@ -291,7 +272,7 @@ pub fn open(request: &SinkRequest, json: bool, blueprint: rerun::blueprint::Blue
 
     // The file is checked first: it must fail before anything else happens.
     let mut file = match &request.save {
-        Some(path) => Some(AtomicFile::prepare(path, false)?),
+        Some(path) => Some(SaveFile::prepare(path, false)?),
         None => None,
     };
 
@@ -313,31 +294,23 @@ pub fn open(request: &SinkRequest, json: bool, blueprint: rerun::blueprint::Blue
     let spawned_by_default = none_given && on_path("rerun");
     if request.spawn || spawned_by_default {
         if let Err(e) = viewer(spawn(), "the Rerun Viewer".into()) {
-            if let Some(f) = &file {
-                f.discard();
-            }
             return Err(e);
         }
     }
     if let Some(url) = &request.connect {
         let url = url.clone().unwrap_or_else(|| DEFAULT_CONNECT_URL.to_string());
         if let Err(e) = viewer(connect(&url), format!("the viewer at {url}")) {
-            if let Some(f) = &file {
-                f.discard();
-            }
             return Err(e);
         }
     }
     if none_given && !spawned_by_default {
-        file = Some(AtomicFile::prepare(Path::new(DEFAULT_FILE), true)?);
+        file = Some(SaveFile::prepare(Path::new(DEFAULT_FILE), true)?);
     }
     if let Some(f) = &file {
-        let sink = FileSink::new(&f.tmp).map_err(|e| {
-            f.discard();
-            SinkError::NotWritable { path: f.path.clone(), reason: e.to_string() }
-        })?;
+        let sink = FileSink::new(f.file.temp_path())
+            .map_err(|e| SinkError::NotWritable { path: f.path(), reason: e.to_string() })?;
         sinks.push(Box::new(sink));
-        destinations.push(f.path.display().to_string());
+        destinations.push(f.path().display().to_string());
     }
     if request.stdout {
         let sink = FileSink::stdout().map_err(|e| SinkError::Stdout { reason: e.to_string() })?;
@@ -348,16 +321,7 @@ pub fn open(request: &SinkRequest, json: bool, blueprint: rerun::blueprint::Blue
     let stream = RecordingStreamBuilder::new("endoplan")
         .with_blueprint(blueprint)
         .set_sinks(sinks)
-        .map_err(|e| SinkError::Sdk { reason: e.to_string() });
-    let stream = match stream {
-        Ok(s) => s,
-        Err(e) => {
-            if let Some(f) = &file {
-                f.discard();
-            }
-            return Err(e);
-        }
-    };
+        .map_err(|e| SinkError::Sdk { reason: e.to_string() })?;
     stream.set_log_time_enabled(false);
     stream.set_log_tick_enabled(false);
     Ok(Recording { stream: Some(stream), file, warnings, destinations })

@@ -1,15 +1,15 @@
 //! The sweep's files: `--json FILE` (every problem's row and the summary), `--csv FILE` (one line
 //! per problem and algorithm) and `--save FILE.rrd`. Each path is checked before anything is
-//! computed, and each file is written atomically: to a temporary file beside it, then renamed.
+//! computed, and each file is written atomically ([`crate::atomic_file`]: a uniquely named
+//! temporary file beside it, synced, then renamed).
 
 use std::fmt::Write as _;
-use std::fs;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
 use super::{ProblemResult, SweepError, SweepResults};
+use crate::atomic_file::{self, AtomicFile, AtomicFileError};
 use crate::report::RunJson;
 
 /// The validated output paths.
@@ -23,33 +23,18 @@ pub struct Outputs {
     pub save: Option<PathBuf>,
 }
 
-pub use crate::sinks::temp_path;
-
-/// Checks that `path` can be written: not a directory, in an existing directory where a file
-/// can be created (probed with the temporary file, which is removed again).
+/// Checks that `path` can be written: a file name, not a directory, in an existing directory
+/// where a file can be created (probed with a temporary file, which is removed again).
 fn check_path(flag: &'static str, path: &Path) -> Result<(), SweepError> {
-    let bad =
-        |problem: &str| SweepError::BadOutput { flag, path: path.display().to_string(), problem: problem.to_string() };
+    let bad = |problem: String| SweepError::BadOutput { flag, path: path.display().to_string(), problem };
     if path.as_os_str().is_empty() || path.file_name().is_none() {
-        return Err(bad("not a file name"));
+        return Err(bad("not a file name".into()));
     }
-    if path.is_dir() {
-        return Err(bad("is a directory"));
-    }
-    let parent = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !parent.is_dir() {
-        return Err(bad("its directory does not exist"));
-    }
-    let probe = temp_path(path);
-    match fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
-        Ok(_) => {
-            let _ = fs::remove_file(&probe);
-            Ok(())
-        }
-        Err(e) => Err(bad(&format!("cannot create a file there ({e})"))),
+    match AtomicFile::create(path) {
+        Ok(_probe) => Ok(()),
+        Err(AtomicFileError::NoSuchDirectory { .. }) => Err(bad("its directory does not exist".into())),
+        Err(AtomicFileError::IsDirectory { .. }) => Err(bad("is a directory".into())),
+        Err(e) => Err(bad(e.to_string())),
     }
 }
 
@@ -104,20 +89,10 @@ impl Outputs {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, synced, then renamed.
+/// Writes `bytes` to `path` atomically ([`atomic_file::write`]).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
-    let err = |e: std::io::Error| SweepError::Write { path: path.display().to_string(), detail: e.to_string() };
-    let tmp = temp_path(path);
-    let result = (|| {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.map_err(err)
+    atomic_file::write(path, bytes)
+        .map_err(|e| SweepError::Write { path: path.display().to_string(), detail: e.to_string() })
 }
 
 /// One problem's row of the JSON document.
@@ -248,7 +223,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let ok = dir.path().join("a.json");
         assert!(Outputs::validate(Some(ok.clone()), None, None).is_ok());
-        assert!(!temp_path(&ok).exists(), "the probe must be removed");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "the probe must be removed");
         let e = Outputs::validate(Some(dir.path().to_path_buf()), None, None).unwrap_err().to_string();
         assert!(e.contains("is a directory"), "{e}");
         let e = Outputs::validate(None, Some(dir.path().join("no/such/x.csv")), None).unwrap_err().to_string();
@@ -263,9 +238,9 @@ mod tests {
     fn atomic_write_replaces_the_file_and_leaves_no_temporary() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("out.csv");
-        fs::write(&p, "old").unwrap();
+        std::fs::write(&p, "old").unwrap();
         write_atomically(&p, b"new").unwrap();
-        assert_eq!(fs::read_to_string(&p).unwrap(), "new");
-        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
     }
 }

@@ -6,7 +6,6 @@
 //! as text. With a swept ψ or several horizons, each (ψ, T) layer is lifted by a fixed height
 //! above the previous one, so the layers do not hide each other.
 
-use std::fs;
 use std::path::Path;
 
 use rerun::blueprint::{
@@ -16,8 +15,8 @@ use rerun::{
     BarChart, Color, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, TextDocument, ViewCoordinates,
 };
 
-use super::output::temp_path;
 use super::{Outcome, ProblemResult, SweepError, SweepResults};
+use crate::atomic_file::AtomicFile;
 use crate::recording::algorithm_color;
 
 /// Colour of an outcome.
@@ -284,26 +283,23 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     Ok(())
 }
 
-/// Writes the recording to `path` atomically: to a temporary file beside it, flushed and closed,
-/// then renamed. The application id is "endoplan-sweep", not the single run's "endoplan", so the
-/// viewer keeps a separate default layout for each (which is why [`crate::sinks::open`], fixed to
-/// "endoplan", is not used here).
+/// Writes the recording to `path` atomically ([`AtomicFile`]: a uniquely named temporary file
+/// beside it, which the Rerun file sink writes; once the stream is flushed and closed the file is
+/// synced and renamed). The application id is "endoplan-sweep", not the single run's "endoplan",
+/// so the viewer keeps a separate default layout for each (which is why [`crate::sinks::open`],
+/// fixed to "endoplan", is not used here).
 pub fn save(path: &Path, results: &SweepResults) -> Result<(), SweepError> {
-    let tmp = temp_path(path);
-    let result = (|| -> Result<(), String> {
-        let rec = rerun::RecordingStreamBuilder::new("endoplan-sweep")
-            .with_blueprint(blueprint(results))
-            .save(&tmp)
-            .map_err(|e| e.to_string())?;
-        rec.set_log_time_enabled(false);
-        rec.set_log_tick_enabled(false);
-        log_all(&rec, results).map_err(|e| e.to_string())?;
-        rec.flush_blocking().map_err(|e| e.to_string())?;
-        drop(rec);
-        fs::rename(&tmp, path).map_err(|e| e.to_string())
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.map_err(|detail| SweepError::Write { path: path.display().to_string(), detail })
+    let write_error = |detail: String| SweepError::Write { path: path.display().to_string(), detail };
+    let file = AtomicFile::create(path).map_err(|e| write_error(e.to_string()))?;
+    let rec = rerun::RecordingStreamBuilder::new("endoplan-sweep")
+        .with_blueprint(blueprint(results))
+        .save(file.temp_path())
+        .map_err(|e| write_error(e.to_string()))?;
+    rec.set_log_time_enabled(false);
+    rec.set_log_tick_enabled(false);
+    log_all(&rec, results).map_err(|e| write_error(e.to_string()))?;
+    rec.flush_blocking().map_err(|e| write_error(e.to_string()))?;
+    // The footer is written when the last handle drops.
+    drop(rec);
+    file.commit().map_err(|e| write_error(e.to_string()))
 }
