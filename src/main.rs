@@ -185,6 +185,26 @@ enum Command {
     /// Solve many problems (a grid and/or random targets) with every algorithm in parallel and
     /// summarise how often each converges, rolls through a pole, or fails.
     Sweep(SweepArgs),
+    /// Recombine the JSON files of `endoplan sweep --shard K/N` into the document of one
+    /// unsharded sweep (rows in problem order, the summary recomputed) and print its summary.
+    Merge(MergeArgs),
+}
+
+/// `endoplan merge`: the shards' files and the outputs of the merged sweep.
+#[derive(Debug, Args)]
+struct MergeArgs {
+    /// The JSON files of the shards (`endoplan sweep --shard K/N --json FILE`), every K once.
+    #[arg(value_name = "FILE.json")]
+    files: Vec<std::path::PathBuf>,
+    /// Write the merged document to FILE (the same as one unsharded sweep's --json).
+    #[arg(long, value_name = "FILE")]
+    json: Option<std::path::PathBuf>,
+    /// Write one CSV line per problem and algorithm to FILE.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<std::path::PathBuf>,
+    /// Write a Rerun recording of the outcomes to FILE.rrd.
+    #[arg(long, value_name = "FILE.rrd")]
+    save: Option<std::path::PathBuf>,
 }
 
 /// `endoplan sweep`: the single run's problem flags plus the problem set and the outputs.
@@ -223,6 +243,10 @@ struct SweepArgs {
     /// Write a Rerun recording of the outcomes to FILE.rrd.
     #[arg(long, value_name = "FILE.rrd")]
     save: Option<std::path::PathBuf>,
+    /// Solve only shard K of N: the problems whose index i (0-based, in the order of the full
+    /// list) has i mod N = K − 1; 1 ≤ K ≤ N ≤ 100000. Recombine the shards with `endoplan merge`.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<String>,
 }
 
 /// Runs `endoplan sweep` and prints its summary.
@@ -239,6 +263,7 @@ fn run_sweep(args: &SweepArgs) -> Result<ExitCode> {
         json: args.json.clone(),
         csv: args.csv.clone(),
         save: args.save.clone(),
+        shard: args.shard.clone(),
     };
     let plan = request.validate()?;
     let results = endoplan::sweep::run(&plan, Some(interrupt_flag()))?;
@@ -252,6 +277,24 @@ fn run_sweep(args: &SweepArgs) -> Result<ExitCode> {
         eprintln!("interrupted: the sweep above covers only the problems finished before Ctrl-C");
         return Ok(ExitCode::from(session::EXIT_INTERRUPTED));
     }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Runs `endoplan merge`: refuses (exit 2, nothing written) unless the files are every shard of
+/// one sweep, then writes the requested files and prints the summary.
+fn run_merge(args: &MergeArgs) -> Result<ExitCode> {
+    let request = endoplan::sweep::merge::MergeRequest {
+        files: args.files.clone(),
+        json: args.json.clone(),
+        csv: args.csv.clone(),
+        save: args.save.clone(),
+    };
+    let (results, outputs) = request.run()?;
+    if let Err(e) = outputs.write(&results) {
+        eprintln!("error: {e}");
+        return Ok(ExitCode::from(session::EXIT_RUNTIME_ERROR));
+    }
+    print_stdout(&results.table())?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -312,8 +355,10 @@ fn close_recording(sinks: sinks::Recording, recorder: RerunRecorder) -> Result<(
 }
 
 fn run(cli: &Cli) -> Result<ExitCode> {
-    if let Some(Command::Sweep(args)) = &cli.command {
-        return run_sweep(args);
+    match &cli.command {
+        Some(Command::Sweep(args)) => return run_sweep(args),
+        Some(Command::Merge(args)) => return run_merge(args),
+        None => {}
     }
     let config = cli.plan.request().validate()?;
     let stop = interrupt_flag();

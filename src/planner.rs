@@ -10,7 +10,7 @@ use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector, SVector};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::basis::FourierBasis;
@@ -205,7 +205,7 @@ impl Default for Settings {
 }
 
 /// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
     /// ‖e‖ < tol.
@@ -288,6 +288,19 @@ pub enum StopReason {
         gamma_floor: f64,
     },
 }
+
+/// Every [`StopReason::kind`], for reading documents back.
+pub const REASON_KINDS: [&str; 9] = [
+    "iteration_cap",
+    "interrupted",
+    "diverged",
+    "inertia_singular",
+    "barrier_undefined",
+    "singular_jacobian",
+    "singular_mobility",
+    "singular_metric",
+    "no_pole_free_step",
+];
 
 impl StopReason {
     /// A stable snake_case name for scripts (`"reason_kind"` in the JSON).

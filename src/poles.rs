@@ -3,10 +3,10 @@
 //! odd k), found from sign changes of sin q_a between samples and refined by bisection on the
 //! cubic Hermite interpolant of the samples and their derivatives.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Which pole a crossing goes through.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Pole {
     /// q_a = 2kπ.
@@ -35,7 +35,7 @@ impl Pole {
 }
 
 /// A pass through a pole.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Crossing {
     /// Time t* of the crossing.
     pub t: f64,

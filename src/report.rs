@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use serde::Serialize;
+use serde::{Deserialize, Deserializer, Serialize};
 
 use crate::config::Config;
 use crate::planner::{Run, Status, StopReason};
@@ -36,23 +36,26 @@ pub struct ProblemJson {
     pub lambda0: Vec<f64>,
 }
 
-/// One run, as it appears in the JSON document.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+/// One run, as it appears in the JSON document (read back by `endoplan merge`).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct RunJson {
     /// The run as written in `--algorithm` ("pinv", "dc+guard", …).
     pub name: String,
     /// Whether the pole guard was on.
     pub pole_guard: bool,
     /// "pinv" or "dc".
-    pub algorithm: &'static str,
+    #[serde(deserialize_with = "algorithm_key")]
+    pub algorithm: StaticStr,
     /// "l2", "euclidean", "projected" or "restricted".
-    pub variant: &'static str,
+    #[serde(deserialize_with = "variant_name")]
+    pub variant: StaticStr,
     /// How the run ended.
     pub status: Status,
     /// Why it failed or stopped, if it did.
     pub reason: Option<String>,
     /// The reason's stable snake_case name ("iteration_cap", "singular_mobility", …).
-    pub reason_kind: Option<&'static str>,
+    #[serde(deserialize_with = "reason_kind")]
+    pub reason_kind: Option<StaticStr>,
     /// Updates applied.
     pub iterations: usize,
     /// ‖e‖ at the last evaluated λ (null if none was evaluated).
@@ -86,6 +89,37 @@ pub struct Document {
     pub problem: ProblemJson,
     /// One entry per algorithm run.
     pub runs: Vec<RunJson>,
+}
+
+/// A name from a fixed list. (An alias, so that serde's derive does not take a `&str` field for
+/// one borrowed from the input: these are read as strings and matched against their list.)
+pub type StaticStr = &'static str;
+
+/// The `&'static str` among `known` equal to the string `d` holds.
+fn one_of<'de, D: Deserializer<'de>>(d: D, known: &[&'static str], what: &str) -> Result<&'static str, D::Error> {
+    let s = String::deserialize(d)?;
+    known
+        .iter()
+        .copied()
+        .find(|k| *k == s)
+        .ok_or_else(|| serde::de::Error::custom(format!("unknown {what} '{s}', expected one of {}", known.join(", "))))
+}
+
+fn algorithm_key<'de, D: Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+    one_of(d, &["pinv", "dc"], "algorithm")
+}
+
+fn variant_name<'de, D: Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+    one_of(d, &["l2", "euclidean", "projected", "restricted"], "variant")
+}
+
+fn reason_kind<'de, D: Deserializer<'de>>(d: D) -> Result<Option<&'static str>, D::Error> {
+    #[derive(Deserialize)]
+    struct Kind(#[serde(deserialize_with = "kind")] StaticStr);
+    fn kind<'de, D: Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+        one_of(d, &crate::planner::REASON_KINDS, "reason_kind")
+    }
+    Ok(Option::<Kind>::deserialize(d)?.map(|k| k.0))
 }
 
 fn finite(v: f64) -> Option<f64> {

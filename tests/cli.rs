@@ -180,3 +180,46 @@ fn ctrl_c_stops_after_the_current_iteration_and_exits_130() {
     assert!(first["reason"].as_str().unwrap().contains("interrupted"));
     assert!(first["iterations"].as_u64().unwrap() > 0);
 }
+
+/// `sweep --shard` and `merge` bad input: exit 2, one line naming the flag or the file and the
+/// problem, nothing on stdout, nothing computed or written.
+#[test]
+fn bad_shards_and_merge_input_get_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let missing = d.join("part-9.json");
+    let missing = missing.to_str().unwrap();
+    let dir_arg = d.to_str().unwrap();
+    let shard_form = "K/N with whole numbers 1 ≤ K ≤ N ≤ 100000";
+    let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
+        (vec!["sweep", "--shard", "0/3"], vec!["--shard '0/3'", "K = 0", shard_form]),
+        (vec!["sweep", "--shard", "4/3"], vec!["--shard '4/3'", "K = 4 is not in 1..=3", shard_form]),
+        (vec!["sweep", "--shard", "1/0"], vec!["--shard '1/0'", "N = 0", shard_form]),
+        (vec!["sweep", "--shard", "a/b"], vec!["--shard 'a/b'", "not a whole number", shard_form]),
+        (vec!["sweep", "--shard", "3"], vec!["--shard '3'", shard_form]),
+        (vec!["sweep", "--shard", ""], vec!["--shard ''", "empty", shard_form]),
+        (vec!["sweep", "--shard", "1/100001"], vec!["--shard", shard_form]),
+        (vec!["sweep", "--shard"], vec!["--shard"]),
+        (vec!["merge"], vec!["merge: no files given"]),
+        (vec!["merge", missing], vec![missing, "no such file"]),
+        (vec!["merge", dir_arg], vec![dir_arg, "is a directory"]),
+    ];
+    for (args, needles) in &cases {
+        let out = Command::cargo_bin("endoplan")
+            .unwrap()
+            .current_dir(d)
+            .args(args)
+            .args(["--json", "out.json"])
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{args:?}: {stderr}");
+        for n in needles {
+            assert!(stderr.contains(n), "{args:?}: should name {n:?}: {stderr}");
+        }
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(out.stdout.is_empty(), "{args:?}");
+        assert!(!d.join("out.json").exists(), "{args:?}: nothing written");
+    }
+}

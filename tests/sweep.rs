@@ -198,6 +198,10 @@ fn bad_problem_sets_get_a_one_line_error_and_exit_2() {
         (vec!["--gamma", "2"], "--gamma"),
         (vec!["--save", "out.txt"], ".rrd"),
         (vec!["--csv", "/no/such/dir/x.csv"], "does not exist"),
+        (vec!["--shard", "0/3"], "--shard '0/3'"),
+        (vec!["--shard", "4/3"], "K = 4 is not in 1..=3"),
+        (vec!["--shard", "1/0"], "--shard '1/0'"),
+        (vec!["--shard", "a/b"], "1 ≤ K ≤ N ≤ 100000"),
     ] {
         let out = endoplan().arg("sweep").args(&args).args(["--quiet", "--json", json]).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);

@@ -3,8 +3,10 @@
 //! rayon (every problem single-threaded and deterministic, results kept in problem order), then
 //! summarised per algorithm and written as a table, JSON, CSV and a Rerun recording.
 
+pub mod merge;
 pub mod output;
 pub mod rrd;
+pub mod shard;
 pub mod spec;
 pub mod summary;
 
@@ -23,6 +25,7 @@ use crate::planner::Status;
 use crate::report::RunJson;
 use crate::session::{self, BallRun, NoRecording};
 
+pub use shard::{Parameters, Shard};
 pub use spec::{Grid, TargetBox};
 pub use summary::Summary;
 
@@ -124,6 +127,8 @@ pub struct SweepRequest {
     pub csv: Option<PathBuf>,
     /// `--save FILE.rrd`.
     pub save: Option<PathBuf>,
+    /// `--shard K/N`: solve only the problems with index i mod N = K − 1.
+    pub shard: Option<String>,
 }
 
 /// The default grid around the paper's target (1, 1, −π/4): x, y ∈ [0.5, 1.5] in steps of 0.125,
@@ -136,6 +141,8 @@ pub const DEFAULT_BOX: &str = "0:2,0:2";
 /// One problem of a sweep.
 #[derive(Debug, Clone)]
 pub struct SweepProblem {
+    /// Its index in the full problem list (0-based).
+    pub index: usize,
     /// y_d.
     pub target: [f64; 3],
     /// T.
@@ -155,6 +162,22 @@ pub struct SweepPlan {
     pub quiet: bool,
     /// Output files, validated.
     pub outputs: output::Outputs,
+    /// What the sweep is: parameters, fingerprint, shard, size of the full list.
+    pub meta: SweepMeta,
+}
+
+/// What identifies a sweep's results: the shared parameters, the fingerprint of the full problem
+/// list, the shard (None: the whole list) and the number of problems in the full list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepMeta {
+    /// The shared parameters.
+    pub parameters: Parameters,
+    /// The fingerprint of the parameters and the full problem list ([`shard::fingerprint`]).
+    pub fingerprint: String,
+    /// `--shard K/N`, if given.
+    pub shard: Option<Shard>,
+    /// Problems in the full list (all shards).
+    pub problem_count: usize,
 }
 
 /// How a run ended, as the sweep classifies it.
@@ -200,22 +223,28 @@ impl RunRow {
     pub fn new(run: &BallRun) -> Self {
         let json = RunJson::new(run);
         let outcome = Outcome::of(run.status, run.crossings.len());
-        let n = run.trajectory.len();
-        let stride = n.div_ceil(PATH_POINTS).max(1);
-        let mut ground_path: Vec<[f32; 2]> =
-            run.trajectory.iter().step_by(stride).map(|q| [q[0] as f32, q[1] as f32]).collect();
-        if let Some(last) = run.trajectory.last() {
-            if !(n - 1).is_multiple_of(stride) {
-                ground_path.push([last[0] as f32, last[1] as f32]);
-            }
-        }
-        Self { json, outcome, ground_path }
+        Self { json, outcome, ground_path: ground_path(&run.trajectory) }
     }
+}
+
+/// The (x, y) of `trajectory`, thinned to at most [`PATH_POINTS`] points (plus the last).
+pub fn ground_path<const N: usize>(trajectory: &[nalgebra::SVector<f64, N>]) -> Vec<[f32; 2]> {
+    let n = trajectory.len();
+    let stride = n.div_ceil(PATH_POINTS).max(1);
+    let mut path: Vec<[f32; 2]> = trajectory.iter().step_by(stride).map(|q| [q[0] as f32, q[1] as f32]).collect();
+    if let Some(last) = trajectory.last() {
+        if !(n - 1).is_multiple_of(stride) {
+            path.push([last[0] as f32, last[1] as f32]);
+        }
+    }
+    path
 }
 
 /// Every algorithm's result on one problem.
 #[derive(Debug, Clone)]
 pub struct ProblemResult {
+    /// Its index in the full problem list.
+    pub index: usize,
     /// y_d.
     pub target: [f64; 3],
     /// q0.
@@ -239,6 +268,8 @@ pub struct SweepResults {
     pub elapsed: Duration,
     /// Whether Ctrl-C left problems out.
     pub interrupted: bool,
+    /// What the sweep is.
+    pub meta: SweepMeta,
 }
 
 fn check_count(flag: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), SweepError> {
@@ -251,13 +282,48 @@ fn check_count(flag: &'static str, v: usize, lo: usize, hi: usize) -> Result<(),
 
 impl SweepRequest {
     /// Checks every value, builds every problem's configuration and checks the output paths,
-    /// before anything is computed.
+    /// before anything is computed. With `--shard K/N` only that shard's problems are kept, each
+    /// with its index in the full list, and the fingerprint covers the full list.
     pub fn validate(&self) -> Result<SweepPlan, SweepError> {
         let base = self.base.validate()?;
-        let psi = base.problem.target[2];
         if let Some(t) = self.threads {
             check_count("threads", t, 1, THREADS_MAX)?;
         }
+        let shard = self.shard.as_deref().map(shard::parse_shard).transpose()?;
+        let targets = self.targets(base.problem.target[2])?;
+        let horizons = self.horizons(base.problem.horizon)?;
+        let count = targets.len().saturating_mul(horizons.len());
+        if count > spec::PROBLEMS_MAX {
+            return Err(SweepError::TooMany {
+                count,
+                targets: targets.len(),
+                horizons: horizons.len(),
+                max: spec::PROBLEMS_MAX,
+            });
+        }
+        let outputs = output::Outputs::validate(self.json.clone(), self.csv.clone(), self.save.clone())?;
+        let mut problems = Vec::with_capacity(count);
+        for target in &targets {
+            for &horizon in &horizons {
+                let mut req = self.base.clone();
+                req.target = target.to_vec();
+                req.horizon = horizon;
+                let index = problems.len();
+                problems.push(SweepProblem { index, target: *target, horizon, config: req.validate()? });
+            }
+        }
+        let parameters = Parameters::of(&base);
+        let fingerprint = shard::fingerprint(&parameters, &problems);
+        if let Some(s) = shard {
+            problems.retain(|p| s.contains(p.index));
+        }
+        let meta = SweepMeta { parameters, fingerprint, shard, problem_count: count };
+        Ok(SweepPlan { problems, threads: self.threads, quiet: self.quiet, outputs, meta })
+    }
+
+    /// The targets of `--grid` and `--random` (else the default grid), with ψ = `psi` where it is
+    /// not swept.
+    fn targets(&self, psi: f64) -> Result<Vec<[f64; 3]>, SweepError> {
         if self.random_box.is_some() && self.random.is_none() {
             return Err(SweepError::BadSpec {
                 flag: "box",
@@ -278,48 +344,29 @@ impl SweepRequest {
         if self.grid.is_none() && self.random.is_none() {
             targets.extend(spec::parse_grid(DEFAULT_GRID)?.targets(psi));
         }
-        let horizons = match &self.horizons {
-            Some(h) => {
-                if h.is_empty() || h.len() > 100 {
-                    return Err(SweepError::OutOfRange {
-                        flag: "horizons",
-                        value: format!("({} values)", h.len()),
-                        range: "1 to 100 comma-separated horizons".into(),
-                    });
-                }
-                for &t in h {
-                    if !(t.is_finite() && t >= HORIZON_RANGE.0 && t <= HORIZON_RANGE.1) {
-                        return Err(SweepError::OutOfRange {
-                            flag: "horizons",
-                            value: t.to_string(),
-                            range: format!("horizons in [{}, {}]", HORIZON_RANGE.0, HORIZON_RANGE.1),
-                        });
-                    }
-                }
-                h.clone()
-            }
-            None => vec![base.problem.horizon],
-        };
-        let count = targets.len().saturating_mul(horizons.len());
-        if count > spec::PROBLEMS_MAX {
-            return Err(SweepError::TooMany {
-                count,
-                targets: targets.len(),
-                horizons: horizons.len(),
-                max: spec::PROBLEMS_MAX,
+        Ok(targets)
+    }
+
+    /// The horizons of `--horizons` (else `base`).
+    fn horizons(&self, base: f64) -> Result<Vec<f64>, SweepError> {
+        let Some(h) = &self.horizons else { return Ok(vec![base]) };
+        if h.is_empty() || h.len() > 100 {
+            return Err(SweepError::OutOfRange {
+                flag: "horizons",
+                value: format!("({} values)", h.len()),
+                range: "1 to 100 comma-separated horizons".into(),
             });
         }
-        let outputs = output::Outputs::validate(self.json.clone(), self.csv.clone(), self.save.clone())?;
-        let mut problems = Vec::with_capacity(count);
-        for target in &targets {
-            for &horizon in &horizons {
-                let mut req = self.base.clone();
-                req.target = target.to_vec();
-                req.horizon = horizon;
-                problems.push(SweepProblem { target: *target, horizon, config: req.validate()? });
+        for &t in h {
+            if !(t.is_finite() && t >= HORIZON_RANGE.0 && t <= HORIZON_RANGE.1) {
+                return Err(SweepError::OutOfRange {
+                    flag: "horizons",
+                    value: t.to_string(),
+                    range: format!("horizons in [{}, {}]", HORIZON_RANGE.0, HORIZON_RANGE.1),
+                });
             }
         }
-        Ok(SweepPlan { problems, threads: self.threads, quiet: self.quiet, outputs })
+        Ok(h.clone())
     }
 }
 
@@ -339,6 +386,7 @@ pub fn solve_problem(p: &SweepProblem, stop: Option<&AtomicBool>) -> Option<Prob
     }
     let q0 = &p.config.problem.q0;
     Some(ProblemResult {
+        index: p.index,
         target: p.target,
         q0: [q0[0], q0[1], q0[2], q0[3], q0[4]],
         horizon: p.horizon,
@@ -350,15 +398,8 @@ pub fn solve_problem(p: &SweepProblem, stop: Option<&AtomicBool>) -> Option<Prob
 /// When `stop` is raised (Ctrl-C), problems not yet finished are left out and the results say
 /// so.
 pub fn run(plan: &SweepPlan, stop: Option<&AtomicBool>) -> Result<SweepResults, SweepError> {
-    let bar = if plan.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::with_draw_target(Some(plan.problems.len() as u64), ProgressDrawTarget::stderr());
-        if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} problems  {elapsed_precise}  eta {eta}") {
-            b.set_style(style);
-        }
-        b
-    };
+    let visible = !plan.quiet && std::io::stderr().is_terminal();
+    let bar = progress_bar(plan.problems.len(), plan.meta.shard, visible);
     let solve_all = || -> (Vec<Option<ProblemResult>>, usize) {
         let results = plan
             .problems
@@ -385,7 +426,39 @@ pub fn run(plan: &SweepPlan, stop: Option<&AtomicBool>) -> Result<SweepResults, 
     let interrupted = solved.iter().any(Option::is_none);
     let problems: Vec<ProblemResult> = solved.into_iter().flatten().collect();
     let summary = summary::summarize(&problems);
-    Ok(SweepResults { problems, summary, threads, elapsed, interrupted })
+    Ok(SweepResults { problems, summary, threads, elapsed, interrupted, meta: plan.meta.clone() })
+}
+
+/// The template of the sweep's progress bar: problems done of the total, problems per second,
+/// elapsed and estimated time left; the bar takes the rest of the terminal's width.
+pub const PROGRESS_TEMPLATE: &str =
+    "{prefix}{wide_bar} {pos}/{len} problems  {rate}  {elapsed_precise} elapsed  {eta_precise} left";
+
+/// The progress bar's style: [`PROGRESS_TEMPLATE`], `{rate}` as "1.23/s" (problems per second).
+pub fn progress_style() -> Result<ProgressStyle, indicatif::style::TemplateError> {
+    Ok(ProgressStyle::with_template(PROGRESS_TEMPLATE)?.with_key(
+        "rate",
+        |state: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+            let _ = write!(w, "{:.2}/s", state.per_sec());
+        },
+    ))
+}
+
+/// The progress bar of `len` problems on stderr, or a hidden one unless `visible`; redrawn twice
+/// a second so that the elapsed time and the estimate move while long problems run.
+pub fn progress_bar(len: usize, shard: Option<Shard>, visible: bool) -> ProgressBar {
+    if !visible {
+        return ProgressBar::hidden();
+    }
+    let b = ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr());
+    if let Ok(style) = progress_style() {
+        b.set_style(style);
+    }
+    if let Some(s) = shard {
+        b.set_prefix(format!("shard {s}  "));
+    }
+    b.enable_steady_tick(Duration::from_millis(500));
+    b
 }
 
 /// Validates `req`, runs the sweep (without interruption) and writes every requested output.

@@ -1,15 +1,16 @@
 //! The sweep's files: `--json FILE` (every problem's row and the summary), `--csv FILE` (one line
 //! per problem and algorithm) and `--save FILE.rrd`. Each path is checked before anything is
 //! computed, and each file is written atomically ([`crate::atomic_file`]: a uniquely named
-//! temporary file beside it, synced, then renamed).
+//! temporary file beside it, synced, then renamed). `endoplan merge` reads the JSON back.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use super::{ProblemResult, SweepError, SweepResults};
+use super::{Parameters, ProblemResult, Shard, Summary, SweepError, SweepResults};
 use crate::atomic_file::{self, AtomicFile, AtomicFileError};
+use crate::planner::Status;
+use crate::poles::Pole;
 use crate::report::RunJson;
 
 /// The validated output paths.
@@ -72,15 +73,23 @@ impl Outputs {
         Ok(Self { json, csv, save })
     }
 
+    /// Whether any file is requested.
+    pub fn any(&self) -> bool {
+        self.json.is_some() || self.csv.is_some() || self.save.is_some()
+    }
+
     /// Writes every requested file.
     pub fn write(&self, results: &SweepResults) -> Result<(), SweepError> {
         if let Some(p) = &self.json {
-            let text = serde_json::to_string_pretty(&document(results))
+            let mut text = serde_json::to_string_pretty(&document(results))
                 .map_err(|e| SweepError::Write { path: p.display().to_string(), detail: e.to_string() })?;
+            text.push('\n');
             write_atomically(p, text.as_bytes())?;
         }
         if let Some(p) = &self.csv {
-            write_atomically(p, csv(&results.problems).as_bytes())?;
+            let text =
+                csv(&results.problems).map_err(|e| SweepError::Write { path: p.display().to_string(), detail: e })?;
+            write_atomically(p, &text)?;
         }
         if let Some(p) = &self.save {
             super::rrd::save(p, results)?;
@@ -95,9 +104,16 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
         .map_err(|e| SweepError::Write { path: path.display().to_string(), detail: e.to_string() })
 }
 
+/// What the `format` field of a sweep document says.
+pub const FORMAT: &str = "endoplan sweep";
+/// The version of the document's layout.
+pub const FORMAT_VERSION: u32 = 1;
+
 /// One problem's row of the JSON document.
-#[derive(Debug, Clone, Serialize)]
-pub struct ProblemJson<'a> {
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProblemJson {
+    /// Its index in the full problem list.
+    pub index: usize,
     /// y_d.
     pub target: [f64; 3],
     /// q0.
@@ -105,11 +121,11 @@ pub struct ProblemJson<'a> {
     /// T.
     pub horizon: f64,
     /// The same run objects as the single run's `--json`.
-    pub runs: Vec<&'a RunJson>,
+    pub runs: Vec<RunJson>,
 }
 
 /// How the sweep ran (kept apart: it depends on the machine, not on the problems).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     /// Worker threads.
     pub threads: usize,
@@ -120,30 +136,54 @@ pub struct Timing {
 }
 
 /// The `--json` document.
-#[derive(Debug, Clone, Serialize)]
-pub struct Document<'a> {
-    /// Every problem in order.
-    pub problems: Vec<ProblemJson<'a>>,
-    /// The summary.
-    pub summary: &'a super::Summary,
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Document {
+    /// Always [`FORMAT`]: tells a sweep document from any other JSON.
+    pub format: String,
+    /// [`FORMAT_VERSION`].
+    pub format_version: u32,
+    /// The parameters shared by every problem.
+    pub sweep: Parameters,
+    /// The fingerprint of the parameters and the full problem list.
+    pub fingerprint: String,
+    /// `{"k": K, "n": N}` for a shard, null for the whole sweep (also after `merge`).
+    pub shard: Option<Shard>,
+    /// Problems in the full list (all shards).
+    pub problem_count: usize,
+    /// Whether Ctrl-C left problems out.
+    pub interrupted: bool,
+    /// Every problem solved, in order.
+    pub problems: Vec<ProblemJson>,
+    /// The summary (recomputed from the rows when a document is read back).
+    #[serde(skip_deserializing)]
+    pub summary: Summary,
     /// Threads and time.
     pub timing: Timing,
 }
 
 /// The JSON document of `results`.
-pub fn document(results: &SweepResults) -> Document<'_> {
+pub fn document(results: &SweepResults) -> Document {
+    let meta = &results.meta;
     Document {
+        format: FORMAT.to_string(),
+        format_version: FORMAT_VERSION,
+        sweep: meta.parameters.clone(),
+        fingerprint: meta.fingerprint.clone(),
+        shard: meta.shard,
+        problem_count: meta.problem_count,
+        interrupted: results.interrupted,
         problems: results
             .problems
             .iter()
             .map(|p| ProblemJson {
+                index: p.index,
                 target: p.target,
                 q0: p.q0,
                 horizon: p.horizon,
-                runs: p.runs.iter().map(|r| &r.json).collect(),
+                runs: p.runs.iter().map(|r| r.json.clone()).collect(),
             })
             .collect(),
-        summary: &results.summary,
+        summary: results.summary.clone(),
         timing: Timing {
             threads: results.threads,
             elapsed_s: results.elapsed.as_secs_f64(),
@@ -152,71 +192,95 @@ pub fn document(results: &SweepResults) -> Document<'_> {
     }
 }
 
-/// The CSV header.
-pub const CSV_HEADER: &str = "problem,x,y,psi,horizon,algorithm,variant,status,outcome,iterations,final_error,\
-crossings,north,south,min_abs_sin_q4,path_length,control_energy,wall_time_s,reason";
+/// The CSV columns: the original ones, then the run's name, guard, iterates through a pole,
+/// rejected steps and the reason's kind.
+pub const CSV_COLUMNS: [&str; 24] = [
+    "problem",
+    "x",
+    "y",
+    "psi",
+    "horizon",
+    "algorithm",
+    "variant",
+    "status",
+    "outcome",
+    "iterations",
+    "final_error",
+    "crossings",
+    "north",
+    "south",
+    "min_abs_sin_q4",
+    "path_length",
+    "control_energy",
+    "wall_time_s",
+    "reason",
+    "name",
+    "pole_guard",
+    "iterates_crossing",
+    "rejected_steps",
+    "reason_kind",
+];
 
 fn opt(v: Option<f64>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
 }
 
-/// A CSV field, quoted when it holds a comma, quote or line break.
-fn field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
+fn status_word(s: Status) -> &'static str {
+    match s {
+        Status::Converged => "converged",
+        Status::NotConverged => "not_converged",
+        Status::Failed => "failed",
     }
 }
 
-/// The CSV text: a header and one line per problem and algorithm.
-pub fn csv(problems: &[ProblemResult]) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "{CSV_HEADER}");
-    for (i, p) in problems.iter().enumerate() {
+/// The CSV record of run `r` of problem `p`.
+fn record(p: &ProblemResult, r: &super::RunRow) -> [String; 24] {
+    let j = &r.json;
+    let north = j.crossings.iter().filter(|c| c.pole == Pole::North).count();
+    [
+        p.index.to_string(),
+        p.target[0].to_string(),
+        p.target[1].to_string(),
+        p.target[2].to_string(),
+        p.horizon.to_string(),
+        j.algorithm.to_string(),
+        j.variant.to_string(),
+        status_word(j.status).to_string(),
+        r.outcome.word().to_string(),
+        j.iterations.to_string(),
+        opt(j.final_error),
+        j.crossings.len().to_string(),
+        north.to_string(),
+        (j.crossings.len() - north).to_string(),
+        opt(j.min_abs_sin_q4),
+        j.path_length.to_string(),
+        j.control_energy.to_string(),
+        j.wall_time_s.to_string(),
+        j.reason.clone().unwrap_or_default(),
+        j.name.clone(),
+        j.pole_guard.to_string(),
+        j.iterates_crossing.to_string(),
+        j.rejected_steps.to_string(),
+        j.reason_kind.unwrap_or("").to_string(),
+    ]
+}
+
+/// The CSV text (by the `csv` crate, which quotes fields as needed): a header and one line per
+/// problem and algorithm.
+pub fn csv(problems: &[ProblemResult]) -> Result<Vec<u8>, String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(CSV_COLUMNS).map_err(|e| e.to_string())?;
+    for p in problems {
         for r in &p.runs {
-            let j = &r.json;
-            let north = j.crossings.iter().filter(|c| c.pole == crate::poles::Pole::North).count();
-            let status = match j.status {
-                crate::planner::Status::Converged => "converged",
-                crate::planner::Status::NotConverged => "not_converged",
-                crate::planner::Status::Failed => "failed",
-            };
-            let _ = writeln!(
-                s,
-                "{i},{},{},{},{},{},{},{status},{},{},{},{},{north},{},{},{},{},{},{}",
-                p.target[0],
-                p.target[1],
-                p.target[2],
-                p.horizon,
-                j.algorithm,
-                j.variant,
-                r.outcome.word(),
-                j.iterations,
-                opt(j.final_error),
-                j.crossings.len(),
-                j.crossings.len() - north,
-                opt(j.min_abs_sin_q4),
-                j.path_length,
-                j.control_energy,
-                j.wall_time_s,
-                field(j.reason.as_deref().unwrap_or("")),
-            );
+            w.write_record(record(p, r)).map_err(|e| e.to_string())?;
         }
     }
-    s
+    w.into_inner().map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn csv_fields_with_commas_or_quotes_are_quoted() {
-        assert_eq!(field("plain"), "plain");
-        assert_eq!(field("a, b"), "\"a, b\"");
-        assert_eq!(field("say \"x\""), "\"say \"\"x\"\"\"");
-    }
 
     #[test]
     fn output_paths_are_checked_before_use() {

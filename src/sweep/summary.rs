@@ -76,7 +76,7 @@ pub struct AlgorithmSummary {
 /// A problem on which the first two algorithms' results differ.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Disagreement {
-    /// Index of the problem in the sweep.
+    /// Index of the problem in the sweep's full problem list.
     pub problem: usize,
     /// Its target.
     pub target: [f64; 3],
@@ -110,7 +110,7 @@ impl Disagreement {
 }
 
 /// Everything the summary says.
-#[derive(Debug, Clone, Serialize, PartialEq)]
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
 pub struct Summary {
     /// Number of problems.
     pub problems: usize,
@@ -169,8 +169,7 @@ fn ratio(a: usize, b: usize) -> Option<f64> {
 fn disagreements(results: &[ProblemResult]) -> Vec<Disagreement> {
     let mut all: Vec<Disagreement> = results
         .iter()
-        .enumerate()
-        .filter_map(|(i, r)| {
+        .filter_map(|r| {
             let (a, b) = (r.runs.first()?, r.runs.get(1)?);
             let (la, lb) = (a.json.path_length, b.json.path_length);
             let scale = la.max(lb);
@@ -184,7 +183,7 @@ fn disagreements(results: &[ProblemResult]) -> Vec<Disagreement> {
                 return None;
             }
             Some(Disagreement {
-                problem: i,
+                problem: r.index,
                 target: r.target,
                 horizon: r.horizon,
                 outcomes_differ,
