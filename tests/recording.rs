@@ -264,7 +264,23 @@ fn a_killed_run_leaves_the_old_file_or_nothing() {
         } else {
             assert!(!path.exists(), "no truncated file at the target");
         }
+        // The killed run's temporary file stays (SIGKILL cannot be caught), but a later run, which
+        // picks a new temporary name, is not disturbed by it and leaves it alone.
+        let leftovers = tmp_names(dir.path());
+        assert_eq!(leftovers.len(), 1, "{leftovers:?}");
+        endoplan().args(["--algorithm", "pinv", "--max-iter", "2", "--save"]).arg(&path).assert().code(0);
+        assert!(!read_chunks(&path).is_empty(), "the later run wrote a complete recording");
+        assert_eq!(tmp_names(dir.path()), leftovers);
     }
+}
+
+/// Names of the temporary files in `dir`.
+fn tmp_names(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect()
 }
 
 #[test]

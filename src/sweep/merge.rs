@@ -99,7 +99,11 @@ pub enum MergeError {
     },
     /// An output path or a write failed.
     #[error(transparent)]
-    Output(#[from] SweepError),
+    Output {
+        /// The output's error.
+        #[from]
+        source: SweepError,
+    },
 }
 
 /// What `endoplan merge` is asked.
