@@ -288,4 +288,8 @@ fn merge_without_output_flags_prints_the_summary_and_writes_nothing() {
     let table = String::from_utf8_lossy(&out.stdout);
     assert!(table.contains("sweep: 9 problems") && table.contains("dc (projected)"), "{table}");
     assert_eq!(std::fs::read_dir(d).unwrap().count(), before);
+    // A shard's own table says which shard it is.
+    let out = endoplan().arg("sweep").args(SET).args(["--shard", "2/3"]).output().unwrap();
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(table.starts_with("sweep: 3 problems (shard 2/3 of 9 problems) × 2 algorithms"), "{table}");
 }

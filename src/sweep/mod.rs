@@ -478,10 +478,15 @@ impl SweepResults {
     /// The report for people: the header line and the summary table.
     pub fn table(&self) -> String {
         let algs = self.summary.algorithms.len();
+        let shard = match self.meta.shard {
+            Some(s) => format!(" (shard {s} of {} problems)", self.meta.problem_count),
+            None => String::new(),
+        };
         format!(
-            "sweep: {} problem{}{} × {} algorithm{}, {} thread{}, {:.1} s ({:.2} problems/s)\n\n{}",
+            "sweep: {} problem{}{}{} × {} algorithm{}, {} thread{}, {:.1} s ({:.2} problems/s)\n\n{}",
             self.problems.len(),
             if self.problems.len() == 1 { "" } else { "s" },
+            shard,
             if self.interrupted { " (interrupted: partial)" } else { "" },
             algs,
             if algs == 1 { "" } else { "s" },
