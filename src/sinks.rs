@@ -78,7 +78,7 @@ pub enum SinkError {
     /// Renaming the finished temporary file onto the target failed.
     #[error("cannot move the finished recording {tmp} to {path}: {reason}")]
     Rename {
-        /// The temporary file (left in place).
+        /// The temporary file (removed again).
         tmp: PathBuf,
         /// The requested file.
         path: PathBuf,

@@ -299,6 +299,45 @@ mod tests {
     }
 
     #[test]
+    fn csv_quotes_fields_and_keeps_one_record_per_run() {
+        let json = RunJson {
+            name: "dc+guard".into(),
+            pole_guard: true,
+            algorithm: "dc",
+            variant: "projected",
+            status: Status::Failed,
+            reason: Some("singular, \"very\"\nsingular".into()),
+            reason_kind: Some("singular_mobility"),
+            iterations: 4,
+            final_error: None,
+            final_error_vector: vec![None; 3],
+            lambda: vec![1.0],
+            crossings: vec![crate::poles::Crossing { t: 0.5, x: 0.1, y: 0.2, pole: Pole::South }],
+            min_abs_sin_q4: Some(0.25),
+            rejected_steps: 2,
+            iterates_crossing: 3,
+            min_abs_sin_q4_all: None,
+            path_length: 1.5,
+            control_energy: 2.5,
+            wall_time_s: 0.125,
+        };
+        let row = super::super::RunRow { json, outcome: super::super::Outcome::Failed, ground_path: vec![] };
+        let p = ProblemResult { index: 7, target: [1.0, -0.5, 0.25], q0: [0.0; 5], horizon: 2.0, runs: vec![row] };
+        let text = String::from_utf8(csv(&[p]).unwrap()).unwrap();
+        assert!(text.starts_with(&CSV_COLUMNS.join(",")), "{text}");
+        assert!(text.contains("\"singular, \"\"very\"\"\nsingular\""), "quoted as RFC 4180 says: {text}");
+        let mut r = csv::Reader::from_reader(text.as_bytes());
+        let records: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
+        assert_eq!(records.len(), 1);
+        let f: Vec<&str> = records[0].iter().collect();
+        assert_eq!(f.len(), CSV_COLUMNS.len());
+        assert_eq!(&f[..10], ["7", "1", "-0.5", "0.25", "2", "dc", "projected", "failed", "failed", "4"]);
+        assert_eq!(&f[10..14], ["", "1", "0", "1"], "no error, one crossing, through the South Pole");
+        assert_eq!(f[18], "singular, \"very\"\nsingular");
+        assert_eq!(&f[19..], ["dc+guard", "true", "3", "2", "singular_mobility"]);
+    }
+
+    #[test]
     fn atomic_write_replaces_the_file_and_leaves_no_temporary() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("out.csv");

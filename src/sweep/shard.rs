@@ -227,6 +227,71 @@ mod tests {
         assert_eq!(Shard { k: 7, n: 10 }.size(5), 0);
     }
 
+    fn fingerprint_of(f: impl FnOnce(&mut crate::sweep::SweepRequest)) -> String {
+        let mut r = crate::sweep::SweepRequest {
+            grid: Some("0:1:2,0:1:2".into()),
+            random: Some(3),
+            seed: 5,
+            ..Default::default()
+        };
+        r.base.algorithm = "pinv".into();
+        f(&mut r);
+        r.validate().unwrap().meta.fingerprint
+    }
+
+    #[test]
+    fn the_fingerprint_covers_the_problems_and_settings_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let base = fingerprint_of(|_| {});
+        assert_eq!(base.len(), 32);
+        // Not: threads, outputs, progress bar, shard, spelling of the same runs.
+        assert_eq!(fingerprint_of(|r| r.threads = Some(3)), base);
+        assert_eq!(fingerprint_of(|r| r.json = Some(dir.path().join("x.json"))), base);
+        assert_eq!(fingerprint_of(|r| r.quiet = true), base);
+        assert_eq!(fingerprint_of(|r| r.shard = Some("2/5".into())), base);
+        assert_eq!(
+            fingerprint_of(|r| r.base.algorithm = "both".into()),
+            fingerprint_of(|r| r.base.algorithm = "pinv,dc".into())
+        );
+        // But every problem and setting.
+        let changed = [
+            fingerprint_of(|r| r.grid = Some("0:1:2,0:1:3".into())),
+            fingerprint_of(|r| r.seed = 6),
+            fingerprint_of(|r| r.random = Some(4)),
+            fingerprint_of(|r| r.horizons = Some(vec![2.0, 3.0])),
+            fingerprint_of(|r| r.base.algorithm = "pinv,dc".into()),
+            fingerprint_of(|r| r.base.pole_guard = true),
+            fingerprint_of(|r| r.base.steps = 999),
+            fingerprint_of(|r| r.base.harmonics = 1),
+            fingerprint_of(|r| r.base.gamma = 0.021),
+            fingerprint_of(|r| r.base.tol = 1e-5),
+            fingerprint_of(|r| r.base.max_iter = 7),
+            fingerprint_of(|r| r.base.damping = "adaptive".into()),
+            fingerprint_of(|r| r.base.pole_kappa = 0.5),
+            fingerprint_of(|r| r.base.q0 = vec![0.0, 0.0, 0.0, 0.7, 0.0]),
+            fingerprint_of(|r| r.base.target = vec![1.0, 1.0, 0.5]),
+            fingerprint_of(|r| r.base.lambda0 = Some(vec![2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])),
+        ];
+        for (i, f) in changed.iter().enumerate() {
+            assert_ne!(f, &base, "change {i}");
+        }
+    }
+
+    #[test]
+    fn a_shard_keeps_its_problems_with_their_global_indices() {
+        let full = crate::sweep::SweepRequest { grid: Some("0:1:3,0:1:3".into()), ..Default::default() };
+        let all = full.validate().unwrap();
+        let part = crate::sweep::SweepRequest { shard: Some("2/4".into()), ..full }.validate().unwrap();
+        let idx: Vec<usize> = part.problems.iter().map(|p| p.index).collect();
+        assert_eq!(idx, vec![1, 5]);
+        for p in &part.problems {
+            assert_eq!(p.target, all.problems[p.index].target);
+        }
+        assert_eq!(part.meta.problem_count, 9);
+        assert_eq!(part.meta.shard, Some(Shard { k: 2, n: 4 }));
+        assert_eq!(part.meta.fingerprint, all.meta.fingerprint);
+    }
+
     #[test]
     fn fnv128_matches_the_reference() {
         // FNV-1a 128 of "" is the offset basis; of "a", the published test vector.
