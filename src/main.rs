@@ -180,6 +180,8 @@ struct SinkArgs {
 }
 
 /// Subcommands; without one, `endoplan` solves the single problem of the flags.
+// Parsed once per process: the size difference between the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Solve many problems (a grid and/or random targets) with every algorithm in parallel and

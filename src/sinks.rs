@@ -293,15 +293,11 @@ pub fn open(request: &SinkRequest, json: bool, blueprint: rerun::blueprint::Blue
     };
     let spawned_by_default = none_given && on_path("rerun");
     if request.spawn || spawned_by_default {
-        if let Err(e) = viewer(spawn(), "the Rerun Viewer".into()) {
-            return Err(e);
-        }
+        viewer(spawn(), "the Rerun Viewer".into())?;
     }
     if let Some(url) = &request.connect {
         let url = url.clone().unwrap_or_else(|| DEFAULT_CONNECT_URL.to_string());
-        if let Err(e) = viewer(connect(&url), format!("the viewer at {url}")) {
-            return Err(e);
-        }
+        viewer(connect(&url), format!("the viewer at {url}"))?;
     }
     if none_given && !spawned_by_default {
         file = Some(SaveFile::prepare(Path::new(DEFAULT_FILE), true)?);
