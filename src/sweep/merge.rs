@@ -144,7 +144,10 @@ pub fn read_document(path: &Path) -> Result<Document, MergeError> {
     if version != Some(u64::from(FORMAT_VERSION)) {
         return Err(bad(
             path,
-            format!("format version {version:?} is not {FORMAT_VERSION}, the one this endoplan reads"),
+            format!(
+                "format version {} is not {FORMAT_VERSION}, the one this endoplan reads",
+                version.map_or_else(|| "(missing)".to_string(), |v| v.to_string())
+            ),
         ));
     }
     let doc: Document = serde_json::from_value(value)
