@@ -235,6 +235,8 @@ fn damping_is_logged_and_zero_damping_is_the_paper_step() {
     let (big, _) = json(&["--algorithm", "pinv", "--max-iter", "20", "--damping", "10"]);
     assert_eq!(plain["runs"][0]["lambda"], zero["runs"][0]["lambda"]);
     assert_ne!(plain["runs"][0]["lambda"], big["runs"][0]["lambda"]);
+}
+
 /// `sweep --shard` and `merge` bad input: exit 2, one line naming the flag or the file and the
 /// problem, nothing on stdout, nothing computed or written.
 #[test]
