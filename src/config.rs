@@ -316,3 +316,43 @@ mod tests {
         assert!(bad(|r| r.lambda0 = Some(vec![1.0; 13])).contains("needs 10"));
     }
 }
+
+/// Largest `K` of `--record-every K`.
+pub const RECORD_EVERY_MAX: usize = 100_000;
+
+/// Which iterations the recording keeps in full (path, ball, poles, curves); the scalar metrics,
+/// the JSON and the tables always cover every iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordEvery {
+    /// λ_0, every K-th iterate and the last.
+    Every(usize),
+    /// Every iterate below 200, every 10th below 2000, every 100th beyond, and the last: at most
+    /// 560 iterates per run up to 20 000 iterations, 1360 up to the largest cap of 100 000.
+    Auto,
+}
+
+impl RecordEvery {
+    /// Whether iterate `k` is kept (the last iterate is kept in any case, by the recorder).
+    pub fn keeps(self, k: usize) -> bool {
+        match self {
+            RecordEvery::Every(n) => k % n.max(1) == 0,
+            RecordEvery::Auto => k < 200 || (k < 2000 && k % 10 == 0) || k % 100 == 0,
+        }
+    }
+}
+
+/// Parses `--record-every`: `auto` or a whole number K in 1..=[`RECORD_EVERY_MAX`].
+pub fn parse_record_every(s: &str) -> Result<RecordEvery, ConfigError> {
+    let t = s.trim();
+    if t.eq_ignore_ascii_case("auto") {
+        return Ok(RecordEvery::Auto);
+    }
+    match t.parse::<usize>() {
+        Ok(k) if (1..=RECORD_EVERY_MAX).contains(&k) => Ok(RecordEvery::Every(k)),
+        _ => Err(ConfigError::OutOfRange {
+            flag: "record-every",
+            value: s.to_string(),
+            range: format!("auto or an integer in [1, {RECORD_EVERY_MAX}]"),
+        }),
+    }
+}

@@ -148,6 +148,11 @@ struct Cli {
     /// flag, nothing is recorded).
     #[arg(long)]
     json: bool,
+    /// Record in full (path, ball, poles, curves) λ_0, every K-th iterate and the last; the
+    /// metrics, the JSON and the tables still cover every iterate. K in 1..=100000, or auto:
+    /// every iterate below 200, every 10th below 2000, every 100th beyond.
+    #[arg(long, value_name = "K|auto", default_value = "auto", allow_hyphen_values = true)]
+    record_every: String,
     /// Exit with code 3 unless every run converged (for CI); without it, a finished
     /// exploration exits 0 whatever the runs' outcomes.
     #[arg(long)]
@@ -274,17 +279,18 @@ impl SinkArgs {
 fn open_recording(
     cli: &Cli,
     config: &config::Config,
+    record_every: config::RecordEvery,
 ) -> Result<Option<(sinks::Recording, RerunRecorder)>, sinks::SinkError> {
     if cli.no_record || (cli.json && !cli.sinks.any()) {
         return Ok(None);
     }
-    let blueprint = recording::blueprint::default_blueprint(&config.runs);
+    let blueprint = recording::blueprint::default_blueprint(config);
     let sinks = sinks::open(&cli.sinks.request(), cli.json, blueprint)?;
     for w in &sinks.warnings {
         eprintln!("{w}");
     }
     let Some(stream) = sinks.stream().cloned() else { return Ok(None) };
-    let recorder = RerunRecorder::new(stream, config);
+    let recorder = RerunRecorder::new(stream, config, record_every);
     Ok(Some((sinks, recorder)))
 }
 
@@ -316,9 +322,10 @@ fn run(cli: &Cli) -> Result<ExitCode> {
         return run_sweep(args);
     }
     let config = cli.plan.request().validate()?;
+    let record_every = config::parse_record_every(&cli.record_every)?;
     let stop = interrupt_flag();
     // The recording's sinks are checked (and a --save file created) before anything is computed.
-    let mut recording = match open_recording(cli, &config) {
+    let mut recording = match open_recording(cli, &config, record_every) {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");

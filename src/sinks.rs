@@ -272,7 +272,11 @@ fn spawn() -> Result<GrpcSink, SinkError> {
 
 /// Opens the sinks `request` asks for (see the module docs for the checks and the default), with
 /// `blueprint` sent first. `json` tells whether stdout is taken by the `--json` document.
-pub fn open(request: &SinkRequest, json: bool, blueprint: rerun::blueprint::Blueprint) -> Result<Recording, SinkError> {
+pub fn open(
+    request: &SinkRequest,
+    json: bool,
+    blueprint: crate::recording::view_props::BlueprintWithProperties,
+) -> Result<Recording, SinkError> {
     let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
     let mut warnings = Vec::new();
     let mut destinations = Vec::new();
@@ -345,10 +349,12 @@ pub fn open(request: &SinkRequest, json: bool, blueprint: rerun::blueprint::Blue
         destinations.push("stdout".into());
     }
 
-    let stream = RecordingStreamBuilder::new("endoplan")
-        .with_blueprint(blueprint)
-        .set_sinks(sinks)
-        .map_err(|e| SinkError::Sdk { reason: e.to_string() });
+    let stream =
+        RecordingStreamBuilder::new("endoplan").set_sinks(sinks).map_err(|e| SinkError::Sdk { reason: e.to_string() });
+    let stream = stream.and_then(|s| {
+        crate::recording::view_props::send(&s, "endoplan", &blueprint).map_err(|reason| SinkError::Sdk { reason })?;
+        Ok(s)
+    });
     let stream = match stream {
         Ok(s) => s,
         Err(e) => {

@@ -1,16 +1,34 @@
 //! The default layout sent with every recording: one column per run (1 to 4, in the order of
-//! `--algorithm`), each with its 3D view above its Fig. 2 curves, and a bottom row with the
-//! error of every run in one plot, the other diagnostics (tabs) and the summary text. The
-//! time panel starts on the `iteration` timeline.
+//! `--algorithm`, only the runs that exist), each with its 3D view above its Fig. 2 curves, and a
+//! bottom row with log10 ‖e‖ of every run (with a cross at the last iterate of a run that failed
+//! or hit the cap), the other diagnostics on log scales (tabs), the text log of statuses and
+//! events, and the summary. The 3D cameras frame the start–target box with a margin (not the
+//! path, which can stray tens of metres), the curve views their four panels. The time panel
+//! starts on the `iteration` timeline; the side panels are collapsed.
 
+use rerun::blueprint::components::{Eye3DKind, PanelState};
 use rerun::blueprint::{
-    components::PanelState, Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView,
-    Spatial3DView, Tabs, TextDocumentView, TimePanel, TimeSeriesView, Vertical,
+    Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView, Spatial3DView, Tabs,
+    TextDocumentView, TextLogView, TimePanel, TimeSeriesView, Vertical,
 };
+use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, VisualBounds2D};
 
+use super::panels;
+use super::view_props::{BlueprintWithProperties, ViewProperty};
+use crate::config::Config;
 use crate::planner::RunSpec;
 
-/// The 3D view of one algorithm: everything under `/ALG` except the 2D curves and the scalars.
+/// The title of a run's 3D view (unique: run names are).
+pub fn scene_title(r: &RunSpec) -> String {
+    format!("{} — {}", r.name, r.algorithm.label())
+}
+
+/// The title of a run's curves view.
+pub fn curves_title(r: &RunSpec) -> String {
+    format!("{}: q1, q2 | q4 | q5 | u1, u2 against t", r.name)
+}
+
+/// The 3D view of one run: everything under `/ALG` except the 2D curves, scalars and texts.
 fn scene(key: &str, title: &str) -> ContainerLike {
     Spatial3DView::new(title)
         .with_origin(format!("/{key}"))
@@ -20,11 +38,12 @@ fn scene(key: &str, title: &str) -> ContainerLike {
             format!("- /{key}/controls/**"),
             format!("- /{key}/metrics/**"),
             format!("- /{key}/status"),
+            format!("- /{key}/events"),
         ])
         .into()
 }
 
-/// The Fig. 2 panels of one algorithm.
+/// The Fig. 2 panels of one run.
 fn curves(key: &str, title: &str) -> ContainerLike {
     Spatial2DView::new(title)
         .with_origin(format!("/{key}"))
@@ -32,43 +51,74 @@ fn curves(key: &str, title: &str) -> ContainerLike {
         .into()
 }
 
-/// A time series view of one metric of every run.
-fn metric(runs: &[RunSpec], name: &str, title: &str) -> ContainerLike {
-    TimeSeriesView::new(title)
-        .with_origin("/")
-        .with_contents(runs.iter().map(|r| format!("+ /{}/metrics/{name}", r.key())).collect::<Vec<_>>())
-        .into()
+/// A time series view of some metrics of every run.
+fn metric(runs: &[RunSpec], names: &[&str], title: &str) -> ContainerLike {
+    let contents: Vec<String> =
+        runs.iter().flat_map(|r| names.iter().map(move |n| format!("+ /{}/metrics/{n}", r.key()))).collect();
+    TimeSeriesView::new(title).with_origin("/").with_contents(contents).into()
 }
 
-/// The default blueprint (see the module docs): one column per run, in run order.
-pub fn default_blueprint(runs: &[RunSpec]) -> Blueprint {
-    let top = Horizontal::new(
-        runs.iter().map(|r| scene(&r.key(), &format!("{} — {}", r.name, r.algorithm.label()))).collect::<Vec<_>>(),
-    );
-    let middle = Horizontal::new(
-        runs.iter()
-            .map(|r| curves(&r.key(), &format!("{} — q1, q2 | q4, q5 | u1, u2 against t", r.name)))
-            .collect::<Vec<_>>(),
-    );
+/// The camera of a 3D view: orbiting the centre of the start–target box from the south-west,
+/// above, at a distance that shows the box with a margin of half its size (at least 1.5 m wide).
+pub fn eye(start: [f64; 2], target: [f64; 2]) -> EyeControls3D {
+    let c = [0.5 * (start[0] + target[0]), 0.5 * (start[1] + target[1])];
+    let span = (start[0] - target[0]).abs().max((start[1] - target[1]).abs()).max(1.0) * 1.5;
+    EyeControls3D::new()
+        .with_kind(Eye3DKind::Orbital)
+        .with_look_target([c[0] as f32, c[1] as f32, 0.0])
+        .with_position([(c[0] - 0.2 * span) as f32, (c[1] - 0.8 * span) as f32, (0.65 * span) as f32])
+        .with_eye_up([0.0, 0.0, 1.0])
+}
+
+/// The default blueprint (see the module docs) with its cameras and 2D bounds.
+pub fn default_blueprint(config: &Config) -> BlueprintWithProperties {
+    let runs = &config.runs;
+    let columns: Vec<ContainerLike> = runs
+        .iter()
+        .map(|r| {
+            Vertical::new([scene(&r.key(), &scene_title(r)), curves(&r.key(), &curves_title(r))])
+                .with_row_shares([0.58, 0.42])
+                .into()
+        })
+        .collect();
     let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
     let diagnostics = Tabs::new([
-        metric(runs, "min_abs_sin_q4", "min |sin q4|"),
-        metric(runs, "sigma_min", "σ_min(J)"),
-        metric(runs, "condition", "condition"),
-        metric(runs, "step_norm", "‖Δλ‖"),
-        metric(runs, "damping", "damping μ"),
-        metric(runs, "error_norm", "‖e‖"),
+        metric(runs, &["log10_min_abs_sin_q4"], "log10 min |sin q4|"),
+        metric(runs, &["log10_sigma_min"], "log10 σ_min(J)"),
+        metric(runs, &["log10_condition"], "log10 cond"),
+        metric(runs, &["step_norm"], "‖Δλ‖"),
+        metric(runs, &["damping"], "damping μ"),
+        metric(runs, &["error_norm"], "‖e‖"),
     ]);
+    let log_contents: Vec<String> =
+        runs.iter().flat_map(|r| [format!("+ /{}/status", r.key()), format!("+ /{}/events", r.key())]).collect();
     let bottom = Horizontal::new([
-        metric(runs, "log10_error", &format!("log10 ‖e‖ — {}", names.join(", "))),
+        metric(runs, &["log10_error", "stop"], &format!("log10 ‖e‖ — {}", names.join(", "))),
         diagnostics.into(),
+        TextLogView::new("status and events").with_origin("/").with_contents(log_contents).into(),
         TextDocumentView::new("summary").with_origin("/summary").into(),
     ])
-    .with_column_shares([0.35, 0.3, 0.35]);
-    Blueprint::new(Vertical::new([top.into(), middle.into(), bottom.into()]).with_row_shares([0.45, 0.3, 0.25]))
+    .with_column_shares([0.22, 0.22, 0.21, 0.35]);
+    let root = Vertical::new([Horizontal::new(columns).into(), bottom.into()])
+        .with_name(format!("endoplan: {}", names.join(" vs ")))
+        .with_row_shares([0.7, 0.3]);
+    let blueprint = Blueprint::new(root)
         .with_time_panel(TimePanel::new().with_timeline("iteration").with_state(PanelState::Collapsed))
         .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
         .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
         .with_auto_layout(false)
-        .with_auto_views(false)
+        .with_auto_views(false);
+    let (q0, yd) = (config.problem.q0, config.problem.target);
+    let eye = eye([q0[0], q0[1]], [yd[0], yd[1]]);
+    let [x0, y0, x1, y1] = panels::bounds(panels::columns_for(runs.len()));
+    let bounds = VisualBounds2D::new(rerun::datatypes::Range2D {
+        x_range: [f64::from(x0), f64::from(x1)].into(),
+        y_range: [f64::from(y0), f64::from(y1)].into(),
+    });
+    let mut properties = Vec::new();
+    for r in runs {
+        properties.push(ViewProperty::new(scene_title(r), "EyeControls3D", &eye));
+        properties.push(ViewProperty::new(curves_title(r), "VisualBounds2D", &bounds));
+    }
+    BlueprintWithProperties { blueprint, properties }
 }

@@ -77,6 +77,44 @@ pub fn sphere(radius: f32) -> SphereMesh {
     m
 }
 
+/// A see-through wire sphere of radius `r` in the body frame: 6 meridians (grey) and 5 parallels —
+/// the two nearest the North Pole (body −z) red, the two nearest the South Pole blue, the equator
+/// grey — as (strips, colours).
+pub fn wireframe(r: f32) -> (Vec<Vec<[f32; 3]>>, Vec<[u8; 3]>) {
+    use std::f32::consts::PI;
+    let (mut strips, mut colors) = (Vec::new(), Vec::new());
+    let n = 48;
+    for m in 0..6 {
+        let a = m as f32 * PI / 6.0;
+        let strip = (0..=n)
+            .map(|i| {
+                let b = i as f32 * 2.0 * PI / n as f32;
+                [r * b.sin() * a.cos(), r * b.sin() * a.sin(), r * b.cos()]
+            })
+            .collect();
+        strips.push(strip);
+        colors.push([150, 150, 150]);
+    }
+    for (z, color) in [
+        (-0.9, [230, 40, 40]),
+        (-0.5, [230, 40, 40]),
+        (0.0, [150, 150, 150]),
+        (0.5, [40, 90, 240]),
+        (0.9, [40, 90, 240]),
+    ] {
+        let rr = r * (1.0f32 - z * z).sqrt();
+        let strip = (0..=n)
+            .map(|i| {
+                let b = i as f32 * 2.0 * PI / n as f32;
+                [rr * b.cos(), rr * b.sin(), r * z]
+            })
+            .collect();
+        strips.push(strip);
+        colors.push(color);
+    }
+    (strips, colors)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

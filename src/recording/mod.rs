@@ -1,81 +1,98 @@
-//! The Rerun recording of a planning session: every θ-iteration of both algorithms, side by side.
+//! The Rerun recording of a planning session: every θ-iteration of every run, side by side.
 //!
-//! Entity paths, for ALG in `pinv`, `dc` (the same sub-paths for both):
+//! Entity paths, for ALG = each run's key (`pinv`, `dc`, `dc-guard`, …; the same sub-paths for
+//! all):
 //!
 //! | path | what | timeline |
 //! |---|---|---|
-//! | `/ALG/path` | the ball's centre path (x, y, R), a 3D line strip | `iteration`; the final one at `t` = 0 |
+//! | `/ALG/path` | the ball's centre path (x, y, R), a 3D line strip | `iteration` (kept iterates); the final one at `t` = 0 |
 //! | `/ALG/ball` | Transform3D: centre and orientation (a `glam::Quat`) at the end of the path | `iteration`; the final run animated on `t` |
-//! | `/ALG/ball/mesh` | sphere of radius R, octant pattern, red North / blue South cap | static |
-//! | `/ALG/poles` | pole crossings on the ground, labelled `N t*=…` / `S t*=…` (empty when none) | `iteration`; final at `t` = 0 |
+//! | `/ALG/ball/mesh` | the ball's solid core (radius 0.4 R): octant pattern, red North / blue South cap | static |
+//! | `/ALG/ball/wire` | the ball itself, a see-through wire sphere of radius R (red parallels near the North Pole, blue near the South) | static |
+//! | `/ALG/poles` | pole crossings at the path's height z = R: North larger and red, South smaller and blue | as `/ALG/path` |
+//! | `/ALG/poles/arrows` | North: an arrow up from the marker; South: an arrow down onto it | as `/ALG/path` |
+//! | `/ALG/poles/labels` | one label per cluster of nearby crossings (`N 0.249 · S 1.954`), raised above the path | as `/ALG/path` |
+//! | `/ALG/outcome` | a label above the final ball: `converged in 479`, `cap 2000`, `failed at 4: singular D` | `iteration` = K; `t` = 0 |
 //! | `/ALG/start`, `/ALG/target` | start and target markers (target heading as an arrow) | static |
-//! | `/ALG/ground` | a ground grid | static |
-//! | `/ALG/curves/{q1,q2,q4,q5}`, `/ALG/controls/{u1,u2}` | Fig. 2 curves of the iteration, 2D line strips | `iteration` |
-//! | `/ALG/curves/frame/{position,angles}/…`, `/ALG/controls/frame/controls/…` | panel frames, value labels | `iteration` |
-//! | `/ALG/metrics/{error_norm,log10_error,min_abs_sin_q4,sigma_min,condition,step_norm}` | scalars | `iteration` |
+//! | `/ALG/ground` | a ground grid around start and target | static |
+//! | `/ALG/curves/{q1,q2,q4,q5}`, `/ALG/controls/{u1,u2}` | Fig. 2 curves of the iteration, 2D line strips ([`panels`]) | as `/ALG/path` |
+//! | `/ALG/curves/frame/…`, `/ALG/controls/frame/…` | panel frames, grid lines, tick labels, titles | as `/ALG/path` |
+//! | `/ALG/metrics/{error_norm,log10_error,min_abs_sin_q4,log10_min_abs_sin_q4,sigma_min,log10_sigma_min,condition,log10_condition,step_norm,damping}` | scalars | `iteration` (every iterate); the final values at `t` = 0 and T |
+//! | `/ALG/metrics/stop` | one marker at the last iterate of a run that failed or hit the cap (log10 ‖e‖) | `iteration` = K |
 //! | `/ALG/status` | how the run ended (TextLog) | `iteration` = K |
-//! | `/summary` | parameters and the summary table (markdown) | static |
+//! | `/ALG/events` | the thinning, the first iterate whose path crosses a pole, rejected steps (TextLog) | `iteration` |
+//! | `/summary` | the results table, then the parameters (markdown) | static |
 //!
 //! The `iteration` timeline: value k shows the state λ_k (k updates applied), k = 0..=K where K is
-//! the run's `iterations` in the summary, so each algorithm has K + 1 values. `condition` and
-//! `step_norm` (‖Δλ‖ = ‖λ_{k+1} − λ_k‖) exist only on iterations where a step was taken (not on
-//! the last). If the evaluation of λ_K itself failed (non-finite path, singular F), iteration K
-//! holds only `/ALG/status`.
+//! the run's `iterations` in the summary. The scalars are logged at every k; the path, ball,
+//! poles and curves only at the iterates `--record-every` keeps ([`RecordEvery`]: λ_0, every
+//! K-th, and the last), which is what bounds the file size. `condition`, `step_norm` and
+//! `damping` exist only on iterations where a step was taken (not on the last). If the
+//! evaluation of λ_K itself failed (non-finite path, singular F), iteration K holds only the
+//! status, the outcome label and the stop marker.
 //!
-//! Size: the per-iteration curves and paths are decimated to at most [`MAX_CURVE_POINTS`] points
-//! (every ⌈(N+1)/300⌉-th RK4 sample plus the last; 251 points for the default N = 1000), so the
-//! size grows linearly with the number of iterations and only weakly with N. Measured (pinv only,
-//! tol 1e-13 so that it never stops early): ≈ 0.4 MB fixed (meshes, blueprint, summary, the final
-//! animation) plus ≈ 11 kB per iteration while λ still moves (K = 100: 1.5 MB, K = 400: 4.8 MB),
-//! less once the iterates settle (K = 1600: 7.7 MB); for K = 400 and N = 100, 300, 1000, 4000,
-//! 20000: 2.1, 3.0, 4.8, 5.8, 7.2 MB. The paper's problem (pinv 479 + dc 4 iterations) is 5.7 MB.
-//! The final solution on `t` is decimated to at most [`MAX_FRAMES`] frames and sent with
-//! `send_columns`; the per-iteration data is logged row by row (about 20 rows per iteration,
-//! batched into chunks by the SDK), so a spawned viewer shows the run live.
-//!
-//! Each 2D panel of curves is scaled to the value range of its own iteration (so the whole curve
-//! is always visible): its frame is labelled with the top and bottom values, a zero line
-//! is drawn when 0 is in range, and time runs left to right over [0, T]. Rerun's 2D views point
-//! y down, so the stored y coordinates are flipped panel coordinates, not the raw values.
+//! Size: per kept iterate, the curves and the path are decimated to at most
+//! [`MAX_CURVE_POINTS`] points (every ⌈(N+1)/300⌉-th RK4 sample plus the last), about 11–14 kB;
+//! the final solution on `t` is decimated to at most [`MAX_FRAMES`] frames and sent with
+//! `send_columns`. The per-iteration data is logged row by row (batched into chunks by the SDK),
+//! so a spawned viewer shows the run live.
 
 pub mod blueprint;
 pub mod mesh;
+pub mod panels;
+pub mod view_props;
 
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::ops::ControlFlow;
 
-use nalgebra::SVector;
+use nalgebra::{DVector, SVector};
 use rerun::{
-    Arrows3D, AsComponents, Color, LineStrips2D, LineStrips3D, Mesh3D, Points2D, Points3D, RecordingStream, Scalars,
-    SeriesLines, SeriesPoints, TextDocument, TextLog, TimeColumn, Transform3D,
+    Arrows3D, AsComponents, Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars, SeriesLines, SeriesPoints,
+    TextDocument, TextLog, TimeColumn, Transform3D,
 };
 
-use crate::ball::RollingBall;
-use crate::config::Config;
+use crate::ball::{self, RollingBall};
+use crate::config::{Config, RecordEvery};
 use crate::orientation::orientation_of_state;
-use crate::planner::RunSpec;
+use crate::planner::{RunSpec, Status, StopReason};
 use crate::poles::{Crossing, Pole};
 use crate::report::{status_word, ProblemJson, RunJson};
 use crate::session::{BallIteration, BallRun, Recorder};
+use panels::Panel;
 
 /// Most points per logged curve or path of one iteration.
 pub const MAX_CURVE_POINTS: usize = 300;
 /// Most frames of the final-solution animation on the `t` timeline.
 pub const MAX_FRAMES: usize = 400;
+/// Crossings closer than this (m) share one label.
+pub const LABEL_CLUSTER: f64 = 0.25;
+/// Height of the pole labels above the path (m).
+pub const LABEL_LIFT: f32 = 0.25;
+/// Radius of a North Pole marker (m).
+pub const NORTH_RADIUS: f32 = 0.03;
+/// Radius of a South Pole marker (m).
+pub const SOUTH_RADIUS: f32 = 0.018;
+/// Radius of the ball's solid core, as a fraction of R: the ball is drawn as a wire sphere of
+/// radius R (see-through, so that a short path under it stays visible) around a small solid core
+/// with the octant pattern and the red North / blue South caps.
+pub const BALL_CORE: f32 = 0.4;
+/// Runs with at most this many iterates get point markers on their metric series.
+pub const SHORT_SERIES: usize = 60;
 
-/// Width of a curve panel (t over [0, T]) in 2D view units.
-const PANEL_W: f32 = 1.5;
-/// Height of a curve panel.
-const PANEL_H: f32 = 1.0;
-/// Gap between panels.
-const PANEL_GAP: f32 = 0.45;
+/// The colour of a run, by its position in `--algorithm` (blue, violet, cyan, pink): never the
+/// outcome colours (green, orange, red) of the sweep or the pole colours.
+pub fn run_color(index: usize) -> Color {
+    const C: [(u8, u8, u8); 4] = [(90, 150, 255), (185, 110, 240), (40, 200, 210), (240, 120, 200)];
+    let (r, g, b) = C[index % C.len()];
+    Color::from_rgb(r, g, b)
+}
 
-/// The colour of an algorithm (pinv orange, dc teal), also used for its error series.
-pub fn algorithm_color(key: &str) -> Color {
-    if key == "pinv" {
-        Color::from_rgb(240, 140, 30)
-    } else {
-        Color::from_rgb(40, 180, 170)
+/// Colour of a pole marker.
+pub fn pole_color(p: Pole) -> Color {
+    match p {
+        Pole::North => Color::from_rgb(230, 40, 40),
+        Pole::South => Color::from_rgb(40, 90, 240),
     }
 }
 
@@ -92,13 +109,115 @@ pub fn decimate(len: usize, max: usize) -> Vec<usize> {
     idx
 }
 
-/// One panel of Fig. 2 curves: its entity base, title, and curves (name, colour, values).
-struct Panel<'a> {
-    base: String,
-    frame: &'a str,
-    slot: usize,
-    title: &'a str,
-    curves: Vec<(&'a str, Color, Vec<f64>)>,
+/// How a run ended, in a few words: `converged in 479`, `cap 2000`, `interrupted at 12`,
+/// `failed at 4: singular D`.
+pub fn outcome_text(status: Status, reason: Option<&StopReason>, iterations: usize) -> String {
+    let failed = |k: &usize, what: &str| format!("failed at {k}: {what}");
+    match reason {
+        None if status == Status::Converged => format!("converged in {iterations}"),
+        None => format!("{} after {iterations}", status_word(status)),
+        Some(StopReason::IterationCap { max_iter }) => format!("cap {max_iter}"),
+        Some(StopReason::Interrupted { k }) => format!("interrupted at {k}"),
+        Some(StopReason::Diverged { k, .. }) => failed(k, "diverged"),
+        Some(StopReason::InertiaSingular { k, .. }) => failed(k, "singular F(q)"),
+        Some(StopReason::BarrierUndefined { k, .. }) => failed(k, "path on the pole"),
+        Some(StopReason::SingularJacobian { k, .. }) => failed(k, "singular J W⁻¹ Jᵀ"),
+        Some(StopReason::SingularMobility { k, .. }) => failed(k, "singular D"),
+        Some(StopReason::SingularMetric { k, .. }) => failed(k, "singular metric"),
+        Some(StopReason::NoPoleFreeStep { k, .. }) => failed(k, "no pole-free step"),
+    }
+}
+
+/// Clusters of crossings closer than [`LABEL_CLUSTER`] (greedy, in time order): the label
+/// position (centroid) and text of each.
+pub fn crossing_labels(crossings: &[Crossing]) -> Vec<([f64; 2], String)> {
+    let mut clusters: Vec<(Vec<&Crossing>, [f64; 2])> = Vec::new();
+    for c in crossings {
+        let near = clusters.iter_mut().find(|(_, m)| (m[0] - c.x).hypot(m[1] - c.y) < LABEL_CLUSTER);
+        match near {
+            Some((members, mean)) => {
+                members.push(c);
+                let n = members.len() as f64;
+                *mean = [mean[0] + (c.x - mean[0]) / n, mean[1] + (c.y - mean[1]) / n];
+            }
+            None => clusters.push((vec![c], [c.x, c.y])),
+        }
+    }
+    clusters
+        .into_iter()
+        .map(|(members, mean)| {
+            let text: Vec<String> = members.iter().map(|c| format!("{} t*={:.3}", c.pole.letter(), c.t)).collect();
+            (mean, text.join(" · "))
+        })
+        .collect()
+}
+
+/// An iteration record whose data is owned: the last iterate seen, kept until the run ends so that
+/// it can be recorded in full even when the thinning skipped it.
+struct OwnedIteration {
+    index: usize,
+    lambda: DVector<f64>,
+    error: SVector<f64, { ball::R }>,
+    error_norm: f64,
+    dt: f64,
+    trajectory: Vec<SVector<f64, { ball::N }>>,
+    controls: Vec<SVector<f64, { ball::M }>>,
+    crossings: Vec<Crossing>,
+    min_abs_sin: Option<f64>,
+    sigma_min: f64,
+    rejected_steps: usize,
+}
+
+impl OwnedIteration {
+    fn of(r: &BallIteration<'_>) -> Self {
+        Self {
+            index: r.index,
+            lambda: r.lambda.clone(),
+            error: r.error,
+            error_norm: r.error_norm,
+            dt: r.dt,
+            trajectory: r.trajectory.to_vec(),
+            controls: r.controls.to_vec(),
+            crossings: r.crossings.to_vec(),
+            min_abs_sin: r.min_abs_sin,
+            sigma_min: r.sigma_min,
+            rejected_steps: r.rejected_steps,
+        }
+    }
+
+    fn view(&self) -> BallIteration<'_> {
+        BallIteration {
+            index: self.index,
+            lambda: &self.lambda,
+            error: self.error,
+            error_norm: self.error_norm,
+            dt: self.dt,
+            trajectory: &self.trajectory,
+            controls: &self.controls,
+            crossings: &self.crossings,
+            min_abs_sin: self.min_abs_sin,
+            sigma_min: self.sigma_min,
+            condition: None,
+            step_norm: None,
+            damping: None,
+            rejected_steps: self.rejected_steps,
+        }
+    }
+}
+
+/// What the recorder remembers of one run while it goes on.
+#[derive(Default)]
+struct RunState {
+    /// The last iterate seen, when the thinning did not keep it.
+    pending: Option<OwnedIteration>,
+    /// Whether the previous iterate's path crossed a pole.
+    crossed: bool,
+    /// Rejected steps so far.
+    rejected: usize,
+    /// The last value of each metric (for the `t` timeline).
+    last: Vec<(&'static str, f64)>,
+    /// Iterates kept in full.
+    kept: usize,
 }
 
 /// Logs every iteration and run of a session to a Rerun stream.
@@ -106,23 +225,43 @@ pub struct RerunRecorder {
     rec: RecordingStream,
     radius: f64,
     horizon: f64,
+    record_every: RecordEvery,
     problem: ProblemJson,
-    runs: Vec<RunJson>,
-    last_logged: Option<usize>,
+    runs: Vec<(RunJson, String)>,
+    order: Vec<String>,
+    state: HashMap<String, RunState>,
     /// The first logging error (logging goes on; the session reports it once).
     pub error: Option<String>,
 }
 
+/// The metric series: entity name and what it shows.
+const METRICS: [(&str, &str); 11] = [
+    ("error_norm", "‖e‖"),
+    ("log10_error", "log10 ‖e‖"),
+    ("min_abs_sin_q4", "min |sin q4|"),
+    ("log10_min_abs_sin_q4", "log10 min |sin q4|"),
+    ("sigma_min", "σ_min(J)"),
+    ("log10_sigma_min", "log10 σ_min(J)"),
+    ("condition", "cond"),
+    ("log10_condition", "log10 cond"),
+    ("step_norm", "‖Δλ‖"),
+    ("damping", "μ"),
+    ("stop", "stop"),
+];
+
 impl RerunRecorder {
-    /// A recorder for `config`'s session on `rec`; logs the static entities at once.
-    pub fn new(rec: RecordingStream, config: &Config) -> Self {
+    /// A recorder for `config`'s session on `rec`, keeping the iterates `record_every` selects;
+    /// logs the static entities at once.
+    pub fn new(rec: RecordingStream, config: &Config, record_every: RecordEvery) -> Self {
         let mut me = Self {
             rec,
             radius: RollingBall::default().radius,
             horizon: config.problem.horizon,
+            record_every,
             problem: ProblemJson::new(config),
             runs: Vec::new(),
-            last_logged: None,
+            order: config.runs.iter().map(RunSpec::key).collect(),
+            state: HashMap::new(),
             error: None,
         };
         me.log_static(config);
@@ -145,31 +284,30 @@ impl RerunRecorder {
         [x as f32, y as f32, self.radius as f32]
     }
 
+    fn color_of(&self, key: &str) -> Color {
+        run_color(self.order.iter().position(|k| k == key).unwrap_or(0))
+    }
+
     fn log_static(&mut self, config: &Config) {
         let q0 = config.problem.q0;
         let yd = config.problem.target;
-        let r = self.radius as f32;
-        let mesh = mesh::sphere(r);
-        let (lo_x, hi_x) = (q0[0].min(yd[0]) - 0.25, q0[0].max(yd[0]) + 0.25);
-        let (lo_y, hi_y) = (q0[1].min(yd[1]) - 0.25, q0[1].max(yd[1]) + 0.25);
-        let mut grid = Vec::new();
-        let steps = 10;
-        for i in 0..=steps {
-            let f = i as f64 / steps as f64;
-            let x = lo_x + f * (hi_x - lo_x);
-            let y = lo_y + f * (hi_y - lo_y);
-            grid.push(vec![[x as f32, lo_y as f32, 0.0], [x as f32, hi_y as f32, 0.0]]);
-            grid.push(vec![[lo_x as f32, y as f32, 0.0], [hi_x as f32, y as f32, 0.0]]);
-        }
-        for run in &config.runs {
-            let key = run.key();
-            let key = key.as_str();
+        let mesh = mesh::sphere(BALL_CORE * self.radius as f32);
+        let (wire, wire_colors) = mesh::wireframe(self.radius as f32);
+        let grid = ground_grid([q0[0], q0[1]], [yd[0], yd[1]]);
+        for key in self.order.clone() {
             let res = self.rec.log_static(
                 format!("/{key}/ball/mesh"),
                 &Mesh3D::new(mesh.positions.iter().copied())
                     .with_vertex_normals(mesh.normals.iter().copied())
                     .with_vertex_colors(mesh.colors.iter().copied())
                     .with_triangle_indices(mesh.triangles.iter().copied()),
+            );
+            self.note(res);
+            let res = self.rec.log_static(
+                format!("/{key}/ball/wire"),
+                &LineStrips3D::new(wire.clone())
+                    .with_colors(wire_colors.iter().map(|c| Color::from_rgb(c[0], c[1], c[2])))
+                    .with_radii([rerun::Radius::new_ui_points(0.75)]),
             );
             self.note(res);
             let res = self.rec.log_static(
@@ -186,13 +324,11 @@ impl RerunRecorder {
             );
             self.note(res);
             let heading = [(0.25 * yd[2].cos()) as f32, (0.25 * yd[2].sin()) as f32, 0.0];
-            let res = self.rec.log_static(
-                format!("/{key}/target"),
-                &Points3D::new([self.ground_point(yd[0], yd[1])])
-                    .with_labels([format!("target ψ={:.3}", yd[2])])
-                    .with_colors([Color::from_rgb(230, 60, 220)])
-                    .with_radii([0.03]),
-            );
+            let target = [&Points3D::new([self.ground_point(yd[0], yd[1])])
+                .with_labels([format!("target ψ={:.3}", yd[2])])
+                .with_colors([Color::from_rgb(230, 60, 220)])
+                .with_radii([0.03]) as &dyn AsComponents];
+            let res = self.rec.log_static(format!("/{key}/target"), &target);
             self.note(res);
             let res = self.rec.log_static(
                 format!("/{key}/target/heading"),
@@ -201,30 +337,44 @@ impl RerunRecorder {
                     .with_colors([Color::from_rgb(230, 60, 220)]),
             );
             self.note(res);
-            let color = algorithm_color(key);
-            for (name, what) in [
-                ("error_norm", "‖e‖"),
-                ("log10_error", "log10 ‖e‖"),
-                ("min_abs_sin_q4", "min |sin q4|"),
-                ("sigma_min", "σ_min(J)"),
-                ("condition", "cond"),
-                ("step_norm", "‖Δλ‖"),
-                ("damping", "μ"),
-            ] {
-                // Lines and markers: a run of a few iterations (the DC failing early) stays visible
-                // next to one of hundreds.
-                let label = format!("{key} {what}");
-                let res = self.rec.log_static(
-                    format!("/{key}/metrics/{name}"),
-                    &[
-                        &SeriesLines::new().with_names([label.clone()]).with_colors([color]) as &dyn AsComponents,
-                        &SeriesPoints::new().with_names([label]).with_colors([color]).with_marker_sizes([3.0]),
-                    ],
-                );
-                self.note(res);
-            }
+            self.log_series_styles(&key, false);
+            let note = match self.record_every {
+                RecordEvery::Every(k) => format!("--record-every {k}: λ_0, every {k}-th iterate and the last in full"),
+                RecordEvery::Auto => "--record-every auto: every iterate below 200 in full, every 10th below 2000, \
+                                      every 100th beyond, and the last"
+                    .to_string(),
+            };
+            self.rec.set_time_sequence("iteration", 0);
+            let res = self.rec.log(format!("/{key}/events"), &TextLog::new(note).with_level("DEBUG"));
+            self.note(res);
+            self.rec.reset_time();
         }
         self.log_summary();
+    }
+
+    /// The static styles of the run's metric series: lines, and point markers when `markers`
+    /// (short runs); the stop marker is a large cross.
+    fn log_series_styles(&mut self, key: &str, markers: bool) {
+        let color = self.color_of(key);
+        for (name, what) in METRICS {
+            let label = format!("{key} {what}");
+            let res = if name == "stop" {
+                let points = SeriesPoints::new()
+                    .with_names([format!("{key}: last iterate (failed / cap)")])
+                    .with_colors([Color::from_rgb(255, 60, 60)])
+                    .with_markers([rerun::components::MarkerShape::Cross])
+                    .with_marker_sizes([9.0]);
+                self.rec.log_static(format!("/{key}/metrics/{name}"), &points)
+            } else if markers {
+                let lines = SeriesLines::new().with_names([label.clone()]).with_colors([color]);
+                let points = SeriesPoints::new().with_names([label]).with_colors([color]).with_marker_sizes([4.0]);
+                self.rec.log_static(format!("/{key}/metrics/{name}"), &[&lines as &dyn AsComponents, &points])
+            } else {
+                let lines = SeriesLines::new().with_names([label]).with_colors([color]);
+                self.rec.log_static(format!("/{key}/metrics/{name}"), &lines)
+            };
+            self.note(res);
+        }
     }
 
     fn log_summary(&mut self) {
@@ -234,100 +384,214 @@ impl RerunRecorder {
         self.note(res);
     }
 
-    fn crossing_points(&self, crossings: &[Crossing]) -> Points3D {
-        let pos: Vec<[f32; 3]> = crossings.iter().map(|c| [c.x as f32, c.y as f32, 0.002]).collect();
-        let labels: Vec<String> = crossings.iter().map(|c| format!("{} t*={:.3}", c.pole.letter(), c.t)).collect();
-        let colors: Vec<Color> = crossings
-            .iter()
-            .map(|c| match c.pole {
-                Pole::North => Color::from_rgb(220, 30, 30),
-                Pole::South => Color::from_rgb(30, 80, 230),
-            })
-            .collect();
-        Points3D::new(pos).with_labels(labels).with_colors(colors).with_radii([0.025])
+    /// Pole markers at the path's height, their arrows and their (clustered) labels.
+    fn log_poles(&mut self, key: &str, crossings: &[Crossing]) {
+        let z = self.radius as f32;
+        let pos: Vec<[f32; 3]> = crossings.iter().map(|c| [c.x as f32, c.y as f32, z]).collect();
+        let radii: Vec<f32> =
+            crossings.iter().map(|c| if c.pole == Pole::North { NORTH_RADIUS } else { SOUTH_RADIUS }).collect();
+        let colors: Vec<Color> = crossings.iter().map(|c| pole_color(c.pole)).collect();
+        let res =
+            self.rec.log(format!("/{key}/poles"), &Points3D::new(pos).with_radii(radii).with_colors(colors.clone()));
+        self.note(res);
+        let h = 0.12;
+        let origins = crossings.iter().map(|c| [c.x as f32, c.y as f32, if c.pole == Pole::North { z } else { z + h }]);
+        let vectors = crossings.iter().map(|c| [0.0, 0.0, if c.pole == Pole::North { h } else { -h }]);
+        let res = self.rec.log(
+            format!("/{key}/poles/arrows"),
+            &Arrows3D::from_vectors(vectors).with_origins(origins).with_colors(colors),
+        );
+        self.note(res);
+        let labels = crossing_labels(crossings);
+        let res = self.rec.log(
+            format!("/{key}/poles/labels"),
+            &Points3D::new(labels.iter().map(|(p, _)| [p[0] as f32, p[1] as f32, z + LABEL_LIFT]))
+                .with_labels(labels.iter().map(|(_, s)| s.clone()))
+                .with_colors([Color::from_rgb(255, 200, 200)])
+                .with_radii([0.004])
+                .with_show_labels(true),
+        );
+        self.note(res);
     }
 
-    fn path_strip(&self, trajectory: &[SVector<f64, 5>], color: Color) -> LineStrips3D {
+    fn log_path(&mut self, key: &str, trajectory: &[SVector<f64, { ball::N }>]) {
         let idx = decimate(trajectory.len(), MAX_CURVE_POINTS);
         let pts: Vec<[f32; 3]> = idx.iter().map(|&j| self.ground_point(trajectory[j][0], trajectory[j][1])).collect();
-        LineStrips3D::new([pts]).with_colors([color]).with_radii([0.006])
+        let strip =
+            LineStrips3D::new([pts]).with_colors([self.color_of(key)]).with_radii([rerun::Radius::new_ui_points(2.5)]);
+        let res = self.rec.log(format!("/{key}/path"), &strip);
+        self.note(res);
     }
 
-    fn log_panel(&mut self, panel: &Panel<'_>, dt: f64, idx: &[usize]) {
-        let x0 = panel.slot as f32 * (PANEL_W + PANEL_GAP);
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (_, _, v) in &panel.curves {
-            for &j in idx {
-                if v[j].is_finite() {
-                    lo = lo.min(v[j]);
-                    hi = hi.max(v[j]);
-                }
-            }
+    /// The four Fig. 2 panels of one path.
+    fn log_curves(
+        &mut self,
+        key: &str,
+        traj: &[SVector<f64, { ball::N }>],
+        ctl: &[SVector<f64, { ball::M }>],
+        dt: f64,
+    ) {
+        let idx = decimate(traj.len(), MAX_CURVE_POINTS);
+        let col = |i: usize| traj.iter().map(|q| q[i]).collect::<Vec<_>>();
+        let ctl = |i: usize| ctl.iter().map(|u| u[i]).collect::<Vec<_>>();
+        let (c1, c2) = (Color::from_rgb(240, 90, 90), Color::from_rgb(90, 170, 250));
+        let curves = format!("/{key}/curves");
+        let cols = panels::columns_for(self.order.len());
+        let panels = [
+            Panel {
+                base: curves.clone(),
+                frame: "position",
+                slot: 0,
+                cols,
+                title: "q1 (red), q2 (blue) [m]".into(),
+                poles: false,
+                curves: vec![("q1", c1, col(0)), ("q2", c2, col(1))],
+            },
+            Panel {
+                base: curves.clone(),
+                frame: "q4",
+                slot: 1,
+                cols,
+                title: "q4 = θ [rad]; poles at kπ".into(),
+                poles: true,
+                curves: vec![("q4", Color::from_rgb(240, 200, 80), col(3))],
+            },
+            Panel {
+                base: curves,
+                frame: "q5",
+                slot: 2,
+                cols,
+                title: "q5 = ψ [rad]".into(),
+                poles: false,
+                curves: vec![("q5", c2, col(4))],
+            },
+            Panel {
+                base: format!("/{key}/controls"),
+                frame: "controls",
+                slot: 3,
+                cols,
+                title: "u1 (red), u2 (blue)".into(),
+                poles: false,
+                curves: vec![("u1", c1, ctl(0)), ("u2", c2, ctl(1))],
+            },
+        ];
+        for p in &panels {
+            let res = panels::log_panel(&self.rec, p, dt, self.horizon, &idx);
+            self.note(res);
         }
-        if !lo.is_finite() || !hi.is_finite() {
-            (lo, hi) = (-1.0, 1.0);
-        }
-        if hi - lo < 1e-9 {
-            (lo, hi) = (lo - 0.5, hi + 0.5);
-        }
-        let pad = 0.05 * (hi - lo);
-        let (lo, hi) = (lo - pad, hi + pad);
-        let to_y = |v: f64| ((hi - v) / (hi - lo)) as f32 * PANEL_H;
-        let horizon = self.horizon;
-        let to_x = |t: f64| x0 + (t / horizon) as f32 * PANEL_W;
-        for (name, color, v) in &panel.curves {
-            let pts: Vec<[f32; 2]> =
-                idx.iter().filter(|&&j| v[j].is_finite()).map(|&j| [to_x(j as f64 * dt), to_y(v[j])]).collect();
+    }
+
+    /// Everything of one iterate except the scalars: path, ball, poles, curves.
+    fn log_full(&mut self, key: &str, record: &BallIteration<'_>) {
+        self.rec.set_time_sequence("iteration", record.index as i64);
+        let traj = record.trajectory;
+        self.log_path(key, traj);
+        if let Some(q) = traj.last() {
             let res = self.rec.log(
-                format!("{}/{name}", panel.base),
-                &LineStrips2D::new([pts]).with_colors([*color]).with_radii([rerun::Radius::new_ui_points(1.5)]),
+                format!("/{key}/ball"),
+                &Transform3D::from_translation_rotation(self.ground_point(q[0], q[1]), orientation_of_state(q)),
             );
             self.note(res);
         }
-        let frame_color = Color::from_rgb(150, 150, 150);
-        let mut lines = vec![vec![[x0, 0.0], [x0 + PANEL_W, 0.0], [x0 + PANEL_W, PANEL_H], [x0, PANEL_H], [x0, 0.0]]];
-        if lo < 0.0 && hi > 0.0 {
-            lines.push(vec![[x0, to_y(0.0)], [x0 + PANEL_W, to_y(0.0)]]);
+        self.log_poles(key, record.crossings);
+        self.log_curves(key, traj, record.controls, record.dt);
+        if let Some(s) = self.state.get_mut(key) {
+            s.kept += 1;
         }
-        let res = self.rec.log(
-            format!("{}/frame/{}", panel.base, panel.frame),
-            &LineStrips2D::new(lines).with_colors([frame_color]).with_radii([rerun::Radius::new_ui_points(0.5)]),
-        );
-        self.note(res);
-        let names: Vec<String> = panel.curves.iter().map(|(name, _, _)| name.to_string()).collect::<Vec<_>>();
-        let mut labels = vec![
-            format!("{}: {}", panel.title, names.join(" red, ") + " blue"),
-            format!("{hi:.3}"),
-            format!("{lo:.3}"),
-            format!("t: 0 → {} s", self.horizon),
-        ];
-        let mut pts = vec![[x0 + 0.5 * PANEL_W, -0.1], [x0, 0.0], [x0, PANEL_H], [x0 + 0.5 * PANEL_W, PANEL_H + 0.1]];
-        let mut colors = vec![frame_color; 4];
-        if lo < 0.0 && hi > 0.0 {
-            labels.push("0".into());
-            pts.push([x0 + PANEL_W, to_y(0.0)]);
-            colors.push(frame_color);
-        }
-        let res = self.rec.log(
-            format!("{}/frame/{}/labels", panel.base, panel.frame),
-            &Points2D::new(pts).with_labels(labels).with_colors(colors).with_radii([rerun::Radius::new_ui_points(3.0)]),
-        );
-        self.note(res);
     }
 
-    fn log_scalar(&mut self, key: &str, name: &str, v: Option<f64>) {
+    fn log_scalar(&mut self, key: &str, name: &'static str, v: Option<f64>) {
         if let Some(v) = v.filter(|v| v.is_finite()) {
             let res = self.rec.log(format!("/{key}/metrics/{name}"), &Scalars::single(v));
+            self.note(res);
+            if let Some(s) = self.state.get_mut(key) {
+                match s.last.iter_mut().find(|(n, _)| *n == name) {
+                    Some(slot) => slot.1 = v,
+                    None => s.last.push((name, v)),
+                }
+            }
+        }
+    }
+
+    fn log_scalars(&mut self, key: &str, r: &BallIteration<'_>) {
+        let log10 = |v: Option<f64>| v.filter(|v| *v > 0.0).map(f64::log10);
+        self.log_scalar(key, "error_norm", Some(r.error_norm));
+        self.log_scalar(key, "log10_error", log10(Some(r.error_norm)));
+        self.log_scalar(key, "min_abs_sin_q4", r.min_abs_sin);
+        self.log_scalar(key, "log10_min_abs_sin_q4", log10(r.min_abs_sin));
+        self.log_scalar(key, "sigma_min", Some(r.sigma_min));
+        self.log_scalar(key, "log10_sigma_min", log10(Some(r.sigma_min)));
+        self.log_scalar(key, "condition", r.condition);
+        self.log_scalar(key, "log10_condition", log10(r.condition));
+        self.log_scalar(key, "step_norm", r.step_norm);
+        self.log_scalar(key, "damping", r.damping);
+    }
+
+    /// Text events: the first iterate whose path crosses a pole (again after a pole-free one),
+    /// and rejected steps.
+    fn log_events(&mut self, key: &str, r: &BallIteration<'_>) {
+        let Some(s) = self.state.get_mut(key) else { return };
+        let mut events = Vec::new();
+        let crossed = !r.crossings.is_empty();
+        if crossed && !s.crossed {
+            let poles: Vec<&str> = r.crossings.iter().map(|c| c.pole.letter()).collect();
+            events.push(("WARN", format!("iterate {}: the path crosses a pole ({})", r.index, poles.join(", "))));
+        } else if !crossed && s.crossed {
+            events.push(("INFO", format!("iterate {}: the path is pole-free again", r.index)));
+        }
+        if r.rejected_steps > s.rejected {
+            events.push(("WARN", format!("iterate {}: {} step(s) rejected so far", r.index, r.rejected_steps)));
+        }
+        s.crossed = crossed;
+        s.rejected = r.rejected_steps;
+        for (level, text) in events {
+            let res = self.rec.log(format!("/{key}/events"), &TextLog::new(text).with_level(level));
             self.note(res);
         }
     }
 }
 
-/// The markdown of `/summary`: the problem's parameters and one row per finished run.
-pub fn summary_markdown(p: &ProblemJson, runs: &[RunJson]) -> String {
+/// The ground grid: a square around start and target with 0.25 m margin, 10 lines each way.
+fn ground_grid(start: [f64; 2], target: [f64; 2]) -> Vec<Vec<[f32; 3]>> {
+    let (lo_x, hi_x) = (start[0].min(target[0]) - 0.25, start[0].max(target[0]) + 0.25);
+    let (lo_y, hi_y) = (start[1].min(target[1]) - 0.25, start[1].max(target[1]) + 0.25);
+    let mut grid = Vec::new();
+    for i in 0..=10 {
+        let f = i as f64 / 10.0;
+        let x = lo_x + f * (hi_x - lo_x);
+        let y = lo_y + f * (hi_y - lo_y);
+        grid.push(vec![[x as f32, lo_y as f32, 0.0], [x as f32, hi_y as f32, 0.0]]);
+        grid.push(vec![[lo_x as f32, y as f32, 0.0], [hi_x as f32, y as f32, 0.0]]);
+    }
+    grid
+}
+
+/// The markdown of `/summary`: first the results (one short row per finished run, `outcome`
+/// the short status), then the parameters and the details.
+pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
     let mut s = String::new();
     let list = |v: &[f64]| v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(", ");
-    let _ = writeln!(s, "# endoplan: the {}\n", p.system);
+    let names: Vec<&str> = runs.iter().map(|(r, _)| r.name.as_str()).collect();
+    let _ = writeln!(s, "# endoplan: {}\n", if names.is_empty() { "running…".into() } else { names.join(" vs ") });
+    if !runs.is_empty() {
+        let _ = writeln!(s, "| run | status | iter. | cross. | min\\|sin q4\\| | iterates crossing | rej. |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+        for (r, outcome) in runs {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {}/{} | {} |",
+                r.name,
+                outcome,
+                r.iterations,
+                r.crossings.len(),
+                r.min_abs_sin_q4.map_or("—".into(), |m| format!("{m:.1e}")),
+                r.iterates_crossing,
+                r.iterations + 1,
+                r.rejected_steps,
+            );
+        }
+    }
+    let _ = writeln!(s, "\n## The problem ({})\n", p.system);
     let _ = writeln!(s, "| parameter | value |\n|---|---|");
     let _ = writeln!(s, "| q0 = (x, y, φ, θ, ψ) | ({}) |", list(&p.q0));
     let _ = writeln!(s, "| target y_d = (x, y, ψ) | ({}) |", list(&p.target));
@@ -335,34 +599,28 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[RunJson]) -> String {
     let _ = writeln!(s, "| harmonics h (s = {}) | {} |", p.parameters, p.harmonics);
     let _ = writeln!(s, "| RK4 steps N | {} |", p.steps);
     let _ = writeln!(s, "| γ, tol, max iter | {}, {:e}, {} |", p.gamma, p.tol, p.max_iter);
-    let _ = writeln!(s, "| λ0 | ({}) |\n", list(&p.lambda0));
+    let _ = writeln!(s, "| λ0 | ({}) |", list(&p.lambda0));
     if runs.is_empty() {
-        let _ = writeln!(s, "_running…_");
         return s;
     }
-    let _ = writeln!(
-        s,
-        "| algorithm | status | iterations | final ‖e‖ | crossings | min \\|sin q4\\| | path length | ∫\\|u\\|² | time [s] |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
-    for r in runs {
+    let _ = writeln!(s, "\n## Details\n");
+    let _ = writeln!(s, "| run (variant) | final ‖e‖ | crossings (t*) | path length | ∫\\|u\\|² | time [s] |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for (r, _) in runs {
         let crossings: Vec<String> = r.crossings.iter().map(|c| format!("{} {:.3}", c.pole.letter(), c.t)).collect();
         let _ = writeln!(
             s,
-            "| {} ({}) | {} | {} | {} | {} | {} | {:.4} | {:.4} | {:.3} |",
+            "| {} ({}) | {} | {} | {:.4} | {:.4} | {:.3} |",
             r.name,
             r.variant,
-            status_word(r.status),
-            r.iterations,
             r.final_error.map_or("—".into(), |e| format!("{e:.3e}")),
-            if crossings.is_empty() { "0".into() } else { format!("{}: {}", crossings.len(), crossings.join(", ")) },
-            r.min_abs_sin_q4.map_or("—".into(), |m| format!("{m:.3e}")),
+            if crossings.is_empty() { "—".into() } else { crossings.join(", ") },
             r.path_length,
             r.control_energy,
             r.wall_time_s,
         );
     }
-    for r in runs {
+    for (r, _) in runs {
         if let Some(reason) = &r.reason {
             let _ = writeln!(s, "\n**{}**: {reason}", r.name);
         }
@@ -373,119 +631,163 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[RunJson]) -> String {
 impl Recorder for RerunRecorder {
     fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()> {
         let key = run.key();
-        let key = key.as_str();
-        let color = algorithm_color(key);
+        self.state.entry(key.clone()).or_default();
         self.rec.set_time_sequence("iteration", record.index as i64);
-        self.last_logged = Some(record.index);
-        let traj = record.trajectory;
-
-        let strip = self.path_strip(traj, color);
-        let res = self.rec.log(format!("/{key}/path"), &strip);
-        self.note(res);
-        if let Some(q) = traj.last() {
-            let res = self.rec.log(
-                format!("/{key}/ball"),
-                &Transform3D::from_translation_rotation(self.ground_point(q[0], q[1]), orientation_of_state(q)),
-            );
-            self.note(res);
+        self.log_scalars(&key, record);
+        self.log_events(&key, record);
+        if self.record_every.keeps(record.index) {
+            self.log_full(&key, record);
+            if let Some(s) = self.state.get_mut(&key) {
+                s.pending = None;
+            }
+        } else if let Some(s) = self.state.get_mut(&key) {
+            s.pending = Some(OwnedIteration::of(record));
         }
-        let poles = self.crossing_points(record.crossings);
-        let res = self.rec.log(format!("/{key}/poles"), &poles);
-        self.note(res);
-
-        let idx = decimate(traj.len(), MAX_CURVE_POINTS);
-        let col = |i: usize| traj.iter().map(|q| q[i]).collect::<Vec<_>>();
-        let ctl = |i: usize| record.controls.iter().map(|u| u[i]).collect::<Vec<_>>();
-        let (c1, c2) = (Color::from_rgb(230, 80, 80), Color::from_rgb(80, 130, 240));
-        let panels = [
-            Panel {
-                base: format!("/{key}/curves"),
-                frame: "position",
-                slot: 0,
-                title: "position [m]",
-                curves: vec![("q1", c1, col(0)), ("q2", c2, col(1))],
-            },
-            Panel {
-                base: format!("/{key}/curves"),
-                frame: "angles",
-                slot: 1,
-                title: "angles [rad]",
-                curves: vec![("q4", c1, col(3)), ("q5", c2, col(4))],
-            },
-            Panel {
-                base: format!("/{key}/controls"),
-                frame: "controls",
-                slot: 2,
-                title: "controls",
-                curves: vec![("u1", c1, ctl(0)), ("u2", c2, ctl(1))],
-            },
-        ];
-        for p in &panels {
-            self.log_panel(p, record.dt, &idx);
-        }
-
-        self.log_scalar(key, "error_norm", Some(record.error_norm));
-        self.log_scalar(key, "log10_error", Some(record.error_norm.log10()));
-        self.log_scalar(key, "min_abs_sin_q4", record.min_abs_sin);
-        self.log_scalar(key, "sigma_min", Some(record.sigma_min));
-        self.log_scalar(key, "condition", record.condition);
-        self.log_scalar(key, "step_norm", record.step_norm);
-        self.log_scalar(key, "damping", record.damping);
+        self.rec.reset_time();
         ControlFlow::Continue(())
     }
 
     fn finished(&mut self, run: &BallRun) {
         let key = run.spec.key();
-        let key = key.as_str();
-        let color = algorithm_color(key);
+        let state = self.state.remove(&key).unwrap_or_default();
+        if let Some(p) = &state.pending {
+            self.log_full(&key, &p.view());
+        }
+        let outcome = outcome_text(run.status, run.reason.as_ref(), run.iterations);
         let json = RunJson::new(run);
-        let status = match &run.reason {
-            Some(r) => format!("{}: {} — {r}", key, status_word(run.status)),
-            None => format!("{}: {} after {} iterations", key, status_word(run.status), run.iterations),
-        };
+        self.log_ending(&key, run, &outcome, &json);
+        if run.iterations + 1 <= SHORT_SERIES {
+            self.log_series_styles(&key, true);
+        }
+        self.rec.reset_time();
+        self.log_final_on_t(&key, run, &state.last);
+        self.runs.push((json, outcome));
+        self.log_summary();
+    }
+}
+
+impl RerunRecorder {
+    /// At iteration K: the status text, the outcome label above the ball, and the stop marker of
+    /// a run that failed or hit the cap.
+    fn log_ending(&mut self, key: &str, run: &BallRun, outcome: &str, json: &RunJson) {
         self.rec.set_time_sequence("iteration", run.iterations as i64);
-        let level = if run.status == crate::planner::Status::Converged { "INFO" } else { "WARN" };
+        let status = match &run.reason {
+            Some(r) => format!("{key}: {outcome} — {r}"),
+            None => format!("{key}: {outcome}; ‖e‖ = {:.3e}", run.error_norm),
+        };
+        let level = if run.status == Status::Converged { "INFO" } else { "ERROR" };
         let res = self.rec.log(format!("/{key}/status"), &TextLog::new(status).with_level(level));
         self.note(res);
-        self.last_logged = None;
-        self.rec.reset_time();
-
-        // The final solution on the duration timeline `t`: path and crossings at t = 0, the ball
-        // at every frame.
-        if !run.trajectory.is_empty() {
-            self.rec.set_duration_secs("t", 0.0);
-            let strip = self.path_strip(&run.trajectory, color);
-            let res = self.rec.log(format!("/{key}/path"), &strip);
+        let label = self.outcome_label(run, outcome);
+        let res = self.rec.log(format!("/{key}/outcome"), &label);
+        self.note(res);
+        if run.status != Status::Converged {
+            let e = json.final_error.filter(|e| *e > 0.0).map_or(0.0, f64::log10);
+            let res = self.rec.log(format!("/{key}/metrics/stop"), &Scalars::single(e));
             self.note(res);
-            let poles = self.crossing_points(&run.crossings);
-            let res = self.rec.log(format!("/{key}/poles"), &poles);
-            self.note(res);
-            self.rec.reset_time();
+        }
+    }
 
-            let idx = decimate(run.trajectory.len(), MAX_FRAMES);
-            let times: Vec<f64> = idx.iter().map(|&j| j as f64 * run.dt).collect();
-            let translations: Vec<[f32; 3]> =
-                idx.iter().map(|&j| self.ground_point(run.trajectory[j][0], run.trajectory[j][1])).collect();
-            let rotations: Vec<glam::Quat> = idx.iter().map(|&j| orientation_of_state(&run.trajectory[j])).collect();
-            let columns = Transform3D::update_fields()
-                .with_many_translation(translations)
-                .with_many_quaternion(rotations)
-                .columns_of_unit_batches();
-            match columns {
-                Ok(columns) => {
-                    let res = self.rec.send_columns(
-                        format!("/{key}/ball"),
-                        [TimeColumn::new_duration_secs("t", times)],
-                        columns,
-                    );
-                    self.note(res);
-                }
-                Err(e) => {
-                    self.error.get_or_insert_with(|| e.to_string());
-                }
+    fn outcome_label(&self, run: &BallRun, outcome: &str) -> Points3D {
+        let (x, y) = run.trajectory.last().map_or((self.problem.q0[0], self.problem.q0[1]), |q| (q[0], q[1]));
+        let color = match run.status {
+            Status::Converged => Color::from_rgb(120, 230, 120),
+            Status::NotConverged => Color::from_rgb(255, 190, 60),
+            Status::Failed => Color::from_rgb(255, 70, 70),
+        };
+        Points3D::new([[x as f32, y as f32, (2.0 * self.radius) as f32 + 0.1]])
+            .with_labels([format!("{}: {outcome}", run.spec.name)])
+            .with_colors([color])
+            .with_radii([0.01])
+            .with_show_labels(true)
+    }
+
+    /// The final solution on the duration timeline `t`: path, crossings, curves and the outcome at
+    /// t = 0, the metrics' final values at t = 0 and T, the ball at every frame.
+    fn log_final_on_t(&mut self, key: &str, run: &BallRun, last: &[(&'static str, f64)]) {
+        for t in [0.0, self.horizon] {
+            self.rec.set_duration_secs("t", t);
+            for &(name, v) in last {
+                let res = self.rec.log(format!("/{key}/metrics/{name}"), &Scalars::single(v));
+                self.note(res);
             }
         }
-        self.runs.push(json);
-        self.log_summary();
+        self.rec.set_duration_secs("t", 0.0);
+        let outcome = outcome_text(run.status, run.reason.as_ref(), run.iterations);
+        let label = self.outcome_label(run, &outcome);
+        let res = self.rec.log(format!("/{key}/outcome"), &label);
+        self.note(res);
+        if run.trajectory.is_empty() {
+            self.rec.reset_time();
+            return;
+        }
+        self.log_path(key, &run.trajectory);
+        self.log_poles(key, &run.crossings);
+        self.log_curves(key, &run.trajectory, &run.controls, run.dt);
+        self.rec.reset_time();
+        let idx = decimate(run.trajectory.len(), MAX_FRAMES);
+        let times: Vec<f64> = idx.iter().map(|&j| j as f64 * run.dt).collect();
+        let translations: Vec<[f32; 3]> =
+            idx.iter().map(|&j| self.ground_point(run.trajectory[j][0], run.trajectory[j][1])).collect();
+        let rotations: Vec<glam::Quat> = idx.iter().map(|&j| orientation_of_state(&run.trajectory[j])).collect();
+        let columns = Transform3D::update_fields()
+            .with_many_translation(translations)
+            .with_many_quaternion(rotations)
+            .columns_of_unit_batches();
+        match columns {
+            Ok(columns) => {
+                let res =
+                    self.rec.send_columns(format!("/{key}/ball"), [TimeColumn::new_duration_secs("t", times)], columns);
+                self.note(res);
+            }
+            Err(e) => {
+                self.error.get_or_insert_with(|| e.to_string());
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::StopReason;
+
+    fn crossing(t: f64, x: f64, y: f64, pole: Pole) -> Crossing {
+        Crossing { t, x, y, pole }
+    }
+
+    #[test]
+    fn nearby_crossings_share_one_label() {
+        let c = [
+            crossing(0.249, -0.05, -0.06, Pole::North),
+            crossing(1.629, 0.95, 0.97, Pole::North),
+            crossing(1.954, 1.0, 1.02, Pole::South),
+        ];
+        let l = crossing_labels(&c);
+        assert_eq!(l.len(), 2);
+        assert_eq!(l[0].1, "N t*=0.249");
+        assert_eq!(l[1].1, "N t*=1.629 · S t*=1.954");
+        assert!((l[1].0[0] - 0.975).abs() < 1e-12 && (l[1].0[1] - 0.995).abs() < 1e-12);
+    }
+
+    #[test]
+    fn outcomes_read_in_a_few_words() {
+        assert_eq!(outcome_text(Status::Converged, None, 479), "converged in 479");
+        let cap = StopReason::IterationCap { max_iter: 2000 };
+        assert_eq!(outcome_text(Status::NotConverged, Some(&cap), 2000), "cap 2000");
+        let d = StopReason::Diverged { k: 7, detail: "x".into() };
+        assert_eq!(outcome_text(Status::Failed, Some(&d), 7), "failed at 7: diverged");
+    }
+
+    #[test]
+    fn run_colours_are_not_outcome_colours() {
+        let outcome = [(40, 180, 60), (255, 150, 0), (230, 30, 30), (140, 20, 40)];
+        for i in 0..4 {
+            let c = run_color(i).to_array();
+            for o in outcome {
+                let d = (c[0] as i32 - o.0).abs() + (c[1] as i32 - o.1).abs() + (c[2] as i32 - o.2).abs();
+                assert!(d > 120, "run colour {i} too close to an outcome colour");
+            }
+        }
     }
 }

@@ -18,7 +18,7 @@ use rerun::{
 
 use super::output::temp_path;
 use super::{Outcome, ProblemResult, SweepError, SweepResults};
-use crate::recording::algorithm_color;
+use crate::recording::run_color;
 
 /// Colour of an outcome.
 pub fn colour(o: Outcome) -> Color {
@@ -261,7 +261,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     for a in 0..n_alg {
         rec.log_static(
             format!("plots/{}", key(results, a)),
-            &SeriesLines::new().with_colors([algorithm_color(&key(results, a))]).with_names([name(results, a)]),
+            &SeriesLines::new().with_colors([run_color(a)]).with_names([name(results, a)]),
         )?;
     }
     for (i, p) in problems.iter().enumerate() {
@@ -274,9 +274,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
         for (a, c) in counts.iter().enumerate() {
             rec.log_static(
                 format!("histograms/{}", key(results, a)),
-                &BarChart::new(c.as_slice())
-                    .with_abscissa(starts.as_slice())
-                    .with_color(algorithm_color(&key(results, a))),
+                &BarChart::new(c.as_slice()).with_abscissa(starts.as_slice()).with_color(run_color(a)),
             )?;
         }
     }

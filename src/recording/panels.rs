@@ -1,0 +1,218 @@
+//! The Fig. 2 curve panels of one iteration, drawn as 2D line strips in one `Spatial2DView` per
+//! run: four panels in one row (one or two runs) or a 2 × 2 grid (three or four runs, whose
+//! columns are narrow) — q1, q2 | q4 | q5 | u1, u2 against t — each scaled to the
+//! values of its own iteration, with a frame, horizontal grid lines at round values labelled on
+//! the left, vertical grid lines at t = 0, T/2, T labelled below, and its title above the frame
+//! (clear of the data). The q4 panel always includes 0 and marks every multiple of π in range
+//! (the poles: 2kπ North, (2k+1)π South). Rerun's 2D views point y down, so the stored y
+//! coordinates are flipped panel coordinates, not the raw values.
+
+use rerun::{Color, LineStrips2D, Points2D, RecordingStream};
+
+/// Width of a curve panel (t over [0, T]) in 2D view units.
+pub const PANEL_W: f32 = 1.5;
+/// Height of a curve panel.
+pub const PANEL_H: f32 = 0.8;
+/// Horizontal gap between panels (room for the value labels).
+pub const GAP_X: f32 = 0.55;
+/// Vertical gap between panels (room for the t labels and the next title).
+pub const GAP_Y: f32 = 0.5;
+
+/// Panels per row for a session of `runs` runs side by side.
+pub fn columns_for(runs: usize) -> usize {
+    if runs <= 2 {
+        4
+    } else {
+        2
+    }
+}
+
+/// The 2D bounds `[x0, y0, x1, y1]` that show all four panels, `cols` per row, with their labels.
+pub fn bounds(cols: usize) -> [f32; 4] {
+    let cols = cols.clamp(1, 4);
+    let rows = 4usize.div_ceil(cols);
+    let w = cols as f32 * PANEL_W + (cols - 1) as f32 * GAP_X;
+    let h = rows as f32 * PANEL_H + (rows - 1) as f32 * GAP_Y;
+    [-0.4, -0.3, w + 0.35, h + 0.25]
+}
+
+/// One panel: its entity base, slot (0..4, row-major), title, and curves (name, colour, values).
+pub struct Panel<'a> {
+    /// Entity path of the panel's curves (`/ALG/curves/q4`, …: `{base}/{name}`).
+    pub base: String,
+    /// Name of the frame entity (`{base}/frame/{frame}`).
+    pub frame: &'a str,
+    /// Position in the grid, row-major.
+    pub slot: usize,
+    /// Panels per row.
+    pub cols: usize,
+    /// The title above the frame.
+    pub title: String,
+    /// Whether to mark the multiples of π (and always include 0).
+    pub poles: bool,
+    /// The curves.
+    pub curves: Vec<(&'a str, Color, Vec<f64>)>,
+}
+
+/// Round tick values covering [lo, hi], about `n` of them.
+pub fn nice_ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) {
+        return Vec::new();
+    }
+    let raw = span / n.max(1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * mag).find(|s| *s >= raw).unwrap_or(10.0 * mag);
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    (first..=last).map(|i| i as f64 * step).collect()
+}
+
+/// A compact tick label.
+fn tick_label(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e4).contains(&a) {
+        format!("{v:.0e}")
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// The multiples of π in [lo, hi] with their labels ("N 0", "S π", "S −π", "N 2π", …).
+pub fn pole_lines(lo: f64, hi: f64) -> Vec<(f64, String)> {
+    let (a, b) = ((lo / std::f64::consts::PI).ceil() as i64, (hi / std::f64::consts::PI).floor() as i64);
+    if b - a > 12 {
+        return Vec::new();
+    }
+    (a..=b)
+        .map(|k| {
+            let pole = if k % 2 == 0 { "N" } else { "S" };
+            let text = match k {
+                0 => "0".to_string(),
+                1 => "π".to_string(),
+                -1 => "−π".to_string(),
+                k if k < 0 => format!("−{}π", -k),
+                k => format!("{k}π"),
+            };
+            (k as f64 * std::f64::consts::PI, format!("{pole} {text}"))
+        })
+        .collect()
+}
+
+/// The value range [lo, hi] of a panel over the samples `idx`, padded by 5 %.
+fn range(panel: &Panel<'_>, idx: &[usize]) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, _, v) in &panel.curves {
+        for &j in idx {
+            if let Some(x) = v.get(j).filter(|x| x.is_finite()) {
+                lo = lo.min(*x);
+                hi = hi.max(*x);
+            }
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        (lo, hi) = (-1.0, 1.0);
+    }
+    if panel.poles {
+        (lo, hi) = (lo.min(0.0), hi.max(0.0));
+    }
+    if hi - lo < 1e-9 {
+        (lo, hi) = (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
+
+/// Logs one panel of the current iteration (`dt`: sample spacing, `horizon`: T, `idx`: the
+/// samples to draw); returns the first logging error.
+pub fn log_panel(
+    rec: &RecordingStream,
+    panel: &Panel<'_>,
+    dt: f64,
+    horizon: f64,
+    idx: &[usize],
+) -> Result<(), rerun::RecordingStreamError> {
+    let cols = panel.cols.max(1);
+    let x0 = (panel.slot % cols) as f32 * (PANEL_W + GAP_X);
+    let y0 = (panel.slot / cols) as f32 * (PANEL_H + GAP_Y);
+    let (lo, hi) = range(panel, idx);
+    let to_y = |v: f64| y0 + ((hi - v) / (hi - lo)) as f32 * PANEL_H;
+    let to_x = |t: f64| x0 + (t / horizon) as f32 * PANEL_W;
+    for (name, color, v) in &panel.curves {
+        let pts: Vec<[f32; 2]> = idx
+            .iter()
+            .filter(|&&j| v.get(j).is_some_and(|x| x.is_finite()))
+            .map(|&j| [to_x(j as f64 * dt), to_y(v[j])])
+            .collect();
+        rec.log(
+            format!("{}/{name}", panel.base),
+            &LineStrips2D::new([pts]).with_colors([*color]).with_radii([rerun::Radius::new_ui_points(1.5)]),
+        )?;
+    }
+    let (x1, y1) = (x0 + PANEL_W, y0 + PANEL_H);
+    let grey = Color::from_rgb(150, 150, 150);
+    let faint = Color::from_rgb(70, 70, 70);
+    let pole_color = Color::from_rgb(220, 60, 60);
+    let mut grid = Vec::new();
+    let mut grid_colors = Vec::new();
+    let mut labels: Vec<(String, [f32; 2], Color)> = Vec::new();
+    for v in nice_ticks(lo, hi, 4) {
+        grid.push(vec![[x0, to_y(v)], [x1, to_y(v)]]);
+        grid_colors.push(faint);
+        labels.push((tick_label(v), [x0 - 0.16, to_y(v)], grey));
+    }
+    for (f, text) in [(0.0, "0".to_string()), (0.5, format!("{}", horizon / 2.0)), (1.0, format!("t = {horizon} s"))] {
+        let x = x0 + f * PANEL_W;
+        grid.push(vec![[x, y0], [x, y1]]);
+        grid_colors.push(faint);
+        labels.push((text, [x, y1 + 0.08], grey));
+    }
+    if panel.poles {
+        for (v, text) in pole_lines(lo, hi) {
+            grid.push(vec![[x0, to_y(v)], [x1, to_y(v)]]);
+            grid_colors.push(pole_color);
+            labels.push((text, [x1 + 0.16, to_y(v)], pole_color));
+        }
+    }
+    grid.push(vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]);
+    grid_colors.push(grey);
+    rec.log(
+        format!("{}/frame/{}", panel.base, panel.frame),
+        &LineStrips2D::new(grid).with_colors(grid_colors).with_radii([rerun::Radius::new_ui_points(0.5)]),
+    )?;
+    labels.push((panel.title.clone(), [x0 + 0.5 * PANEL_W, y0 - 0.14], Color::from_rgb(220, 220, 220)));
+    rec.log(
+        format!("{}/frame/{}/labels", panel.base, panel.frame),
+        &Points2D::new(labels.iter().map(|l| l.1))
+            .with_labels(labels.iter().map(|l| l.0.clone()))
+            .with_colors(labels.iter().map(|l| l.2))
+            .with_radii([rerun::Radius::new_ui_points(0.5)])
+            .with_show_labels(true),
+    )?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round_and_inside() {
+        let t = nice_ticks(-0.193, 1.075, 4);
+        assert_eq!(t, vec![0.0, 0.5, 1.0]);
+        let t = nice_ticks(-213.3, 29.7, 4);
+        assert_eq!(t, vec![-200.0, -100.0, 0.0]);
+        assert!(nice_ticks(1.0, 1.0, 4).is_empty());
+    }
+
+    #[test]
+    fn pole_lines_are_the_multiples_of_pi() {
+        let l = pole_lines(-3.5, 3.5);
+        let names: Vec<&str> = l.iter().map(|(_, s)| s.as_str()).collect();
+        assert_eq!(names, ["S −π", "N 0", "S π"]);
+        assert!((l[2].0 - std::f64::consts::PI).abs() < 1e-15);
+    }
+}
