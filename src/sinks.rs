@@ -270,6 +270,19 @@ fn spawn() -> Result<GrpcSink, SinkError> {
     connect(&url).map_err(|_| SinkError::Spawn { reason: format!("the viewer did not start listening at {url}") })
 }
 
+/// The chunk batcher's settings: a chunk per 8192 rows (about 350 full iterates of the paper's
+/// problem) or per second, whichever comes first. Counting rows rather than the SDK's default
+/// 200 ms makes the chunks, and so the compressed file size, nearly independent of how busy the
+/// machine is, and larger chunks compress better; a live viewer still gets the run several times
+/// a second.
+pub fn batcher_config() -> rerun::log::ChunkBatcherConfig {
+    rerun::log::ChunkBatcherConfig {
+        flush_tick: std::time::Duration::from_secs(1),
+        flush_num_rows: 8192,
+        ..rerun::log::ChunkBatcherConfig::DEFAULT
+    }
+}
+
 /// Opens the sinks `request` asks for (see the module docs for the checks and the default), with
 /// `blueprint` sent first. `json` tells whether stdout is taken by the `--json` document.
 pub fn open(

@@ -9,10 +9,10 @@ use std::process::{Command as StdCommand, Stdio};
 use std::time::{Duration, Instant};
 
 use assert_cmd::Command;
-use rerun::components::{Position3D, RotationQuat};
+use rerun::components::{Length, LineStrip3D, Position3D, RotationQuat, TensorData, Text};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
-use rerun::{Points3D, Transform3D};
+use rerun::{BarChart, LineStrips3D, Points3D, Transform3D};
 use serde_json::Value;
 
 fn endoplan() -> Command {
@@ -147,9 +147,11 @@ fn every_quaternion_is_unit_norm() {
                 }
             }
         }
-        // One per iteration plus the frames of the final animation on `t`.
+        // One per kept iterate (`--record-every auto`: every iterate below 200, every 10th
+        // below 2000, and the last) plus the frames of the final animation on `t`.
         let k = run_json(&json, alg)["iterations"].as_u64().unwrap() as usize;
-        assert!(n > k + 1, "{alg}: only {n} quaternions for {k} iterations");
+        let kept = (0..=k).filter(|&i| i < 200 || i % 10 == 0 || i == k).count();
+        assert!(n > kept + 100, "{alg}: only {n} quaternions for {kept} kept iterates of {k}");
     }
 }
 
@@ -354,4 +356,207 @@ fn no_record_writes_nothing() {
     assert_eq!(out.status.code(), Some(0));
     assert!(out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+/// Distinct `iteration` values of one entity.
+fn entity_iterations(chunks: &[Chunk], entity: &str) -> BTreeSet<i64> {
+    chunks
+        .iter()
+        .filter(|c| c.entity_path().to_string() == entity)
+        .filter_map(|c| c.timelines().get(&"iteration".into()))
+        .flat_map(|t| t.times_raw().iter().copied())
+        .collect()
+}
+
+/// Per `iteration` value, the points of the (single) strip logged at `entity`.
+fn strips_by_iteration(chunks: &[Chunk], entity: &str) -> BTreeMap<i64, Vec<[f32; 3]>> {
+    let mut out = BTreeMap::new();
+    for c in chunks.iter().filter(|c| c.entity_path().to_string() == entity) {
+        let Some(times) = c.timelines().get(&"iteration".into()) else { continue };
+        let strips = c.iter_component::<LineStrip3D>(LineStrips3D::descriptor_strips().component);
+        for (t, s) in times.times_raw().iter().zip(strips) {
+            out.insert(*t, s.iter().flat_map(|strip| strip.0.iter().map(|p| p.0)).collect());
+        }
+    }
+    out
+}
+
+/// Per `iteration` value, the labels logged at `entity`.
+fn labels_by_iteration(chunks: &[Chunk], entity: &str) -> BTreeMap<i64, Vec<String>> {
+    let mut out = BTreeMap::new();
+    for c in chunks.iter().filter(|c| c.entity_path().to_string() == entity) {
+        let Some(times) = c.timelines().get(&"iteration".into()) else { continue };
+        let labels = c.iter_component::<Text>(Points3D::descriptor_labels().component);
+        for (t, l) in times.times_raw().iter().zip(labels) {
+            out.insert(*t, l.iter().map(|s| s.as_str().to_string()).collect());
+        }
+    }
+    out
+}
+
+fn record(dir: &Path, name: &str, args: &[&str]) -> (PathBuf, Value) {
+    let path = dir.join(name);
+    let out = endoplan().args(args).args(["--json", "--save"]).arg(&path).output().unwrap();
+    assert!(path.is_file(), "no recording; stderr: {}", String::from_utf8_lossy(&out.stderr));
+    (path, serde_json::from_slice(&out.stdout).expect("the JSON document"))
+}
+
+#[test]
+fn record_every_keeps_lambda0_every_kth_iterate_and_the_last() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, json) = record(dir.path(), "k10.rrd", &["--algorithm", "pinv", "--record-every", "10"]);
+    let k = run_json(&json, "pinv")["iterations"].as_i64().unwrap();
+    assert!(k > 100 && k % 10 != 0, "the paper's pinv run (K = {k}) ends off the stride");
+    let chunks = read_chunks(&path);
+    let mut expected: BTreeSet<i64> = (0..=k).step_by(10).collect();
+    expected.insert(k);
+    for sub in ["path", "ball", "poles", "curves/q1", "curves/q4", "controls/u2"] {
+        assert_eq!(entity_iterations(&chunks, &format!("/pinv/{sub}")), expected, "/pinv/{sub}");
+    }
+    // The metrics (and the JSON) still cover every iterate.
+    assert_eq!(entity_iterations(&chunks, "/pinv/metrics/error_norm"), (0..=k).collect::<BTreeSet<_>>());
+}
+
+#[test]
+fn record_every_10_makes_a_2000_iteration_file_five_times_smaller() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = ["--algorithm", "pinv", "--gamma", "0.01", "--tol", "1e-13", "--max-iter", "2000"];
+    let (full, json) = record(dir.path(), "k1.rrd", &[&run[..], &["--record-every", "1"]].concat());
+    assert_eq!(run_json(&json, "pinv")["iterations"], 2000, "the run goes to the cap");
+    let (thin, _) = record(dir.path(), "k10.rrd", &[&run[..], &["--record-every", "10"]].concat());
+    let (a, b) = (std::fs::metadata(&full).unwrap().len(), std::fs::metadata(&thin).unwrap().len());
+    assert!(a >= 5 * b, "--record-every 1: {a} bytes, 10: {b} bytes");
+    assert_eq!(entity_iterations(&read_chunks(&thin), "/pinv/path").len(), 201);
+}
+
+#[test]
+fn record_every_out_of_range_is_one_line_naming_the_flag() {
+    for bad in ["0", "100001", "-3", "often"] {
+        let out = endoplan().args(["--record-every", bad, "--no-record"]).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "--record-every {bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("--record-every") && err.contains("[1, 100000]"), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(out.stdout.is_empty());
+    }
+}
+
+#[test]
+fn pole_markers_sit_on_the_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, json) = record(dir.path(), "poles.rrd", &["--algorithm", "pinv", "--record-every", "25"]);
+    let chunks = read_chunks(&path);
+    let paths = strips_by_iteration(&chunks, "/pinv/path");
+    let poles = poles_by_iteration(&chunks, "pinv");
+    // The ball's radius of the paper's Section 4: the centre path runs at z = R = 0.1.
+    let r = 0.1f32;
+    let mut checked = 0;
+    for (it, markers) in &poles {
+        let strip = &paths[it];
+        assert!(strip.iter().all(|p| (p[2] - r).abs() < 1e-6), "iteration {it}: path at z = R");
+        for m in markers {
+            assert!((m[2] - r).abs() < 1e-6, "iteration {it}: marker at z = {} instead of the path's {r}", m[2]);
+            // On the drawn path: within 1 cm of one of its segments.
+            let d = strip
+                .windows(2)
+                .map(|w| segment_distance([m[0], m[1]], [w[0][0], w[0][1]], [w[1][0], w[1][1]]))
+                .fold(f32::INFINITY, f32::min);
+            assert!(d < 0.01, "iteration {it}: marker {m:?} is {d} m from the path");
+            checked += 1;
+        }
+    }
+    let last = run_json(&json, "pinv")["crossings"].as_array().unwrap().len();
+    assert!(
+        checked >= last && last > 0,
+        "checked {checked} markers, {last} crossings at the end; {:?}",
+        poles.iter().map(|(k, v)| (*k, v.len())).collect::<Vec<_>>()
+    );
+}
+
+fn segment_distance(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let s = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    ((p[0] - a[0] - s * dx).powi(2) + (p[1] - a[1] - s * dy).powi(2)).sqrt()
+}
+
+#[test]
+fn a_capped_or_failed_run_is_labelled_on_its_ball() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, json) = record(dir.path(), "cap.rrd", &["--algorithm", "dc", "--max-iter", "5"]);
+    assert_eq!(run_json(&json, "dc")["status"], "not_converged");
+    let labels = labels_by_iteration(&read_chunks(&path), "/dc/outcome");
+    assert_eq!(labels.get(&5), Some(&vec!["dc: cap 5".to_string()]));
+    let (path, json) = record(dir.path(), "fail.rrd", &["--q0", "0,0,0,0,0", "--lambda0", "1,0,0,0,0,1,0,0,0,0"]);
+    let dc = run_json(&json, "dc");
+    assert_eq!(dc["status"], "failed");
+    assert_eq!(dc["reason_kind"], "inertia_singular");
+    let labels = labels_by_iteration(&read_chunks(&path), "/dc/outcome");
+    assert_eq!(labels.get(&0), Some(&vec!["dc: failed at 0: singular F(q)".to_string()]));
+}
+
+#[test]
+fn sweep_histograms_have_bar_widths_and_count_the_converged_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (json, rrd) = (dir.path().join("s.json"), dir.path().join("s.rrd"));
+    let out = endoplan()
+        .args(["sweep", "--grid", "0.6:1.4:3,0.6:1.4:2", "--max-iter", "600", "--quiet", "--json"])
+        .arg(&json)
+        .arg("--save")
+        .arg(&rrd)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let doc: Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let chunks = read_chunks(&rrd);
+    for (a, alg) in ["pinv", "dc"].iter().enumerate() {
+        let converged: Vec<f64> = doc["problems"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| &p["runs"][a])
+            .filter(|r| r["status"] == "converged")
+            .map(|r| r["iterations"].as_f64().unwrap())
+            .collect();
+        let entity = format!("/histograms/{alg}");
+        let c = chunks.iter().find(|c| c.entity_path().to_string() == entity);
+        let Some(c) = c else {
+            assert!(converged.is_empty(), "{alg}: no histogram although runs converged");
+            continue;
+        };
+        let widths: Vec<f32> = c
+            .iter_component::<Length>(BarChart::descriptor_widths().component)
+            .flat_map(|w| w.iter().map(|l| l.0 .0).collect::<Vec<_>>())
+            .collect();
+        let tensor = |d: rerun::ComponentDescriptor| -> Vec<f64> {
+            c.iter_component::<TensorData>(d.component)
+                .flat_map(|t| t.iter().map(|t| tensor_values(&t.0)).collect::<Vec<_>>())
+                .flatten()
+                .collect()
+        };
+        let (starts, counts) = (tensor(BarChart::descriptor_abscissa()), tensor(BarChart::descriptor_values()));
+        assert_eq!(widths.len(), counts.len(), "{alg}: one width per bar");
+        assert!(widths.iter().all(|&w| w >= 1.0), "{alg}: widths {widths:?}");
+        for (w, pair) in widths.iter().zip(starts.windows(2)) {
+            assert!((f64::from(*w) - (pair[1] - pair[0])).abs() < 1e-9, "{alg}: bars fill their bins");
+        }
+        // Each converged run in the bar whose bin holds its iteration count.
+        let w = f64::from(widths[0]);
+        for (i, s) in starts.iter().enumerate() {
+            let n = converged.iter().filter(|&&k| k >= *s && k < s + w).count();
+            assert_eq!(counts[i] as usize, n, "{alg}: bin [{s}, {})", s + w);
+        }
+        assert_eq!(counts.iter().sum::<f64>() as usize, converged.len());
+    }
+}
+
+fn tensor_values(t: &rerun::datatypes::TensorData) -> Vec<f64> {
+    use rerun::datatypes::TensorBuffer;
+    match &t.buffer {
+        TensorBuffer::I64(b) => b.iter().map(|&v| v as f64).collect(),
+        TensorBuffer::F64(b) => b.iter().copied().collect(),
+        TensorBuffer::U64(b) => b.iter().map(|&v| v as f64).collect(),
+        TensorBuffer::F32(b) => b.iter().map(|&v| f64::from(v)).collect(),
+        other => panic!("unexpected tensor buffer {other:?}"),
+    }
 }

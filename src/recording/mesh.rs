@@ -5,9 +5,9 @@
 use glam::Vec3;
 
 /// Latitude bands of the UV sphere.
-const BANDS: u32 = 24;
+const BANDS: u32 = 12;
 /// Longitude segments of the UV sphere.
-const SEGMENTS: u32 = 32;
+const SEGMENTS: u32 = 16;
 /// Angular radius of the pole caps (rad).
 const CAP: f32 = 0.35;
 

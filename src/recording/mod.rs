@@ -17,7 +17,7 @@
 //! | `/ALG/ground` | a ground grid around start and target | static |
 //! | `/ALG/curves/{q1,q2,q4,q5}`, `/ALG/controls/{u1,u2}` | Fig. 2 curves of the iteration, 2D line strips ([`panels`]) | as `/ALG/path` |
 //! | `/ALG/curves/frame/…`, `/ALG/controls/frame/…` | panel frames, grid lines, tick labels, titles | as `/ALG/path` |
-//! | `/ALG/metrics/{error_norm,log10_error,min_abs_sin_q4,log10_min_abs_sin_q4,sigma_min,log10_sigma_min,condition,log10_condition,step_norm,damping}` | scalars | `iteration` (every iterate); the final values at `t` = 0 and T |
+//! | `/ALG/metrics/{error_norm,log10_error,min_abs_sin_q4,log10_min_abs_sin_q4,sigma_min,log10_sigma_min,log10_condition,step_norm,damping}` | scalars (the condition number only as log10) | `iteration` (every iterate); the final values at `t` = 0 and T |
 //! | `/ALG/metrics/stop` | one marker at the last iterate of a run that failed or hit the cap (log10 ‖e‖) | `iteration` = K |
 //! | `/ALG/status` | how the run ended (TextLog) | `iteration` = K |
 //! | `/ALG/events` | the thinning, the first iterate whose path crosses a pole, rejected steps (TextLog) | `iteration` |
@@ -26,8 +26,8 @@
 //! The `iteration` timeline: value k shows the state λ_k (k updates applied), k = 0..=K where K is
 //! the run's `iterations` in the summary. The scalars are logged at every k; the path, ball,
 //! poles and curves only at the iterates `--record-every` keeps ([`RecordEvery`]: λ_0, every
-//! K-th, and the last), which is what bounds the file size. `condition`, `step_norm` and
-//! `damping` exist only on iterations where a step was taken (not on the last). If the
+//! K-th, and the last), which is what bounds the file size. `log10_condition`, `step_norm` and
+//! `damping` exist only on iterations where a step was taken (not on the last). The condition number is that of the matrix the inverse factorises. If the
 //! evaluation of λ_K itself failed (non-finite path, singular F), iteration K holds only the
 //! status, the outcome label and the stop marker.
 //!
@@ -68,7 +68,7 @@ pub const MAX_FRAMES: usize = 400;
 /// Crossings closer than this (m) share one label.
 pub const LABEL_CLUSTER: f64 = 0.25;
 /// Height of the pole labels above the path (m).
-pub const LABEL_LIFT: f32 = 0.25;
+pub const LABEL_LIFT: f32 = 0.16;
 /// Radius of a North Pole marker (m).
 pub const NORTH_RADIUS: f32 = 0.03;
 /// Radius of a South Pole marker (m).
@@ -235,14 +235,13 @@ pub struct RerunRecorder {
 }
 
 /// The metric series: entity name and what it shows.
-const METRICS: [(&str, &str); 11] = [
+const METRICS: [(&str, &str); 10] = [
     ("error_norm", "‖e‖"),
     ("log10_error", "log10 ‖e‖"),
     ("min_abs_sin_q4", "min |sin q4|"),
     ("log10_min_abs_sin_q4", "log10 min |sin q4|"),
     ("sigma_min", "σ_min(J)"),
     ("log10_sigma_min", "log10 σ_min(J)"),
-    ("condition", "cond"),
     ("log10_condition", "log10 cond"),
     ("step_norm", "‖Δλ‖"),
     ("damping", "μ"),
@@ -521,7 +520,6 @@ impl RerunRecorder {
         self.log_scalar(key, "log10_min_abs_sin_q4", log10(r.min_abs_sin));
         self.log_scalar(key, "sigma_min", Some(r.sigma_min));
         self.log_scalar(key, "log10_sigma_min", log10(Some(r.sigma_min)));
-        self.log_scalar(key, "condition", r.condition);
         self.log_scalar(key, "log10_condition", log10(r.condition));
         self.log_scalar(key, "step_norm", r.step_norm);
         self.log_scalar(key, "damping", r.damping);
@@ -655,10 +653,14 @@ impl Recorder for RerunRecorder {
         }
         let outcome = outcome_text(run.status, run.reason.as_ref(), run.iterations);
         let json = RunJson::new(run);
-        self.log_ending(&key, run, &outcome, &json);
+        let status = self.log_ending(&key, run, &outcome, &json);
         if run.iterations + 1 <= SHORT_SERIES {
             self.log_series_styles(&key, true);
         }
+        self.rec.reset_time();
+        self.rec.set_duration_secs("t", 0.0);
+        let res = self.rec.log(format!("/{key}/status"), &status);
+        self.note(res);
         self.rec.reset_time();
         self.log_final_on_t(&key, run, &state.last);
         self.runs.push((json, outcome));
@@ -669,23 +671,26 @@ impl Recorder for RerunRecorder {
 impl RerunRecorder {
     /// At iteration K: the status text, the outcome label above the ball, and the stop marker of
     /// a run that failed or hit the cap.
-    fn log_ending(&mut self, key: &str, run: &BallRun, outcome: &str, json: &RunJson) {
+    /// Returns the status text.
+    fn log_ending(&mut self, key: &str, run: &BallRun, outcome: &str, json: &RunJson) -> TextLog {
         self.rec.set_time_sequence("iteration", run.iterations as i64);
         let status = match &run.reason {
             Some(r) => format!("{key}: {outcome} — {r}"),
             None => format!("{key}: {outcome}; ‖e‖ = {:.3e}", run.error_norm),
         };
         let level = if run.status == Status::Converged { "INFO" } else { "ERROR" };
-        let res = self.rec.log(format!("/{key}/status"), &TextLog::new(status).with_level(level));
+        let status = TextLog::new(status).with_level(level);
+        let res = self.rec.log(format!("/{key}/status"), &status);
         self.note(res);
         let label = self.outcome_label(run, outcome);
         let res = self.rec.log(format!("/{key}/outcome"), &label);
         self.note(res);
-        if run.status != Status::Converged {
-            let e = json.final_error.filter(|e| *e > 0.0).map_or(0.0, f64::log10);
+        let e = json.final_error.filter(|e| *e > 0.0).map(f64::log10);
+        if let Some(e) = e.filter(|_| run.status != Status::Converged) {
             let res = self.rec.log(format!("/{key}/metrics/stop"), &Scalars::single(e));
             self.note(res);
         }
+        status
     }
 
     fn outcome_label(&self, run: &BallRun, outcome: &str) -> Points3D {
@@ -695,7 +700,7 @@ impl RerunRecorder {
             Status::NotConverged => Color::from_rgb(255, 190, 60),
             Status::Failed => Color::from_rgb(255, 70, 70),
         };
-        Points3D::new([[x as f32, y as f32, (2.0 * self.radius) as f32 + 0.1]])
+        Points3D::new([[x as f32, y as f32, (2.0 * self.radius) as f32 + 0.3]])
             .with_labels([format!("{}: {outcome}", run.spec.name)])
             .with_colors([color])
             .with_radii([0.01])

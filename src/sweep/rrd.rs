@@ -9,18 +9,20 @@
 use std::fs;
 use std::path::Path;
 
+use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
-    BarChartView, Blueprint, ContainerLike, Horizontal, Spatial3DView, TextDocumentView, TimeSeriesView, Vertical,
+    BarChartView, Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView,
+    TextDocumentView, TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::{
-    BarChart, Color, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, TextDocument, ViewCoordinates,
-};
+use rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D;
+use rerun::{BarChart, Color, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines, TextDocument};
 
 use super::output::temp_path;
 use super::{Outcome, ProblemResult, SweepError, SweepResults};
 use crate::recording::run_color;
+use crate::recording::view_props::{self, BlueprintWithProperties, ViewProperty};
 
-/// Colour of an outcome.
+/// Colour of an outcome (never a run colour, [`run_color`]).
 pub fn colour(o: Outcome) -> Color {
     match o {
         Outcome::Clean => Color::from_rgb(40, 180, 60),
@@ -28,6 +30,20 @@ pub fn colour(o: Outcome) -> Color {
         Outcome::Failed => Color::from_rgb(230, 30, 30),
         Outcome::NotConverged => Color::from_rgb(140, 20, 40),
     }
+}
+
+/// The outcomes in legend order, with their legend text.
+pub const OUTCOMES: [(Outcome, &str); 4] = [
+    (Outcome::Clean, "converged, pole-free"),
+    (Outcome::ThroughPole, "converged through a pole"),
+    (Outcome::NotConverged, "iteration cap"),
+    (Outcome::Failed, "failed"),
+];
+
+/// A path's colour: its outcome's, darker, so that the targets stand out.
+fn path_colour(o: Outcome) -> Color {
+    let [r, g, b, _] = colour(o).to_array();
+    Color::from_rgb(r / 2, g / 2, b / 2)
 }
 
 const LEGEND: &str = "green: converged, path without a pole crossing · orange: converged through a pole · \
@@ -79,8 +95,8 @@ fn layers(problems: &[ProblemResult]) -> Vec<usize> {
         .collect()
 }
 
-/// A point radius that keeps neighbouring grid targets apart: a quarter of the typical spacing.
-fn point_radius(problems: &[ProblemResult]) -> f32 {
+/// The target region: (min, max) of the targets' x and y.
+fn region(problems: &[ProblemResult]) -> ([f64; 2], [f64; 2]) {
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in problems {
         for k in 0..2 {
@@ -88,13 +104,41 @@ fn point_radius(problems: &[ProblemResult]) -> f32 {
             hi[k] = hi[k].max(p.target[k]);
         }
     }
-    let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]);
-    let n = (problems.len() as f64).sqrt().max(1.0);
-    let r = 0.25 * extent / n;
-    if r.is_finite() && r > 0.0 {
-        r as f32
-    } else {
-        0.02
+    if !(lo[0].is_finite() && lo[1].is_finite() && hi[0].is_finite() && hi[1].is_finite()) {
+        return ([0.0; 2], [1.0; 2]);
+    }
+    (lo, hi)
+}
+
+/// The map's geometry: the region, its size (at least 0.5 m), the horizontal offset between
+/// (ψ, T) layers, and the radius of a target marker (a tenth of the typical spacing).
+struct MapGeometry {
+    lo: [f64; 2],
+    size: f64,
+    layer_dx: f64,
+    radius: f32,
+}
+
+impl MapGeometry {
+    fn of(problems: &[ProblemResult], layers: usize) -> Self {
+        let (lo, hi) = region(problems);
+        let size = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(0.5);
+        let per_layer = (problems.len() as f64 / layers.max(1) as f64).sqrt().max(1.0);
+        let radius = (size / per_layer / 10.0).clamp(0.003, 0.04) as f32;
+        Self { lo, size, layer_dx: 1.5 * size, radius }
+    }
+
+    /// Map coordinates of ground point (x, y) in layer `l`: y flipped (2D views point y down).
+    fn at(&self, l: usize, x: f64, y: f64) -> [f32; 2] {
+        [(x + l as f64 * self.layer_dx) as f32, -y as f32]
+    }
+
+    /// The framing of `layers` layers: the target region with a 25 % margin and room for the
+    /// legend on the right; far-flung paths are left outside.
+    fn bounds(&self, layers: usize) -> [f64; 4] {
+        let m = 0.25 * self.size;
+        let x1 = self.lo[0] + (layers.max(1) - 1) as f64 * self.layer_dx + self.size + m + 0.9 * self.size;
+        [self.lo[0] - m, -(self.lo[1] + self.size + m), x1, -(self.lo[1] - m)]
     }
 }
 
@@ -107,11 +151,17 @@ fn key(results: &SweepResults, a: usize) -> String {
     results.summary.algorithms.get(a).map_or_else(|| "run".to_string(), |s| s.name.replace('+', "-"))
 }
 
-/// The layout: the algorithms' ground planes side by side, plots and summary below.
-fn blueprint(results: &SweepResults) -> Blueprint {
+/// The title of algorithm `a`'s map view.
+fn map_title(results: &SweepResults, a: usize) -> String {
+    format!("{}: targets by outcome (top view, x →, y ↑)", name(results, a))
+}
+
+/// The layout: the algorithms' maps side by side, plots and summary below, side panels
+/// collapsed; each map framed on the target region.
+fn blueprint(results: &SweepResults, geometry: &MapGeometry, layers: usize) -> BlueprintWithProperties {
     let n = results.summary.algorithms.len();
-    let planes: Vec<ContainerLike> = (0..n)
-        .map(|a| Spatial3DView::new(name(results, a)).with_origin(format!("/{}", key(results, a))).into())
+    let maps: Vec<ContainerLike> = (0..n)
+        .map(|a| Spatial2DView::new(map_title(results, a)).with_origin(format!("/{}", key(results, a))).into())
         .collect();
     let mut below: Vec<ContainerLike> =
         vec![TimeSeriesView::new("iterations per problem").with_origin("/plots").into()];
@@ -126,15 +176,33 @@ fn blueprint(results: &SweepResults) -> Blueprint {
     // The summary gets as much width as the plots together.
     let mut shares = vec![1.0f32; below.len() - 1];
     shares.push(below.len() as f32 - 1.0);
-    Blueprint::new(
-        Vertical::new([Horizontal::new(planes).into(), Horizontal::new(below).with_column_shares(shares).into()])
+    let blueprint = Blueprint::new(
+        Vertical::new([Horizontal::new(maps).into(), Horizontal::new(below).with_column_shares(shares).into()])
             .with_row_shares([3.0f32, 2.0]),
     )
+    .with_time_panel(TimePanel::new().with_timeline("problem").with_state(PanelState::Collapsed))
+    .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+    .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
+    .with_auto_layout(false)
+    .with_auto_views(false);
+    let [x0, y0, x1, y1] = geometry.bounds(layers);
+    let bounds = VisualBounds2D::new(rerun::datatypes::Range2D { x_range: [x0, x1].into(), y_range: [y0, y1].into() });
+    let properties = (0..n).map(|a| ViewProperty::new(map_title(results, a), "VisualBounds2D", &bounds)).collect();
+    BlueprintWithProperties { blueprint, properties }
 }
 
-/// Histogram of the converged runs' iterations, in at most 20 bins shared by all algorithms:
-/// (bin starts, counts per algorithm).
-pub fn histograms(results: &SweepResults) -> Option<(Vec<f64>, Vec<Vec<i64>>)> {
+/// Histogram of the converged runs' iterations, in at most 20 bins shared by all algorithms.
+pub struct Histogram {
+    /// Left edge of every bin.
+    pub starts: Vec<f64>,
+    /// Width of every bin (iterations).
+    pub width: f64,
+    /// Counts per algorithm and bin.
+    pub counts: Vec<Vec<i64>>,
+}
+
+/// The histogram of the converged runs' iterations (None when no run converged).
+pub fn histograms(results: &SweepResults) -> Option<Histogram> {
     let n = results.summary.algorithms.len();
     let iters = |a: usize| -> Vec<usize> {
         results
@@ -161,7 +229,7 @@ pub fn histograms(results: &SweepResults) -> Option<(Vec<f64>, Vec<Vec<i64>>)> {
             c
         })
         .collect();
-    Some((starts, counts))
+    Some(Histogram { starts, width: width as f64, counts })
 }
 
 /// The summary as Markdown tables (the text tables wrap in a narrow view).
@@ -223,40 +291,98 @@ fn markdown(results: &SweepResults) -> String {
     s
 }
 
+/// The static map of algorithm `a`: paths (thin, darker), targets, start, legend, layer titles.
+fn log_map(
+    rec: &RecordingStream,
+    results: &SweepResults,
+    a: usize,
+    g: &MapGeometry,
+    layer: &[usize],
+) -> Result<(), rerun::RecordingStreamError> {
+    let k = key(results, a);
+    let rows: Vec<(usize, &ProblemResult, &super::RunRow)> =
+        results.problems.iter().enumerate().filter_map(|(i, p)| p.runs.get(a).map(|r| (i, p, r))).collect();
+    rec.log_static(
+        format!("{k}/paths"),
+        &LineStrips2D::new(rows.iter().map(|(i, _, r)| {
+            let l = layer[*i];
+            r.ground_path.iter().map(move |&[x, y]| g.at(l, f64::from(x), f64::from(y))).collect::<Vec<_>>()
+        }))
+        .with_colors(rows.iter().map(|(_, _, r)| path_colour(r.outcome)))
+        .with_radii([rerun::Radius::new_ui_points(0.6)])
+        .with_draw_order(1.0),
+    )?;
+    rec.log_static(
+        format!("{k}/targets"),
+        &Points2D::new(rows.iter().map(|(i, p, _)| g.at(layer[*i], p.target[0], p.target[1])))
+            .with_colors(rows.iter().map(|(_, _, r)| colour(r.outcome)))
+            .with_radii([g.radius])
+            .with_labels(rows.iter().map(|(i, p, _)| label(*i, p, a)))
+            .with_show_labels(false)
+            .with_draw_order(3.0),
+    )?;
+    let mut starts: Vec<[f32; 2]> = rows.iter().map(|(i, p, _)| g.at(layer[*i], p.q0[0], p.q0[1])).collect();
+    starts.dedup();
+    rec.log_static(
+        format!("{k}/start"),
+        &Points2D::new(starts)
+            .with_colors([Color::from_rgb(230, 230, 230)])
+            .with_radii([1.5 * g.radius])
+            .with_labels(["start"])
+            .with_draw_order(4.0),
+    )?;
+    let n_layers = layer.iter().max().map_or(1, |m| m + 1);
+    let [_, y0, x1, _] = g.bounds(n_layers);
+    let step = 0.09 * g.size;
+    let legend_x = (x1 - 0.5 * g.size) as f32;
+    let legend: Vec<[f32; 2]> =
+        (0..OUTCOMES.len()).map(|j| [legend_x, (y0 + 0.2 * g.size + j as f64 * step) as f32]).collect();
+    rec.log_static(
+        format!("{k}/legend"),
+        &Points2D::new(legend)
+            .with_colors(OUTCOMES.iter().map(|(o, _)| colour(*o)))
+            .with_labels(OUTCOMES.iter().map(|(_, t)| *t))
+            .with_radii([rerun::Radius::new_ui_points(5.0)])
+            .with_show_labels(true)
+            .with_draw_order(5.0),
+    )?;
+    log_layer_titles(rec, &k, results, g, layer)
+}
+
+/// With several (ψ, T) layers side by side: a title above each.
+fn log_layer_titles(
+    rec: &RecordingStream,
+    k: &str,
+    results: &SweepResults,
+    g: &MapGeometry,
+    layer: &[usize],
+) -> Result<(), rerun::RecordingStreamError> {
+    let mut titles: Vec<(usize, String)> = Vec::new();
+    for (i, p) in results.problems.iter().enumerate() {
+        if !titles.iter().any(|(l, _)| *l == layer[i]) {
+            titles.push((layer[i], format!("ψ = {:.3}, T = {}", p.target[2], p.horizon)));
+        }
+    }
+    if titles.len() < 2 {
+        return Ok(());
+    }
+    rec.log_static(
+        format!("{k}/layers"),
+        &Points2D::new(titles.iter().map(|(l, _)| g.at(*l, g.lo[0] + 0.5 * g.size, g.lo[1] + g.size + 0.1 * g.size)))
+            .with_labels(titles.iter().map(|(_, t)| t.clone()))
+            .with_radii([rerun::Radius::new_ui_points(0.5)])
+            .with_show_labels(true),
+    )
+}
+
 fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::RecordingStreamError> {
     let problems = &results.problems;
     let layer = layers(problems);
-    let radius = point_radius(problems);
-    let lift = 8.0 * radius;
+    let n_layers = layer.iter().max().map_or(1, |m| m + 1);
+    let g = MapGeometry::of(problems, n_layers);
     let n_alg = results.summary.algorithms.len();
     for a in 0..n_alg {
-        let k = key(results, a);
-        rec.log_static(k.as_str(), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
-        let rows: Vec<(usize, &ProblemResult, &super::RunRow)> =
-            problems.iter().enumerate().filter_map(|(i, p)| p.runs.get(a).map(|r| (i, p, r))).collect();
-        let z = |i: usize| layer[i] as f32 * lift;
-        rec.log_static(
-            format!("{k}/targets"),
-            &Points3D::new(rows.iter().map(|(i, p, _)| [p.target[0] as f32, p.target[1] as f32, z(*i)]))
-                .with_colors(rows.iter().map(|(_, _, r)| colour(r.outcome)))
-                .with_radii([radius])
-                .with_labels(rows.iter().map(|(i, p, _)| label(*i, p, a)))
-                .with_show_labels(false),
-        )?;
-        rec.log_static(
-            format!("{k}/paths"),
-            &LineStrips3D::new(rows.iter().map(|(i, _, r)| {
-                let zi = z(*i);
-                r.ground_path.iter().map(move |&[x, y]| [x, y, zi]).collect::<Vec<_>>()
-            }))
-            .with_colors(rows.iter().map(|(_, _, r)| colour(r.outcome)))
-            .with_radii([0.15 * radius]),
-        )?;
-        let starts: Vec<[f32; 3]> = rows.iter().map(|(i, p, _)| [p.q0[0] as f32, p.q0[1] as f32, z(*i)]).collect();
-        rec.log_static(
-            format!("{k}/start"),
-            &Points3D::new(starts).with_colors([Color::from_rgb(230, 230, 230)]).with_radii([0.8 * radius]),
-        )?;
+        log_map(rec, results, a, &g, &layer)?;
     }
     for a in 0..n_alg {
         rec.log_static(
@@ -268,13 +394,27 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
         rec.set_time_sequence("problem", i as i64);
         for (a, r) in p.runs.iter().enumerate() {
             rec.log(format!("plots/{}", key(results, a)), &Scalars::new([r.json.iterations as f64]))?;
+            // The current problem, highlighted on its map.
+            rec.log(
+                format!("{}/current", key(results, a)),
+                &Points2D::new([g.at(layer[i], p.target[0], p.target[1])])
+                    .with_colors([Color::from_rgb(255, 255, 255)])
+                    .with_radii([2.2 * g.radius])
+                    .with_labels([format!("#{i} {}: {} it", r.outcome.word(), r.json.iterations)])
+                    .with_show_labels(true)
+                    .with_draw_order(2.0),
+            )?;
         }
     }
-    if let Some((starts, counts)) = histograms(results) {
-        for (a, c) in counts.iter().enumerate() {
+    rec.reset_time();
+    if let Some(h) = histograms(results) {
+        for (a, c) in h.counts.iter().enumerate() {
             rec.log_static(
                 format!("histograms/{}", key(results, a)),
-                &BarChart::new(c.as_slice()).with_abscissa(starts.as_slice()).with_color(run_color(a)),
+                &BarChart::new(c.as_slice())
+                    .with_abscissa(h.starts.as_slice())
+                    .with_widths(vec![h.width as f32; c.len()])
+                    .with_color(run_color(a)),
             )?;
         }
     }
@@ -289,10 +429,11 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
 pub fn save(path: &Path, results: &SweepResults) -> Result<(), SweepError> {
     let tmp = temp_path(path);
     let result = (|| -> Result<(), String> {
-        let rec = rerun::RecordingStreamBuilder::new("endoplan-sweep")
-            .with_blueprint(blueprint(results))
-            .save(&tmp)
-            .map_err(|e| e.to_string())?;
+        let layer = layers(&results.problems);
+        let n_layers = layer.iter().max().map_or(1, |m| m + 1);
+        let g = MapGeometry::of(&results.problems, n_layers);
+        let rec = rerun::RecordingStreamBuilder::new("endoplan-sweep").save(&tmp).map_err(|e| e.to_string())?;
+        view_props::send(&rec, "endoplan-sweep", &blueprint(results, &g, n_layers))?;
         rec.set_log_time_enabled(false);
         rec.set_log_tick_enabled(false);
         log_all(&rec, results).map_err(|e| e.to_string())?;
