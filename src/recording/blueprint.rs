@@ -59,10 +59,10 @@ fn metric(runs: &[RunSpec], names: &[&str], title: &str) -> ContainerLike {
 }
 
 /// The camera of a 3D view: orbiting the centre of the start–target box from the south-west,
-/// above, at a distance that shows the box with a margin of half its size (at least 1.5 m wide).
+/// above, at a distance that shows the box with a margin (its size × 1.3, at least 1.3 m).
 pub fn eye(start: [f64; 2], target: [f64; 2]) -> EyeControls3D {
     let c = [0.5 * (start[0] + target[0]), 0.5 * (start[1] + target[1])];
-    let span = (start[0] - target[0]).abs().max((start[1] - target[1]).abs()).max(1.0) * 1.5;
+    let span = (start[0] - target[0]).abs().max((start[1] - target[1]).abs()).max(1.0) * 1.3;
     EyeControls3D::new()
         .with_kind(Eye3DKind::Orbital)
         .with_look_target([c[0] as f32, c[1] as f32, 0.0])

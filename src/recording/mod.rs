@@ -212,7 +212,7 @@ struct RunState {
     pending: Option<OwnedIteration>,
     /// Whether the previous iterate's path crossed a pole.
     crossed: bool,
-    /// Rejected steps so far.
+    /// Rejected steps at the last event about them.
     rejected: usize,
     /// The last value of each metric (for the `t` timeline).
     last: Vec<(&'static str, f64)>,
@@ -359,7 +359,7 @@ impl RerunRecorder {
             let label = format!("{key} {what}");
             let res = if name == "stop" {
                 let points = SeriesPoints::new()
-                    .with_names([format!("{key}: last iterate (failed / cap)")])
+                    .with_names([format!("{key} stopped")])
                     .with_colors([Color::from_rgb(255, 60, 60)])
                     .with_markers([rerun::components::MarkerShape::Cross])
                     .with_marker_sizes([9.0]);
@@ -537,11 +537,14 @@ impl RerunRecorder {
         } else if !crossed && s.crossed {
             events.push(("INFO", format!("iterate {}: the path is pole-free again", r.index)));
         }
-        if r.rejected_steps > s.rejected {
+        // Rejected steps: the first, then each time the count doubles.
+        if r.rejected_steps > 0 && (s.rejected == 0 || r.rejected_steps >= 2 * s.rejected) {
             events.push(("WARN", format!("iterate {}: {} step(s) rejected so far", r.index, r.rejected_steps)));
         }
         s.crossed = crossed;
-        s.rejected = r.rejected_steps;
+        if r.rejected_steps > 0 && (s.rejected == 0 || r.rejected_steps >= 2 * s.rejected) {
+            s.rejected = r.rejected_steps;
+        }
         for (level, text) in events {
             let res = self.rec.log(format!("/{key}/events"), &TextLog::new(text).with_level(level));
             self.note(res);

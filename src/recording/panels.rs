@@ -15,8 +15,10 @@ pub const PANEL_W: f32 = 1.5;
 pub const PANEL_H: f32 = 0.8;
 /// Horizontal gap between panels (room for the value labels).
 pub const GAP_X: f32 = 0.55;
+/// The viewer draws a 2D label below its point: half a label's height, to centre tick labels.
+const LABEL_DY: f32 = 0.09;
 /// Vertical gap between panels (room for the t labels and the next title).
-pub const GAP_Y: f32 = 0.5;
+pub const GAP_Y: f32 = 0.75;
 
 /// Panels per row for a session of `runs` runs side by side.
 pub fn columns_for(runs: usize) -> usize {
@@ -33,7 +35,7 @@ pub fn bounds(cols: usize) -> [f32; 4] {
     let rows = 4usize.div_ceil(cols);
     let w = cols as f32 * PANEL_W + (cols - 1) as f32 * GAP_X;
     let h = rows as f32 * PANEL_H + (rows - 1) as f32 * GAP_Y;
-    [-0.4, -0.3, w + 0.35, h + 0.25]
+    [-0.4, -0.45, w + 0.35, h + 0.4]
 }
 
 /// One panel: its entity base, slot (0..4, row-major), title, and curves (name, colour, values).
@@ -162,19 +164,19 @@ pub fn log_panel(
     for v in nice_ticks(lo, hi, 4) {
         grid.push(vec![[x0, to_y(v)], [x1, to_y(v)]]);
         grid_colors.push(faint);
-        labels.push((tick_label(v), [x0 - 0.16, to_y(v)], grey));
+        labels.push((tick_label(v), [x0 - 0.16, to_y(v) - LABEL_DY], grey));
     }
     for (f, text) in [(0.0, "0".to_string()), (0.5, format!("{}", horizon / 2.0)), (1.0, format!("t = {horizon} s"))] {
         let x = x0 + f * PANEL_W;
         grid.push(vec![[x, y0], [x, y1]]);
         grid_colors.push(faint);
-        labels.push((text, [x, y1 + 0.08], grey));
+        labels.push((text, [x, y1 + 0.02], grey));
     }
     if panel.poles {
         for (v, text) in pole_lines(lo, hi) {
             grid.push(vec![[x0, to_y(v)], [x1, to_y(v)]]);
             grid_colors.push(pole_color);
-            labels.push((text, [x1 + 0.16, to_y(v)], pole_color));
+            labels.push((text, [x1 + 0.16, to_y(v) - LABEL_DY], pole_color));
         }
     }
     grid.push(vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]);
@@ -183,7 +185,7 @@ pub fn log_panel(
         format!("{}/frame/{}", panel.base, panel.frame),
         &LineStrips2D::new(grid).with_colors(grid_colors).with_radii([rerun::Radius::new_ui_points(0.5)]),
     )?;
-    labels.push((panel.title.clone(), [x0 + 0.5 * PANEL_W, y0 - 0.14], Color::from_rgb(220, 220, 220)));
+    labels.push((panel.title.clone(), [x0 + 0.5 * PANEL_W, y0 - 0.3], Color::from_rgb(220, 220, 220)));
     rec.log(
         format!("{}/frame/{}/labels", panel.base, panel.frame),
         &Points2D::new(labels.iter().map(|l| l.1))

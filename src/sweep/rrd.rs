@@ -1,10 +1,14 @@
-//! The sweep's Rerun recording (`--save FILE.rrd`): for each algorithm, side by side, the targets
-//! on the ground plane coloured by outcome (green: converged without a pole; orange: converged
-//! through a pole; red: failed; dark red: not converged) with a label holding the figures, and
-//! the final ground path of every problem in the same colours; below, the iterations per problem
-//! as scalar plots, a histogram of the converged runs' iterations per algorithm, and the summary
-//! as text. With a swept ψ or several horizons, each (ψ, T) layer is lifted by a fixed height
-//! above the previous one, so the layers do not hide each other.
+//! The sweep's Rerun recording (`--save FILE.rrd`): for each algorithm, side by side, a top-down
+//! x–y map (`/ALG`, a 2D view, y up) of the targets coloured by outcome (green: converged without
+//! a pole crossing; orange: converged through a pole; dark red: iteration cap; red: failed) with
+//! the legend in the view and a label holding the figures (select a target), the final path of
+//! every problem thin and darker in the same colour, the start, and on the `problem` timeline the
+//! current problem ringed in white (`/ALG/current`). The maps are framed on the target region
+//! with a margin, so that far-flung paths do not shrink it. Below: the iterations per problem
+//! (`/plots/ALG`, one series per algorithm in its run colour), a histogram of the converged runs'
+//! iterations per algorithm (`/histograms/ALG`, bars with their bin widths), and the summary. With
+//! a swept ψ or several horizons, each (ψ, T) layer is drawn beside the previous one, titled.
+//! Outcome colours are never used for algorithms (run colours: [`run_color`]).
 
 use std::fs;
 use std::path::Path;
