@@ -324,7 +324,7 @@ impl RerunRecorder {
             self.note(res);
             let heading = [(0.25 * yd[2].cos()) as f32, (0.25 * yd[2].sin()) as f32, 0.0];
             let target = [&Points3D::new([self.ground_point(yd[0], yd[1])])
-                .with_labels([format!("target ψ={:.3}", yd[2])])
+                .with_labels(["target"])
                 .with_colors([Color::from_rgb(230, 60, 220)])
                 .with_radii([0.03]) as &dyn AsComponents];
             let res = self.rec.log_static(format!("/{key}/target"), &target);
