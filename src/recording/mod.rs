@@ -32,7 +32,7 @@
 //! status, the outcome label and the stop marker.
 //!
 //! Size: per kept iterate, the curves and the path are decimated to at most
-//! [`MAX_CURVE_POINTS`] points (every ⌈(N+1)/300⌉-th RK4 sample plus the last), about 11–14 kB;
+//! [`MAX_CURVE_POINTS`] points (every ⌈(N+1)/300⌉-th RK4 sample plus the last), about 7 kB;
 //! the final solution on `t` is decimated to at most [`MAX_FRAMES`] frames and sent with
 //! `send_columns`. The per-iteration data is logged row by row (batched into chunks by the SDK),
 //! so a spawned viewer shows the run live.
@@ -653,6 +653,14 @@ impl Recorder for RerunRecorder {
         let state = self.state.remove(&key).unwrap_or_default();
         if let Some(p) = &state.pending {
             self.log_full(&key, &p.view());
+        } else if state.kept == 0 {
+            // Nothing was evaluated (λ_0 failed): the ball waits at q0.
+            let q0 = SVector::<f64, { ball::N }>::from_column_slice(&self.problem.q0);
+            self.rec.set_time_sequence("iteration", 0);
+            let pose =
+                Transform3D::from_translation_rotation(self.ground_point(q0[0], q0[1]), orientation_of_state(&q0));
+            let res = self.rec.log(format!("/{key}/ball"), &pose);
+            self.note(res);
         }
         let outcome = outcome_text(run.status, run.reason.as_ref(), run.iterations);
         let json = RunJson::new(run);
