@@ -270,17 +270,15 @@ fn spawn() -> Result<GrpcSink, SinkError> {
     connect(&url).map_err(|_| SinkError::Spawn { reason: format!("the viewer did not start listening at {url}") })
 }
 
-/// The chunk batcher's settings: a chunk per 8192 rows (about 350 full iterates of the paper's
-/// problem) or per second, whichever comes first. Counting rows rather than the SDK's default
-/// 200 ms makes the chunks, and so the compressed file size, nearly independent of how busy the
-/// machine is, and larger chunks compress better; a live viewer still gets the run several times
-/// a second.
-pub fn batcher_config() -> rerun::log::ChunkBatcherConfig {
-    rerun::log::ChunkBatcherConfig {
-        flush_tick: std::time::Duration::from_secs(1),
-        flush_num_rows: 8192,
-        ..rerun::log::ChunkBatcherConfig::DEFAULT
-    }
+/// The chunk batcher's settings. Writing only files (`--save`, `--stdout`): a chunk per 4096
+/// rows (about 200 full iterates of the paper's problem) and no timer, so the chunks — and with
+/// them the compressed file size — do not depend on how fast or busy the machine is, and larger
+/// chunks compress better. With a viewer attached (`--spawn`, `--connect`): also a chunk at
+/// least every 200 ms (the SDK's default), so the viewer shows the run live. The scalar metrics
+/// do not wait for either: the recorder sends them as columns every 500 iterations.
+pub fn batcher_config(live: bool) -> rerun::log::ChunkBatcherConfig {
+    let tick = if live { std::time::Duration::from_millis(200) } else { std::time::Duration::from_secs(24 * 3600) };
+    rerun::log::ChunkBatcherConfig { flush_tick: tick, flush_num_rows: 4096, ..rerun::log::ChunkBatcherConfig::DEFAULT }
 }
 
 /// Opens the sinks `request` asks for (see the module docs for the checks and the default), with

@@ -35,7 +35,8 @@
 //! [`MAX_CURVE_POINTS`] points (every ⌈(N+1)/300⌉-th RK4 sample plus the last), about 7 kB;
 //! the final solution on `t` is decimated to at most [`MAX_FRAMES`] frames and sent with
 //! `send_columns`. The per-iteration data is logged row by row (batched into chunks by the SDK),
-//! so a spawned viewer shows the run live.
+//! so a spawned viewer shows the run live; the scalars are sent as columns every
+//! [`METRIC_BATCH`] iterations.
 
 pub mod blueprint;
 pub mod mesh;
@@ -77,6 +78,8 @@ pub const SOUTH_RADIUS: f32 = 0.018;
 /// radius R (see-through, so that a short path under it stays visible) around a small solid core
 /// with the octant pattern and the red North / blue South caps.
 pub const BALL_CORE: f32 = 0.4;
+/// Iterations whose metrics are sent together (as columns, one chunk per metric).
+pub const METRIC_BATCH: usize = 500;
 /// Runs with at most this many iterates get point markers on their metric series.
 pub const SHORT_SERIES: usize = 60;
 
@@ -218,6 +221,10 @@ struct RunState {
     last: Vec<(&'static str, f64)>,
     /// Iterates kept in full.
     kept: usize,
+    /// Metric values not yet sent: per metric, the iterations and the values.
+    pending_metrics: Vec<(&'static str, Vec<i64>, Vec<f64>)>,
+    /// Iterations seen since the metrics were last sent.
+    unsent: usize,
 }
 
 /// Logs every iteration and run of a session to a Rerun stream.
@@ -499,30 +506,65 @@ impl RerunRecorder {
         }
     }
 
-    fn log_scalar(&mut self, key: &str, name: &'static str, v: Option<f64>) {
-        if let Some(v) = v.filter(|v| v.is_finite()) {
-            let res = self.rec.log(format!("/{key}/metrics/{name}"), &Scalars::single(v));
-            self.note(res);
-            if let Some(s) = self.state.get_mut(key) {
-                match s.last.iter_mut().find(|(n, _)| *n == name) {
-                    Some(slot) => slot.1 = v,
-                    None => s.last.push((name, v)),
-                }
+    /// Buffers one metric value of iteration `k` (sent by [`Self::send_metrics`]).
+    fn log_scalar(&mut self, key: &str, k: usize, name: &'static str, v: Option<f64>) {
+        let Some(v) = v.filter(|v| v.is_finite()) else { return };
+        let Some(s) = self.state.get_mut(key) else { return };
+        match s.last.iter_mut().find(|(n, _)| *n == name) {
+            Some(slot) => slot.1 = v,
+            None => s.last.push((name, v)),
+        }
+        match s.pending_metrics.iter_mut().find(|(n, _, _)| *n == name) {
+            Some((_, ks, vs)) => {
+                ks.push(k as i64);
+                vs.push(v);
             }
+            None => s.pending_metrics.push((name, vec![k as i64], vec![v])),
+        }
+    }
+
+    /// Sends the buffered metrics of a run as columns: one chunk per metric and batch of
+    /// [`METRIC_BATCH`] iterations, so the file's layout does not depend on the machine's speed.
+    fn send_metrics(&mut self, key: &str) {
+        let Some(s) = self.state.get_mut(key) else { return };
+        let batches = std::mem::take(&mut s.pending_metrics);
+        s.unsent = 0;
+        for (name, ks, vs) in batches {
+            let columns = match Scalars::new(vs).columns_of_unit_batches() {
+                Ok(c) => c,
+                Err(e) => {
+                    self.error.get_or_insert_with(|| e.to_string());
+                    continue;
+                }
+            };
+            let res = self.rec.send_columns(
+                format!("/{key}/metrics/{name}"),
+                [TimeColumn::new_sequence("iteration", ks)],
+                columns,
+            );
+            self.note(res);
         }
     }
 
     fn log_scalars(&mut self, key: &str, r: &BallIteration<'_>) {
         let log10 = |v: Option<f64>| v.filter(|v| *v > 0.0).map(f64::log10);
-        self.log_scalar(key, "error_norm", Some(r.error_norm));
-        self.log_scalar(key, "log10_error", log10(Some(r.error_norm)));
-        self.log_scalar(key, "min_abs_sin_q4", r.min_abs_sin);
-        self.log_scalar(key, "log10_min_abs_sin_q4", log10(r.min_abs_sin));
-        self.log_scalar(key, "sigma_min", Some(r.sigma_min));
-        self.log_scalar(key, "log10_sigma_min", log10(Some(r.sigma_min)));
-        self.log_scalar(key, "log10_condition", log10(r.condition));
-        self.log_scalar(key, "step_norm", r.step_norm);
-        self.log_scalar(key, "damping", r.damping);
+        let k = r.index;
+        self.log_scalar(key, k, "error_norm", Some(r.error_norm));
+        self.log_scalar(key, k, "log10_error", log10(Some(r.error_norm)));
+        self.log_scalar(key, k, "min_abs_sin_q4", r.min_abs_sin);
+        self.log_scalar(key, k, "log10_min_abs_sin_q4", log10(r.min_abs_sin));
+        self.log_scalar(key, k, "sigma_min", Some(r.sigma_min));
+        self.log_scalar(key, k, "log10_sigma_min", log10(Some(r.sigma_min)));
+        self.log_scalar(key, k, "log10_condition", log10(r.condition));
+        self.log_scalar(key, k, "step_norm", r.step_norm);
+        self.log_scalar(key, k, "damping", r.damping);
+        let full = self.state.get_mut(key).is_some_and(|s| {
+            s.unsent += 1;
+            s.unsent >= METRIC_BATCH
+        });
+        if full {
+            self.send_metrics(key);
+        }
     }
 
     /// Text events: the first iterate whose path crosses a pole (again after a pole-free one),
@@ -650,6 +692,7 @@ impl Recorder for RerunRecorder {
 
     fn finished(&mut self, run: &BallRun) {
         let key = run.spec.key();
+        self.send_metrics(&key);
         let state = self.state.remove(&key).unwrap_or_default();
         if let Some(p) = &state.pending {
             self.log_full(&key, &p.view());

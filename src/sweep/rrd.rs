@@ -372,7 +372,7 @@ fn log_layer_titles(
     }
     rec.log_static(
         format!("{k}/layers"),
-        &Points2D::new(titles.iter().map(|(l, _)| g.at(*l, g.lo[0] + 0.5 * g.size, g.lo[1] + g.size + 0.1 * g.size)))
+        &Points2D::new(titles.iter().map(|(l, _)| g.at(*l, g.lo[0] + 0.5 * g.size, g.lo[1] + g.size + 0.22 * g.size)))
             .with_labels(titles.iter().map(|(_, t)| t.clone()))
             .with_radii([rerun::Radius::new_ui_points(0.5)])
             .with_show_labels(true),
