@@ -1,5 +1,5 @@
 //! The sweep's Rerun recording (`--save FILE.rrd`): for each algorithm, side by side, a top-down
-//! x–y map (`/ALG`, a 2D view, y up) of the targets coloured by outcome (green: converged without
+//! x–y map (`/ALG`, a 3D view looking straight down, x right, y up) of the targets coloured by outcome (green: converged without
 //! a pole crossing; orange: converged through a pole; dark red: iteration cap; red: failed) with
 //! the legend in the view and a label holding the figures (select a target), the final path of
 //! every problem thin and darker in the same colour, the start, and on the `problem` timeline the
@@ -13,13 +13,16 @@
 use std::fs;
 use std::path::Path;
 
+use rerun::blueprint::components::Eye3DKind;
 use rerun::blueprint::components::PanelState;
 use rerun::blueprint::{
-    BarChartView, Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial2DView,
+    BarChartView, Blueprint, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, Spatial3DView,
     TextDocumentView, TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D;
-use rerun::{BarChart, Color, LineStrips2D, Points2D, RecordingStream, Scalars, SeriesLines, TextDocument};
+use rerun::external::re_sdk_types::blueprint::archetypes::EyeControls3D;
+use rerun::{
+    BarChart, Color, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, TextDocument, ViewCoordinates,
+};
 
 use super::output::temp_path;
 use super::{Outcome, ProblemResult, SweepError, SweepResults};
@@ -114,7 +117,7 @@ fn region(problems: &[ProblemResult]) -> ([f64; 2], [f64; 2]) {
     (lo, hi)
 }
 
-/// The map's geometry: the region, its size (at least 0.5 m), the horizontal offset between
+/// The map's geometry: the region, its size (at least 0.5 m), the offset in x between
 /// (ψ, T) layers, and the radius of a target marker (a tenth of the typical spacing).
 struct MapGeometry {
     lo: [f64; 2],
@@ -132,17 +135,30 @@ impl MapGeometry {
         Self { lo, size, layer_dx: 1.5 * size, radius }
     }
 
-    /// Map coordinates of ground point (x, y) in layer `l`: y flipped (2D views point y down).
-    fn at(&self, l: usize, x: f64, y: f64) -> [f32; 2] {
-        [(x + l as f64 * self.layer_dx) as f32, -y as f32]
+    /// Map coordinates of ground point (x, y) in layer `l`: layers side by side in x.
+    fn at(&self, l: usize, x: f64, y: f64) -> [f32; 3] {
+        [(x + l as f64 * self.layer_dx) as f32, y as f32, 0.0]
     }
 
-    /// The framing of `layers` layers: the target region with a 25 % margin and room for the
-    /// legend on the right; far-flung paths are left outside.
+    /// The framing `[x0, y0, x1, y1]` of `layers` layers: the target region with a 25 % margin
+    /// and room for the legend on the right; far-flung paths are left outside.
     fn bounds(&self, layers: usize) -> [f64; 4] {
         let m = 0.25 * self.size;
         let x1 = self.lo[0] + (layers.max(1) - 1) as f64 * self.layer_dx + self.size + m + 0.9 * self.size;
-        [self.lo[0] - m, -(self.lo[1] + self.size + m), x1, -(self.lo[1] - m)]
+        [self.lo[0] - m, self.lo[1] - m, x1, self.lo[1] + self.size + m]
+    }
+
+    /// A camera looking straight down on the framing (x to the right, y up on the screen), high
+    /// enough for the viewer's field of view to hold it in a view about 1.5 times wider than tall.
+    fn eye(&self, layers: usize) -> EyeControls3D {
+        let [x0, y0, x1, y1] = self.bounds(layers);
+        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        let h = ((x1 - x0) / 1.5).max(y1 - y0);
+        EyeControls3D::new()
+            .with_kind(Eye3DKind::Orbital)
+            .with_look_target([cx as f32, cy as f32, 0.0])
+            .with_position([cx as f32, (cy - 1e-3 * h) as f32, h as f32])
+            .with_eye_up([0.0, 1.0, 0.0])
     }
 }
 
@@ -165,7 +181,7 @@ fn map_title(results: &SweepResults, a: usize) -> String {
 fn blueprint(results: &SweepResults, geometry: &MapGeometry, layers: usize) -> BlueprintWithProperties {
     let n = results.summary.algorithms.len();
     let maps: Vec<ContainerLike> = (0..n)
-        .map(|a| Spatial2DView::new(map_title(results, a)).with_origin(format!("/{}", key(results, a))).into())
+        .map(|a| Spatial3DView::new(map_title(results, a)).with_origin(format!("/{}", key(results, a))).into())
         .collect();
     let mut below: Vec<ContainerLike> =
         vec![TimeSeriesView::new("iterations per problem").with_origin("/plots").into()];
@@ -189,9 +205,8 @@ fn blueprint(results: &SweepResults, geometry: &MapGeometry, layers: usize) -> B
     .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
     .with_auto_layout(false)
     .with_auto_views(false);
-    let [x0, y0, x1, y1] = geometry.bounds(layers);
-    let bounds = VisualBounds2D::new(rerun::datatypes::Range2D { x_range: [x0, x1].into(), y_range: [y0, y1].into() });
-    let properties = (0..n).map(|a| ViewProperty::new(map_title(results, a), "VisualBounds2D", &bounds)).collect();
+    let eye = geometry.eye(layers);
+    let properties = (0..n).map(|a| ViewProperty::new(map_title(results, a), "EyeControls3D", &eye)).collect();
     BlueprintWithProperties { blueprint, properties }
 }
 
@@ -308,47 +323,43 @@ fn log_map(
         results.problems.iter().enumerate().filter_map(|(i, p)| p.runs.get(a).map(|r| (i, p, r))).collect();
     rec.log_static(
         format!("{k}/paths"),
-        &LineStrips2D::new(rows.iter().map(|(i, _, r)| {
+        &LineStrips3D::new(rows.iter().map(|(i, _, r)| {
             let l = layer[*i];
             r.ground_path.iter().map(move |&[x, y]| g.at(l, f64::from(x), f64::from(y))).collect::<Vec<_>>()
         }))
         .with_colors(rows.iter().map(|(_, _, r)| path_colour(r.outcome)))
-        .with_radii([rerun::Radius::new_ui_points(0.6)])
-        .with_draw_order(1.0),
+        .with_radii([rerun::Radius::new_ui_points(0.6)]),
     )?;
     rec.log_static(
         format!("{k}/targets"),
-        &Points2D::new(rows.iter().map(|(i, p, _)| g.at(layer[*i], p.target[0], p.target[1])))
+        &Points3D::new(rows.iter().map(|(i, p, _)| g.at(layer[*i], p.target[0], p.target[1])))
             .with_colors(rows.iter().map(|(_, _, r)| colour(r.outcome)))
             .with_radii([g.radius])
             .with_labels(rows.iter().map(|(i, p, _)| label(*i, p, a)))
-            .with_show_labels(false)
-            .with_draw_order(3.0),
+            .with_show_labels(false),
     )?;
-    let mut starts: Vec<[f32; 2]> = rows.iter().map(|(i, p, _)| g.at(layer[*i], p.q0[0], p.q0[1])).collect();
+    let mut starts: Vec<[f32; 3]> = rows.iter().map(|(i, p, _)| g.at(layer[*i], p.q0[0], p.q0[1])).collect();
     starts.dedup();
     rec.log_static(
         format!("{k}/start"),
-        &Points2D::new(starts)
+        &Points3D::new(starts)
             .with_colors([Color::from_rgb(230, 230, 230)])
             .with_radii([1.5 * g.radius])
-            .with_labels(["start"])
-            .with_draw_order(4.0),
+            .with_labels(["start"]),
     )?;
     let n_layers = layer.iter().max().map_or(1, |m| m + 1);
-    let [_, y0, x1, _] = g.bounds(n_layers);
+    let [_, _, x1, y1] = g.bounds(n_layers);
     let step = 0.09 * g.size;
     let legend_x = (x1 - 0.5 * g.size) as f32;
-    let legend: Vec<[f32; 2]> =
-        (0..OUTCOMES.len()).map(|j| [legend_x, (y0 + 0.2 * g.size + j as f64 * step) as f32]).collect();
+    let legend: Vec<[f32; 3]> =
+        (0..OUTCOMES.len()).map(|j| [legend_x, (y1 - 0.2 * g.size - j as f64 * step) as f32, 0.0]).collect();
     rec.log_static(
         format!("{k}/legend"),
-        &Points2D::new(legend)
+        &Points3D::new(legend)
             .with_colors(OUTCOMES.iter().map(|(o, _)| colour(*o)))
             .with_labels(OUTCOMES.iter().map(|(_, t)| *t))
             .with_radii([rerun::Radius::new_ui_points(5.0)])
-            .with_show_labels(true)
-            .with_draw_order(5.0),
+            .with_show_labels(true),
     )?;
     log_layer_titles(rec, &k, results, g, layer)
 }
@@ -372,7 +383,7 @@ fn log_layer_titles(
     }
     rec.log_static(
         format!("{k}/layers"),
-        &Points2D::new(titles.iter().map(|(l, _)| g.at(*l, g.lo[0] + 0.5 * g.size, g.lo[1] + g.size + 0.22 * g.size)))
+        &Points3D::new(titles.iter().map(|(l, _)| g.at(*l, g.lo[0] + 0.5 * g.size, g.lo[1] + g.size + 0.22 * g.size)))
             .with_labels(titles.iter().map(|(_, t)| t.clone()))
             .with_radii([rerun::Radius::new_ui_points(0.5)])
             .with_show_labels(true),
@@ -386,6 +397,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     let g = MapGeometry::of(problems, n_layers);
     let n_alg = results.summary.algorithms.len();
     for a in 0..n_alg {
+        rec.log_static(key(results, a), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
         log_map(rec, results, a, &g, &layer)?;
     }
     for a in 0..n_alg {
@@ -401,12 +413,14 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
             // The current problem, highlighted on its map.
             rec.log(
                 format!("{}/current", key(results, a)),
-                &Points2D::new([g.at(layer[i], p.target[0], p.target[1])])
-                    .with_colors([Color::from_rgb(255, 255, 255)])
-                    .with_radii([2.2 * g.radius])
-                    .with_labels([format!("#{i} {}: {} it", r.outcome.word(), r.json.iterations)])
-                    .with_show_labels(true)
-                    .with_draw_order(2.0),
+                &Points3D::new([{
+                    let [x, y, _] = g.at(layer[i], p.target[0], p.target[1]);
+                    [x, y, -2.3 * g.radius]
+                }])
+                .with_colors([Color::from_rgb(255, 255, 255)])
+                .with_radii([2.2 * g.radius])
+                .with_labels([format!("#{i} {}: {} it", r.outcome.word(), r.json.iterations)])
+                .with_show_labels(true),
             )?;
         }
     }
