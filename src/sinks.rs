@@ -251,9 +251,24 @@ fn spawn() -> Result<GrpcSink, SinkError> {
     connect(&url).map_err(|_| SinkError::Spawn { reason: format!("the viewer did not start listening at {url}") })
 }
 
+/// The chunk batcher's settings. Writing only files (`--save`, `--stdout`): a chunk per 4096
+/// rows (about 200 full iterates of the paper's problem) and no timer, so the chunks — and with
+/// them the compressed file size — do not depend on how fast or busy the machine is, and larger
+/// chunks compress better. With a viewer attached (`--spawn`, `--connect`): also a chunk at
+/// least every 200 ms (the SDK's default), so the viewer shows the run live. The scalar metrics
+/// do not wait for either: the recorder sends them as columns every 500 iterations.
+pub fn batcher_config(live: bool) -> rerun::log::ChunkBatcherConfig {
+    let tick = if live { std::time::Duration::from_millis(200) } else { std::time::Duration::from_secs(24 * 3600) };
+    rerun::log::ChunkBatcherConfig { flush_tick: tick, flush_num_rows: 4096, ..rerun::log::ChunkBatcherConfig::DEFAULT }
+}
+
 /// Opens the sinks `request` asks for (see the module docs for the checks and the default), with
 /// `blueprint` sent first. `json` tells whether stdout is taken by the `--json` document.
-pub fn open(request: &SinkRequest, json: bool, blueprint: rerun::blueprint::Blueprint) -> Result<Recording, SinkError> {
+pub fn open(
+    request: &SinkRequest,
+    json: bool,
+    blueprint: crate::recording::view_props::BlueprintWithProperties,
+) -> Result<Recording, SinkError> {
     let mut sinks: Vec<Box<dyn LogSink>> = Vec::new();
     let mut warnings = Vec::new();
     let mut destinations = Vec::new();
@@ -315,9 +330,9 @@ pub fn open(request: &SinkRequest, json: bool, blueprint: rerun::blueprint::Blue
     }
 
     let stream = RecordingStreamBuilder::new("endoplan")
-        .with_blueprint(blueprint)
         .set_sinks(sinks)
         .map_err(|e| SinkError::Sdk { reason: e.to_string() })?;
+    crate::recording::view_props::send(&stream, "endoplan", &blueprint).map_err(|reason| SinkError::Sdk { reason })?;
     stream.set_log_time_enabled(false);
     stream.set_log_tick_enabled(false);
     Ok(Recording { stream: Some(stream), file, warnings, destinations })
