@@ -131,10 +131,9 @@ pub struct SweepRequest {
     pub shard: Option<String>,
 }
 
-/// The default grid around the paper's target (1, 1, −π/4): x, y ∈ [0.5, 1.5] in steps of 0.125,
-/// 9 × 9 = 81 targets (the paper's among them) with ψ of `--target`; about a minute on 2 cores
-/// with the default algorithms (≈ 1.3 s of CPU per problem, 70 % of it in the projected DC).
-pub const DEFAULT_GRID: &str = "0.5:1.5:9,0.5:1.5:9";
+/// The default grid: x, y ∈ [0.1, 2] in steps of 0.1, 20 × 20 = 400 targets (the paper's
+/// (1, 1) among them) with ψ of `--target`. Its time with the default runs is in the README.
+pub const DEFAULT_GRID: &str = "0.1:2:20,0.1:2:20";
 /// The default box for random targets: x, y ∈ [0, 2] with the base ψ.
 pub const DEFAULT_BOX: &str = "0:2,0:2";
 
