@@ -575,7 +575,6 @@ where
     let basis = FourierBasis::new(M, problem.harmonics, problem.horizon);
     let gram_matrix = basis.gram(problem.steps);
     let mut it = Integrator::<N, M, R>::new(basis, problem.steps);
-    let extras = spec.extras();
     let mut tally = Tally::default();
     let mut iterations = 0;
     let mut current: Option<Iterate<N, M, R>> = None;
@@ -585,7 +584,7 @@ where
             Ok(g) => g,
             Err(source) => break 'run (Status::Failed, Some(StopReason::SingularMetric { k: 0, source })),
         };
-        if let Err(e) = it.evaluate(sys, &problem.q0, lambda0, extras) {
+        if let Err(e) = it.evaluate(sys, &problem.q0, lambda0, spec.extras()) {
             break 'run (Status::Failed, Some(StopReason::of_evaluation(0, e)));
         }
         let mut x = Iterate::of(sys, &it, lambda0, &problem.target);
@@ -626,19 +625,8 @@ where
             }
         }
     };
-    finish(
-        sys,
-        spec,
-        status,
-        reason,
-        iterations,
-        current,
-        lambda0,
-        &gram_matrix,
-        it.dt(),
-        tally,
-        start.elapsed().saturating_sub(observer_time),
-    )
+    let wall_time = start.elapsed().saturating_sub(observer_time);
+    finish(sys, spec, (status, reason, iterations), current, lambda0, &gram_matrix, it.dt(), tally, wall_time)
 }
 
 /// Converged (‖e‖ < tol) or at the cap, or None to go on.
@@ -792,9 +780,7 @@ fn null_space_metric<'a>(algorithm: Algorithm, gram: &'a SpdFactor, metric: Opti
 fn finish<S, const N: usize, const M: usize, const R: usize>(
     sys: &S,
     spec: RunSpec,
-    status: Status,
-    reason: Option<StopReason>,
-    iterations: usize,
+    (status, reason, iterations): (Status, Option<StopReason>, usize),
     current: Option<Iterate<N, M, R>>,
     lambda0: &DVector<f64>,
     gram: &DMatrix<f64>,
