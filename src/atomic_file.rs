@@ -86,9 +86,14 @@ impl AtomicFile {
             return Err(AtomicFileError::IsDirectory { path: path.to_path_buf() });
         }
         let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let temp = tempfile::Builder::new()
-            .prefix(&format!(".{name}."))
-            .suffix(".tmp")
+        let prefix = format!(".{name}.");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(".tmp");
+        // A temporary file is private (0600) by default; the output is an ordinary file, so it
+        // gets the ordinary 0666 less the umask, as `File::create` would give it.
+        #[cfg(unix)]
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+        let temp = builder
             .tempfile_in(&dir)
             .map_err(|source| AtomicFileError::Create { dir, source })?;
         Ok(Self { path: path.to_path_buf(), temp })
@@ -216,5 +221,19 @@ mod tests {
         let e = AtomicFile::create(dir.path()).unwrap_err();
         assert!(matches!(e, AtomicFileError::IsDirectory { .. }), "{e}");
         assert!(names(dir.path()).is_empty());
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn the_output_gets_ordinary_permissions_not_a_temporary_files() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.json");
+        write(&path, b"{}").unwrap();
+        let written = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        let plain = dir.path().join("plain");
+        std::fs::File::create(&plain).unwrap();
+        let ordinary = std::fs::metadata(&plain).unwrap().permissions().mode() & 0o777;
+        assert_eq!(written, ordinary, "{written:o} vs File::create's {ordinary:o}");
     }
 }
