@@ -93,9 +93,7 @@ impl AtomicFile {
         // gets the ordinary 0666 less the umask, as `File::create` would give it.
         #[cfg(unix)]
         builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-        let temp = builder
-            .tempfile_in(&dir)
-            .map_err(|source| AtomicFileError::Create { dir, source })?;
+        let temp = builder.tempfile_in(&dir).map_err(|source| AtomicFileError::Create { dir, source })?;
         Ok(Self { path: path.to_path_buf(), temp })
     }
 

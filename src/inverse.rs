@@ -281,26 +281,7 @@ mod tests {
         let h = it.dt();
 
         // Independent RK4 of (q, Φ) with controls evaluated directly.
-        let f = |t: f64, q: &SVector<f64, 5>| ball.g(q) * basis.control::<2>(&lambda, t);
-        let mut q = q0;
-        let mut phi = nalgebra::SMatrix::<f64, 5, 5>::identity();
-        let mut phis = vec![phi];
-        let mut qs = vec![q];
-        for j in 0..steps {
-            let t = j as f64 * h;
-            let a = |t: f64, q: &SVector<f64, 5>| ball.a(q, &basis.control::<2>(&lambda, t));
-            let (k1, p1) = (f(t, &q), a(t, &q) * phi);
-            let q2 = q + 0.5 * h * k1;
-            let (k2, p2) = (f(t + 0.5 * h, &q2), a(t + 0.5 * h, &q2) * (phi + 0.5 * h * p1));
-            let q3 = q + 0.5 * h * k2;
-            let (k3, p3) = (f(t + 0.5 * h, &q3), a(t + 0.5 * h, &q3) * (phi + 0.5 * h * p2));
-            let q4 = q + h * k3;
-            let (k4, p4) = (f(t + h, &q4), a(t + h, &q4) * (phi + h * p3));
-            q += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-            phi += h / 6.0 * (p1 + 2.0 * p2 + 2.0 * p3 + p4);
-            phis.push(phi);
-            qs.push(q);
-        }
+        let (qs, phis) = transition_path(&q0, &lambda, basis, steps);
         assert!((qs[steps] - it.trajectory[steps]).norm() < 1e-12);
         let c = ball.c(&qs[steps]);
         let phi_t = phis[steps];
@@ -434,17 +415,22 @@ mod tests {
         assert!((inv.mu - 1e-2).abs() < 1e-12, "full damping on a singular Γ: μ = {}", inv.mu);
     }
 
-    /// D (3.10) the long way: an independent RK4 of (q, Φ(t, 0)) with `fine` steps, Φ(T, t_k) =
-    /// Φ(T, 0)Φ(t_k, 0)⁻¹, and Simpson's rule over all `fine` + 1 samples.
-    fn long_way_mobility(q0: &SVector<f64, 5>, lambda: &DVector<f64>, basis: FourierBasis, fine: usize) -> SMatrix3 {
+    /// q(t_j) and the transition matrices Φ(t_j, 0) by an RK4 of (q, Φ' = AΦ) with `steps`
+    /// steps and the controls evaluated directly, sharing nothing with the integrator.
+    fn transition_path(
+        q0: &SVector<f64, 5>,
+        lambda: &DVector<f64>,
+        basis: FourierBasis,
+        steps: usize,
+    ) -> (Vec<SVector<f64, 5>>, Vec<nalgebra::SMatrix<f64, 5, 5>>) {
         use crate::system::ControlSystem;
         let ball = RollingBall::default();
-        let h = basis.horizon / fine as f64;
+        let h = basis.horizon / steps as f64;
         let f = |t: f64, q: &SVector<f64, 5>| ball.g(q) * basis.control::<2>(lambda, t);
         let a = |t: f64, q: &SVector<f64, 5>| ball.a(q, &basis.control::<2>(lambda, t));
         let (mut q, mut phi) = (*q0, nalgebra::SMatrix::<f64, 5, 5>::identity());
         let (mut qs, mut phis) = (vec![q], vec![phi]);
-        for j in 0..fine {
+        for j in 0..steps {
             let t = j as f64 * h;
             let (k1, p1) = (f(t, &q), a(t, &q) * phi);
             let q2 = q + 0.5 * h * k1;
@@ -458,6 +444,17 @@ mod tests {
             qs.push(q);
             phis.push(phi);
         }
+        (qs, phis)
+    }
+
+    /// D (3.10) the long way: an independent RK4 of (q, Φ(t, 0)) with `fine` steps, Φ(T, t_k) =
+    /// Φ(T, 0)Φ(t_k, 0)⁻¹, and Simpson's rule over all `fine` + 1 samples.
+    fn long_way_mobility(q0: &SVector<f64, 5>, lambda: &DVector<f64>, basis: FourierBasis, fine: usize) -> SMatrix3 {
+        use crate::system::ControlSystem;
+        let ball = RollingBall::default();
+        let h = basis.horizon / fine as f64;
+        let (qs, phis) = transition_path(q0, lambda, basis, fine);
+        let (q, phi) = (qs[fine], phis[fine]);
         let c = ball.c(&q);
         let mut d = SMatrix3::zeros();
         for k in 0..=fine {
