@@ -132,6 +132,10 @@ impl ControlSystem<N, M, R> for RollingBall {
         format!("sin q4 = 0 to working precision (q4 = {:.6})", q[3])
     }
 
+    fn ground_position(&self, q: &SVector<f64, N>) -> Option<[f64; 2]> {
+        Some([q[0], q[1]])
+    }
+
     fn singular_angle(&self) -> Option<SingularAngle> {
         Some(SingularAngle { angle: 3, x: 0, y: 1 })
     }

@@ -136,6 +136,8 @@ impl Default for Request {
 /// A validated request for the rolling ball.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
+    /// The system solved, drawn and measured (the paper's ball).
+    pub system: ball::RollingBall,
     /// The problem.
     pub problem: Problem<{ ball::N }, { ball::R }>,
     /// γ, tolerance, cap.
@@ -282,6 +284,7 @@ impl Request {
         check_range("pole-kappa", self.pole_kappa, KAPPA_RANGE.0, KAPPA_RANGE.1, true)?;
         let damping = parse_damping(&self.damping)?;
         Ok(Config {
+            system: ball::RollingBall::default(),
             problem: Problem {
                 q0: SVector::from_column_slice(&self.q0),
                 target: SVector::from_column_slice(&self.target),

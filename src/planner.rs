@@ -440,13 +440,14 @@ where
     )
 }
 
-/// Ground path length: the polygon through (q_x, q_y) samples (0 without a watched angle).
+/// Ground path length: the polygon through the ground positions of the samples (0 for a system
+/// without a ground position).
 fn path_length<S, const N: usize, const M: usize, const R: usize>(sys: &S, trajectory: &[SVector<f64, N>]) -> f64
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {
-    let Some(sa) = sys.singular_angle() else { return 0.0 };
-    trajectory.windows(2).fold(0.0, |acc, w| acc + (w[1][sa.x] - w[0][sa.x]).hypot(w[1][sa.y] - w[0][sa.y]))
+    let ground: Vec<[f64; 2]> = trajectory.iter().filter_map(|q| sys.ground_position(q)).collect();
+    ground.windows(2).fold(0.0, |acc, w| acc + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
 }
 
 /// ‖v‖₂ computed as max|v_i|·‖v / max|v_i|‖₂, so that large finite vectors (1e300) do not

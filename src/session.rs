@@ -4,7 +4,7 @@
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::ball::{self, RollingBall};
+use crate::ball;
 use crate::config::Config;
 use crate::planner::{self, IterationRecord, Run, RunSpec, Status};
 use crate::report::{self, Document, ProblemJson, RunJson};
@@ -140,14 +140,18 @@ impl Outcome {
 
 /// Runs every algorithm of `config` on the rolling ball, one after the other.
 pub fn run(config: &Config, recorder: &mut dyn Recorder) -> Outcome {
-    let ball = RollingBall::default();
     let runs = config
         .runs
         .iter()
         .map(|spec| {
-            let run = planner::solve(&ball, &config.problem, &config.settings, spec.clone(), &config.lambda0, |rec| {
-                recorder.iteration(spec, rec)
-            });
+            let run = planner::solve(
+                &config.system,
+                &config.problem,
+                &config.settings,
+                spec.clone(),
+                &config.lambda0,
+                |rec| recorder.iteration(spec, rec),
+            );
             recorder.finished(&run);
             run
         })

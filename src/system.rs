@@ -59,6 +59,12 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
         format!("F(q) is singular at q = {:?}", q.as_slice())
     }
 
+    /// Where the system is on the ground plane (x, y), for path lengths, drawings and maps; None
+    /// for a system without a ground position.
+    fn ground_position(&self, _q: &SVector<f64, N>) -> Option<[f64; 2]> {
+        None
+    }
+
     /// The representation singularity to watch along paths, if the system has one.
     fn singular_angle(&self) -> Option<SingularAngle> {
         None

@@ -128,3 +128,45 @@ fn the_planner_solves_other_systems_too() {
         assert!((run.lambda[0] - 1.0).abs() < 1e-6, "{alg:?}: λ = {}", run.lambda);
     }
 }
+
+/// A point in the plane driven directly, q' = u, y = q, with a ground position and no watched
+/// angle: its path length must come from the ground position, not from a pole's indices.
+struct PlanarPoint;
+
+impl ControlSystem<2, 2, 2> for PlanarPoint {
+    fn name(&self) -> &'static str {
+        "planar point"
+    }
+    fn g(&self, _q: &SVector<f64, 2>) -> SMatrix<f64, 2, 2> {
+        SMatrix::identity()
+    }
+    fn k(&self, q: &SVector<f64, 2>) -> SVector<f64, 2> {
+        *q
+    }
+    fn a(&self, _q: &SVector<f64, 2>, _u: &SVector<f64, 2>) -> SMatrix<f64, 2, 2> {
+        SMatrix::zeros()
+    }
+    fn c(&self, _q: &SVector<f64, 2>) -> SMatrix<f64, 2, 2> {
+        SMatrix::identity()
+    }
+    fn inertia(&self, _q: &SVector<f64, 2>) -> SMatrix<f64, 2, 2> {
+        SMatrix::identity()
+    }
+    fn ground_position(&self, q: &SVector<f64, 2>) -> Option<[f64; 2]> {
+        Some([q[0], q[1]])
+    }
+}
+
+#[test]
+fn path_length_comes_from_the_ground_position() {
+    // With h = 0 the controls are constant, so the converged path is the straight segment from
+    // the origin to the target (3, 4): length 5, whatever the inverse.
+    let problem =
+        Problem { q0: SVector::zeros(), target: SVector::from([3.0, 4.0]), horizon: 1.0, harmonics: 0, steps: 50 };
+    let settings = Settings { gamma: 1.0, tol: 1e-12, max_iter: 10, ..Settings::default() };
+    let run =
+        planner::solve(&PlanarPoint, &problem, &settings, ALL[0], &DVector::zeros(2), |_| ControlFlow::Continue(()));
+    assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
+    assert!((run.path_length - 5.0).abs() < 1e-9, "path length {}", run.path_length);
+    assert!(run.crossings.is_empty() && run.min_abs_sin.is_none(), "no watched angle");
+}

@@ -60,6 +60,7 @@ use crate::planner::{RunSpec, Status, StopReason};
 use crate::poles::{Crossing, Pole};
 use crate::report::{status_word, ProblemJson, RunJson};
 use crate::session::{BallIteration, BallRun, Recorder};
+use crate::system::ControlSystem as _;
 use panels::Panel;
 
 /// Most points per logged curve or path of one iteration.
@@ -230,6 +231,8 @@ struct RunState {
 /// Logs every iteration and run of a session to a Rerun stream.
 pub struct RerunRecorder {
     rec: RecordingStream,
+    /// The system solved (its radius and ground positions draw the scene).
+    system: RollingBall,
     radius: f64,
     horizon: f64,
     record_every: RecordEvery,
@@ -261,7 +264,8 @@ impl RerunRecorder {
     pub fn new(rec: RecordingStream, config: &Config, record_every: RecordEvery) -> Self {
         let mut me = Self {
             rec,
-            radius: RollingBall::default().radius,
+            system: config.system,
+            radius: config.system.radius,
             horizon: config.problem.horizon,
             record_every,
             problem: ProblemJson::new(config),
@@ -288,6 +292,12 @@ impl RerunRecorder {
 
     fn ground_point(&self, x: f64, y: f64) -> [f32; 3] {
         [x as f32, y as f32, self.radius as f32]
+    }
+
+    /// The ball's centre above the ground position of state `q`.
+    fn centre_of(&self, q: &SVector<f64, { ball::N }>) -> [f32; 3] {
+        let [x, y] = self.system.ground_position(q).unwrap_or([0.0, 0.0]);
+        self.ground_point(x, y)
     }
 
     fn color_of(&self, key: &str) -> Color {
@@ -422,7 +432,7 @@ impl RerunRecorder {
 
     fn log_path(&mut self, key: &str, trajectory: &[SVector<f64, { ball::N }>]) {
         let idx = decimate(trajectory.len(), MAX_CURVE_POINTS);
-        let pts: Vec<[f32; 3]> = idx.iter().map(|&j| self.ground_point(trajectory[j][0], trajectory[j][1])).collect();
+        let pts: Vec<[f32; 3]> = idx.iter().map(|&j| self.centre_of(&trajectory[j])).collect();
         let strip =
             LineStrips3D::new([pts]).with_colors([self.color_of(key)]).with_radii([rerun::Radius::new_ui_points(2.5)]);
         let res = self.rec.log(format!("/{key}/path"), &strip);
@@ -495,7 +505,7 @@ impl RerunRecorder {
         if let Some(q) = traj.last() {
             let res = self.rec.log(
                 format!("/{key}/ball"),
-                &Transform3D::from_translation_rotation(self.ground_point(q[0], q[1]), orientation_of_state(q)),
+                &Transform3D::from_translation_rotation(self.centre_of(q), orientation_of_state(q)),
             );
             self.note(res);
         }
@@ -700,8 +710,7 @@ impl Recorder for RerunRecorder {
             // Nothing was evaluated (λ_0 failed): the ball waits at q0.
             let q0 = SVector::<f64, { ball::N }>::from_column_slice(&self.problem.q0);
             self.rec.set_time_sequence("iteration", 0);
-            let pose =
-                Transform3D::from_translation_rotation(self.ground_point(q0[0], q0[1]), orientation_of_state(&q0));
+            let pose = Transform3D::from_translation_rotation(self.centre_of(&q0), orientation_of_state(&q0));
             let res = self.rec.log(format!("/{key}/ball"), &pose);
             self.note(res);
         }
@@ -748,13 +757,14 @@ impl RerunRecorder {
     }
 
     fn outcome_label(&self, run: &BallRun, outcome: &str) -> Points3D {
-        let (x, y) = run.trajectory.last().map_or((self.problem.q0[0], self.problem.q0[1]), |q| (q[0], q[1]));
+        let q0 = SVector::<f64, { ball::N }>::from_column_slice(&self.problem.q0);
+        let [x, y, _] = self.centre_of(run.trajectory.last().unwrap_or(&q0));
         let color = match run.status {
             Status::Converged => Color::from_rgb(120, 230, 120),
             Status::NotConverged => Color::from_rgb(255, 190, 60),
             Status::Failed => Color::from_rgb(255, 70, 70),
         };
-        Points3D::new([[x as f32, y as f32, (2.0 * self.radius) as f32 + 0.3]])
+        Points3D::new([[x, y, (2.0 * self.radius) as f32 + 0.3]])
             .with_labels([format!("{}: {outcome}", run.spec.name)])
             .with_colors([color])
             .with_radii([0.01])
@@ -786,8 +796,7 @@ impl RerunRecorder {
         self.rec.reset_time();
         let idx = decimate(run.trajectory.len(), MAX_FRAMES);
         let times: Vec<f64> = idx.iter().map(|&j| j as f64 * run.dt).collect();
-        let translations: Vec<[f32; 3]> =
-            idx.iter().map(|&j| self.ground_point(run.trajectory[j][0], run.trajectory[j][1])).collect();
+        let translations: Vec<[f32; 3]> = idx.iter().map(|&j| self.centre_of(&run.trajectory[j])).collect();
         let rotations: Vec<glam::Quat> = idx.iter().map(|&j| orientation_of_state(&run.trajectory[j])).collect();
         let columns = Transform3D::update_fields()
             .with_many_translation(translations)

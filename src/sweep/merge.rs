@@ -245,8 +245,9 @@ fn recompute_path(params: &Parameters, p: &ProblemJson, lambda: &[f64]) -> Vec<[
     }
     let mut it = Integrator::<{ ball::N }, { ball::M }, { ball::R }>::new(basis, params.steps);
     let q0 = SVector::<f64, { ball::N }>::from(p.q0);
-    match it.forward(&RollingBall::default(), &q0, &DVector::from_column_slice(lambda)) {
-        Ok(()) => super::ground_path(&it.trajectory),
+    let system = RollingBall::default(); // the ball's parameters are not settable: the sweep's own
+    match it.forward(&system, &q0, &DVector::from_column_slice(lambda)) {
+        Ok(()) => super::ground_path(&system, &it.trajectory),
         Err(_) => Vec::new(),
     }
 }

@@ -218,22 +218,30 @@ pub struct RunRow {
 }
 
 impl RunRow {
-    /// The row of `run`.
-    pub fn new(run: &BallRun) -> Self {
+    /// The row of `run` of `system`.
+    pub fn new(system: &crate::ball::RollingBall, run: &BallRun) -> Self {
         let json = RunJson::new(run);
         let outcome = Outcome::of(run.status, run.crossings.len());
-        Self { json, outcome, ground_path: ground_path(&run.trajectory) }
+        Self { json, outcome, ground_path: ground_path(system, &run.trajectory) }
     }
 }
 
-/// The (x, y) of `trajectory`, thinned to at most [`PATH_POINTS`] points (plus the last).
-pub fn ground_path<const N: usize>(trajectory: &[nalgebra::SVector<f64, N>]) -> Vec<[f32; 2]> {
+/// The ground positions of `trajectory`, thinned to at most [`PATH_POINTS`] points (plus the
+/// last).
+pub fn ground_path<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    trajectory: &[nalgebra::SVector<f64, N>],
+) -> Vec<[f32; 2]>
+where
+    S: crate::system::ControlSystem<N, M, R> + ?Sized,
+{
     let n = trajectory.len();
     let stride = n.div_ceil(PATH_POINTS).max(1);
-    let mut path: Vec<[f32; 2]> = trajectory.iter().step_by(stride).map(|q| [q[0] as f32, q[1] as f32]).collect();
+    let at = |q: &nalgebra::SVector<f64, N>| sys.ground_position(q).map(|[x, y]| [x as f32, y as f32]);
+    let mut path: Vec<[f32; 2]> = trajectory.iter().step_by(stride).filter_map(at).collect();
     if let Some(last) = trajectory.last() {
         if !(n - 1).is_multiple_of(stride) {
-            path.push([last[0] as f32, last[1] as f32]);
+            path.extend(at(last));
         }
     }
     path
@@ -389,7 +397,7 @@ pub fn solve_problem(p: &SweepProblem, stop: Option<&AtomicBool>) -> Option<Prob
         target: p.target,
         q0: [q0[0], q0[1], q0[2], q0[3], q0[4]],
         horizon: p.horizon,
-        runs: outcome.runs.iter().map(RunRow::new).collect(),
+        runs: outcome.runs.iter().map(|r| RunRow::new(&p.config.system, r)).collect(),
     })
 }
 
