@@ -148,7 +148,8 @@ pub struct Config {
     pub lambda0: DVector<f64>,
 }
 
-fn check_range(flag: &'static str, v: f64, lo: f64, hi: f64, open_lo: bool) -> Result<(), ConfigError> {
+/// v in [lo, hi] (or (lo, hi] with `open_lo`), finite: the one range check of every number flag.
+pub fn check_range(flag: &'static str, v: f64, lo: f64, hi: f64, open_lo: bool) -> Result<(), ConfigError> {
     let ok = v.is_finite() && (if open_lo { v > lo } else { v >= lo }) && v <= hi;
     if ok {
         Ok(())
@@ -174,15 +175,34 @@ fn check_list(flag: &'static str, v: &[f64], expected: usize) -> Result<(), Conf
     Ok(())
 }
 
-fn check_count(flag: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), ConfigError> {
+/// v in [lo, hi]: the one range check of every count flag.
+pub fn check_count(flag: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), ConfigError> {
     if v < lo || v > hi {
-        return Err(ConfigError::OutOfRange {
-            flag,
-            value: v.to_string(),
-            range: format!("an integer in [{lo}, {hi}]"),
-        });
+        return Err(count_out_of_range(flag, &v.to_string(), lo, hi));
     }
     Ok(())
+}
+
+/// The error of a count flag whose value (as typed) is outside [lo, hi].
+pub fn count_out_of_range(flag: &'static str, value: &str, lo: usize, hi: usize) -> ConfigError {
+    ConfigError::OutOfRange { flag, value: value.to_string(), range: format!("an integer in [{lo}, {hi}]") }
+}
+
+/// `text` as a count for `flag` in [lo, hi]: the parse of the CLI's count flags, so that a
+/// value too large for the machine is reported like any other out-of-range value.
+pub fn parse_count(flag: &'static str, text: &str, lo: usize, hi: usize) -> Result<usize, ConfigError> {
+    let t = text.trim();
+    if t.is_empty() || !t.bytes().all(|b| b.is_ascii_digit()) {
+        return Err(ConfigError::BadValue {
+            flag,
+            value: t.to_string(),
+            problem: "not a whole number".into(),
+            expected: format!("an integer in [{lo}, {hi}]"),
+        });
+    }
+    let v = t.parse::<usize>().map_err(|_| count_out_of_range(flag, t, lo, hi))?;
+    check_count(flag, v, lo, hi)?;
+    Ok(v)
 }
 
 /// The runs of `--algorithm`: `pinv` and `dc` take their variants from `--pinv` and `--dc`,

@@ -13,18 +13,6 @@ use endoplan::recording::{self, RerunRecorder};
 use endoplan::session;
 use endoplan::sinks;
 
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum PinvArg {
-    L2,
-    Euclidean,
-}
-
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum DcArg {
-    Projected,
-    Restricted,
-}
-
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum OnOff {
     On,
@@ -35,12 +23,9 @@ enum OnOff {
 #[derive(Debug, Clone, PartialEq)]
 struct Numbers(Vec<f64>);
 
-/// A whole number in [lo, hi], with the range in the error.
-fn parse_count(s: &str, lo: usize, hi: usize) -> Result<usize, String> {
-    match s.trim().parse::<usize>() {
-        Ok(v) if (lo..=hi).contains(&v) => Ok(v),
-        _ => Err(format!("expected a whole number in [{lo}, {hi}]")),
-    }
+/// A count flag's value, checked by config.rs's own range check (the one place ranges live).
+fn count(flag: &'static str, lo: usize, hi: usize) -> impl Fn(&str) -> Result<usize, String> + Clone + Send + Sync {
+    move |s| config::parse_count(flag, s, lo, hi).map_err(|e| e.to_string())
 }
 
 fn parse_list(s: &str) -> Result<Numbers, String> {
@@ -81,11 +66,11 @@ struct PlanArgs {
     horizon: f64,
     /// Highest harmonic h of the Fourier controls, 0..=20 (s = 2(2h+1) parameters).
     #[arg(long, default_value_t = 2, allow_hyphen_values = true,
-          value_parser = |s: &str| parse_count(s, 0, config::HARMONICS_MAX))]
+          value_parser = count("harmonics", 0, config::HARMONICS_MAX))]
     harmonics: usize,
     /// RK4 steps N on [0, T], 10..=100000.
     #[arg(long, default_value_t = 1000, allow_hyphen_values = true,
-          value_parser = |s: &str| parse_count(s, config::STEPS_RANGE.0, config::STEPS_RANGE.1))]
+          value_parser = count("steps", config::STEPS_RANGE.0, config::STEPS_RANGE.1))]
     steps: usize,
     /// Step γ of the algorithm, in (0, 1].
     #[arg(long, default_value_t = 0.02, allow_hyphen_values = true)]
@@ -95,14 +80,14 @@ struct PlanArgs {
     tol: f64,
     /// Most updates per run, 0..=100000.
     #[arg(long, default_value_t = config::DEFAULT_MAX_ITER, allow_hyphen_values = true,
-          value_parser = |s: &str| parse_count(s, 0, config::MAX_ITER_MAX))]
+          value_parser = count("max-iter", 0, config::MAX_ITER_MAX))]
     max_iter: usize,
     /// Metric of the pseudoinverse: l2 (W = ∫PᵀP) or euclidean (W = I).
     #[arg(long, value_enum, default_value = "l2")]
-    pinv: PinvArg,
+    pinv: PinvVariant,
     /// DC inverse: projected (3.9/3.10 projected onto the basis) or restricted (W = ∫PᵀFP).
     #[arg(long, value_enum, default_value = "projected")]
-    dc: DcArg,
+    dc: DcVariant,
     /// Initial λ0, s = 2(2h+1) numbers (default: the paper's (1, 0, …, 0)).
     #[arg(long, value_name = "L1,...,Ls", value_parser = parse_list, allow_hyphen_values = true)]
     lambda0: Option<Numbers>,
@@ -115,14 +100,8 @@ impl PlanArgs {
             pole_guard: self.pole_guard == OnOff::On,
             pole_kappa: self.pole_kappa,
             damping: self.damping.clone(),
-            pinv: match self.pinv {
-                PinvArg::L2 => PinvVariant::L2,
-                PinvArg::Euclidean => PinvVariant::Euclidean,
-            },
-            dc: match self.dc {
-                DcArg::Projected => DcVariant::Projected,
-                DcArg::Restricted => DcVariant::Restricted,
-            },
+            pinv: self.pinv,
+            dc: self.dc,
             target: self.target.0.clone(),
             q0: self.q0.0.clone(),
             horizon: self.horizon,

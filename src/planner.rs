@@ -20,8 +20,8 @@ use crate::pole_guard;
 use crate::poles::{self, Crossing, PathSample};
 use crate::system::ControlSystem;
 
-/// Which metric the pseudoinverse uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// Which metric the pseudoinverse uses (`--pinv l2|euclidean`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum PinvVariant {
     /// W = G0 = ∫PᵀP: the Moore–Penrose inverse in L² restricted to the basis.
@@ -30,8 +30,8 @@ pub enum PinvVariant {
     Euclidean,
 }
 
-/// Which form of the dynamically consistent inverse is used.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// Which form of the dynamically consistent inverse is used (`--dc projected|restricted`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum DcVariant {
     /// (3.9)/(3.10) in function space, projected onto the basis in L².

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use thiserror::Error;
 
-use crate::config::{Config, ConfigError, Request, HORIZON_RANGE};
+use crate::config::{check_count, check_range, Config, ConfigError, Request, HORIZON_RANGE};
 use crate::planner::Status;
 use crate::report::RunJson;
 use crate::session::{self, BallRun, NoRecording};
@@ -279,14 +279,6 @@ pub struct SweepResults {
     pub meta: SweepMeta,
 }
 
-fn check_count(flag: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), SweepError> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(SweepError::OutOfRange { flag, value: v.to_string(), range: format!("an integer in [{lo}, {hi}]") })
-    }
-}
-
 impl SweepRequest {
     /// Checks every value, builds every problem's configuration and checks the output paths,
     /// before anything is computed. With `--shard K/N` only that shard's problems are kept, each
@@ -365,13 +357,7 @@ impl SweepRequest {
             });
         }
         for &t in h {
-            if !(t.is_finite() && t >= HORIZON_RANGE.0 && t <= HORIZON_RANGE.1) {
-                return Err(SweepError::OutOfRange {
-                    flag: "horizons",
-                    value: t.to_string(),
-                    range: format!("horizons in [{}, {}]", HORIZON_RANGE.0, HORIZON_RANGE.1),
-                });
-            }
+            check_range("horizons", t, HORIZON_RANGE.0, HORIZON_RANGE.1, false)?;
         }
         Ok(h.clone())
     }
