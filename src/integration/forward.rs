@@ -84,7 +84,6 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
         lambda: &DVector<f64>,
         extras: Extras,
     ) -> Result<(), IntegrationError> {
-        let h = self.dt();
         let p = self.basis.per_control();
         let basis = self.basis;
         self.trajectory.clear();
@@ -96,101 +95,111 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
         let mut q = *q0;
         // For W_F: the weighted F of the stages at the current grid node, at the midpoint, and
         // at the next node (see `add_weighted_outer`).
-        let (mut fw_node, mut fw_mid, mut fw_next) =
-            (SMatrix::<f64, M, M>::zeros(), SMatrix::<f64, M, M>::zeros(), SMatrix::<f64, M, M>::zeros());
+        let mut fw = [SMatrix::<f64, M, M>::zeros(); 3];
 
         basis.phi_into(0.0, &mut self.phi[0]);
         for j in 0..self.steps {
-            let t = j as f64 * h;
-            basis.phi_into(t + 0.5 * h, &mut self.phi[1]);
-            basis.phi_into(t + h, &mut self.phi[2]);
-            let [s, s_stage, s_k, s_acc] = &mut self.s;
-            let [f, f_stage, f_k, f_acc] = &mut self.sf;
-            s_stage.copy_from(s);
-            s_acc.fill(0.0);
-            if extras.dc_projected {
-                f_stage.copy_from(f);
-                f_acc.fill(0.0);
-            }
-            let mut q_stage = q;
-            let mut q_acc = SVector::<f64, N>::zeros();
-
-            // Classic RK4: nodes 0, ½, ½, 1 and weights 1, 2, 2, 1 (÷ 6).
-            for (stage, (node, weight)) in [(0.0, 1.0), (0.5, 2.0), (0.5, 2.0), (1.0, 1.0)].into_iter().enumerate() {
-                let phi = &self.phi[match stage {
-                    0 => 0,
-                    3 => 2,
-                    _ => 1,
-                }];
-                let ts = t + node * h;
-                let u = basis.control_from_phi::<M>(lambda, phi);
-                if stage == 0 {
-                    self.trajectory.push(q);
-                    self.controls.push(u);
-                }
-                let b = sys.g(&q_stage);
-                let a = sys.a(&q_stage, &u);
-                let dq = b * u;
-
-                // S' = A S + B P(t)
-                s_k.gemm(1.0, &a, s_stage, 0.0);
-                add_b_p(s_k, &b, phi, p);
-
-                let f_inv = if extras.dc_projected { Some(invert_inertia(sys, &q_stage, ts)?) } else { None };
-                if let Some(f_inv) = f_inv {
-                    // S_F' = A S_F + B F⁻¹ P(t)
-                    let bf = b * f_inv;
-                    f_k.gemm(1.0, &a, f_stage, 0.0);
-                    add_b_p(f_k, &bf, phi, p);
-                }
-                if extras.dc_restricted {
-                    // W_F += w · Pᵀ F P, whose block (i, k) is w F_ik φ φᵀ. Stages sharing a φ
-                    // (the two midpoints; the step's end and the next step's start) only add
-                    // their weighted F here; the outer products are taken once per node below.
-                    let fm = sys.inertia(&q_stage) * (weight * h / 6.0);
-                    match stage {
-                        0 => fw_node += fm,
-                        3 => fw_next = fm,
-                        _ => fw_mid += fm,
-                    }
-                }
-
-                q_acc += weight * dq;
-                axpy(s_acc, weight, s_k);
-                if extras.dc_projected {
-                    axpy(f_acc, weight, f_k);
-                }
-                if stage < 3 {
-                    let next = [0.5, 0.5, 1.0][stage] * h;
-                    q_stage = q + next * dq;
-                    s_stage.copy_from(s);
-                    axpy(s_stage, next, s_k);
-                    if extras.dc_projected {
-                        f_stage.copy_from(f);
-                        axpy(f_stage, next, f_k);
-                    }
-                }
-            }
-            q += (h / 6.0) * q_acc;
-            axpy(s, h / 6.0, s_acc);
-            if extras.dc_projected {
-                axpy(f, h / 6.0, f_acc);
-            }
-            if extras.dc_restricted {
-                add_weighted_outer::<M>(&mut self.wr_acc, &fw_node, &self.phi[0], p);
-                add_weighted_outer::<M>(&mut self.wr_acc, &fw_mid, &self.phi[1], p);
-                fw_node = fw_next;
-                fw_mid = SMatrix::zeros();
-            }
-            if !q.iter().all(|v| v.is_finite()) {
-                return Err(IntegrationError::NonFinite { t: t + h });
-            }
-            self.phi.swap(0, 2);
+            q = self.step(sys, j, q, lambda, extras, &mut fw)?;
         }
         if extras.dc_restricted {
-            add_weighted_outer::<M>(&mut self.wr_acc, &fw_node, &self.phi[0], p);
+            add_weighted_outer::<M>(&mut self.wr_acc, &fw[0], &self.phi[0], p);
         }
-        let u_end = basis.control_from_phi::<M>(lambda, &self.phi[0]);
+        self.finish(sys, q, lambda, extras)
+    }
+
+    /// One RK4 step j from q of the state and its sensitivities; `fw` holds W_F's weighted F at
+    /// the step's start node, its midpoint and its end node (see `add_weighted_outer`).
+    fn step<S: ControlSystem<N, M, R> + ?Sized>(
+        &mut self,
+        sys: &S,
+        j: usize,
+        mut q: SVector<f64, N>,
+        lambda: &DVector<f64>,
+        extras: Extras,
+        fw: &mut [SMatrix<f64, M, M>; 3],
+    ) -> Result<SVector<f64, N>, IntegrationError> {
+        let h = self.dt();
+        let p = self.basis.per_control();
+        let basis = self.basis;
+        let t = j as f64 * h;
+        basis.phi_into(t + 0.5 * h, &mut self.phi[1]);
+        basis.phi_into(t + h, &mut self.phi[2]);
+        let [s, s_stage, s_k, s_acc] = &mut self.s;
+        let [f, f_stage, f_k, f_acc] = &mut self.sf;
+        s_stage.copy_from(s);
+        s_acc.fill(0.0);
+        if extras.dc_projected {
+            f_stage.copy_from(f);
+            f_acc.fill(0.0);
+        }
+        let mut q_stage = q;
+        let mut q_acc = SVector::<f64, N>::zeros();
+
+        // Classic RK4: nodes 0, ½, ½, 1 and weights 1, 2, 2, 1 (÷ 6).
+        for (stage, (node, weight)) in [(0.0, 1.0), (0.5, 2.0), (0.5, 2.0), (1.0, 1.0)].into_iter().enumerate() {
+            let phi = &self.phi[[0, 1, 1, 2][stage]];
+            let ts = t + node * h;
+            let u = basis.control_from_phi::<M>(lambda, phi);
+            if stage == 0 {
+                self.trajectory.push(q);
+                self.controls.push(u);
+            }
+            let b = sys.g(&q_stage);
+            let a = sys.a(&q_stage, &u);
+            let dq = b * u;
+            // S' = A S + B P(t)
+            variational(s_k, &a, s_stage, &b, phi);
+            if extras.dc_projected {
+                // S_F' = A S_F + B F⁻¹ P(t)
+                let bf = b * invert_inertia(sys, &q_stage, ts)?;
+                variational(f_k, &a, f_stage, &bf, phi);
+            }
+            if extras.dc_restricted {
+                // W_F += w·PᵀFP: here only the weighted F of the stages sharing a φ; the outer
+                // products (block (i, k) is w F_ik φφᵀ) are taken once per time point below.
+                fw[[0, 1, 1, 2][stage]] += sys.inertia(&q_stage) * (weight * h / 6.0);
+            }
+
+            q_acc += weight * dq;
+            axpy(s_acc, weight, s_k);
+            if extras.dc_projected {
+                axpy(f_acc, weight, f_k);
+            }
+            if stage < 3 {
+                let next = [0.5, 0.5, 1.0][stage] * h;
+                q_stage = q + next * dq;
+                stage_value(s_stage, s, next, s_k);
+                if extras.dc_projected {
+                    stage_value(f_stage, f, next, f_k);
+                }
+            }
+        }
+        q += (h / 6.0) * q_acc;
+        axpy(s, h / 6.0, s_acc);
+        if extras.dc_projected {
+            axpy(f, h / 6.0, f_acc);
+        }
+        if extras.dc_restricted {
+            add_weighted_outer::<M>(&mut self.wr_acc, &fw[0], &self.phi[0], p);
+            add_weighted_outer::<M>(&mut self.wr_acc, &fw[1], &self.phi[1], p);
+            *fw = [fw[2], SMatrix::zeros(), SMatrix::zeros()];
+        }
+        if !q.iter().all(|v| v.is_finite()) {
+            return Err(IntegrationError::NonFinite { t: t + h });
+        }
+        self.phi.swap(0, 2);
+        Ok(q)
+    }
+
+    /// The end point: the last sample, K(λ) = k(q(T)), J = C S(T), C S_F(T) and W_F.
+    fn finish<S: ControlSystem<N, M, R> + ?Sized>(
+        &mut self,
+        sys: &S,
+        q: SVector<f64, N>,
+        lambda: &DVector<f64>,
+        extras: Extras,
+    ) -> Result<(), IntegrationError> {
+        let u_end = self.basis.control_from_phi::<M>(lambda, &self.phi[0]);
         self.trajectory.push(q);
         self.controls.push(u_end);
 
@@ -216,6 +225,24 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
         }
         Ok(())
     }
+}
+
+/// k = A S + B P(t), the right-hand side of the variational equation at one stage.
+fn variational<const N: usize, const M: usize>(
+    k: &mut NxS<N>,
+    a: &SMatrix<f64, N, N>,
+    s: &NxS<N>,
+    b: &SMatrix<f64, N, M>,
+    phi: &[f64],
+) {
+    k.gemm(1.0, a, s, 0.0);
+    add_b_p(k, b, phi, phi.len());
+}
+
+/// The next stage's value: y = base + c·k.
+fn stage_value<const N: usize>(y: &mut NxS<N>, base: &NxS<N>, c: f64, k: &NxS<N>) {
+    y.copy_from(base);
+    axpy(y, c, k);
 }
 
 /// y += a·x for equally shaped matrices (nalgebra's `axpy` is for vectors).
