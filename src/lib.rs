@@ -23,18 +23,18 @@ pub use planner::{
     solve, Algorithm, Damping, DcVariant, PinvVariant, Problem, Run, RunSpec, Settings, Status, StopReason,
 };
 
-pub mod atomic_file;
+mod atomic_file;
 pub mod ball;
 pub mod basis;
 pub mod config;
 pub mod integration;
 pub mod inverse;
-pub mod orientation;
+mod orientation;
 pub mod planner;
-pub mod pole_guard;
+mod pole_guard;
 pub mod poles;
 pub mod recording;
-pub mod report;
+mod report;
 pub mod session;
 pub mod sinks;
 pub mod sweep;

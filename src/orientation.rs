@@ -16,7 +16,7 @@
 //! are the North crossings of [`crate::poles::find_crossings`]. The sphere mesh of the recording is
 //! built in these body coordinates, so no extra mesh rotation is needed.
 
-use glam::{DQuat, DVec3, Quat, Vec3};
+use glam::{DQuat, Quat, Vec3};
 
 /// The marked North Pole in body coordinates: the contact point when q4 ≡ 0 (mod 2π).
 pub const NORTH_POLE_BODY: Vec3 = Vec3::NEG_Z;
@@ -40,7 +40,8 @@ pub fn orientation_of_state(q: &nalgebra::SVector<f64, 5>) -> Quat {
 
 /// World angular velocity that carries `a` into `b` in time `dt`: the rotation vector of b·a⁻¹
 /// divided by `dt` (the shorter way round).
-pub fn angular_velocity(a: DQuat, b: DQuat, dt: f64) -> DVec3 {
+#[cfg(test)]
+pub fn angular_velocity(a: DQuat, b: DQuat, dt: f64) -> glam::DVec3 {
     let mut d = b * a.conjugate();
     if d.w < 0.0 {
         d = -d;
