@@ -59,6 +59,7 @@ mod tests {
     use crate::planner::path_samples;
     use crate::poles::{self, Pole};
     use crate::system::ControlSystem;
+    use glam::DVec3;
     use nalgebra::{DVector, SVector};
 
     fn simulate(lambda: &[f64], q0: SVector<f64, 5>, steps: usize) -> (Integrator<5, 2, 3>, RollingBall) {
