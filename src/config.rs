@@ -374,8 +374,8 @@ impl RecordEvery {
     /// Whether iterate `k` is kept (the last iterate is kept in any case, by the recorder).
     pub fn keeps(self, k: usize) -> bool {
         match self {
-            RecordEvery::Every(n) => k % n.max(1) == 0,
-            RecordEvery::Auto => k < 200 || (k < 2000 && k % 10 == 0) || k % 100 == 0,
+            RecordEvery::Every(n) => k.is_multiple_of(n.max(1)),
+            RecordEvery::Auto => k < 200 || (k < 2000 && k.is_multiple_of(10)) || k.is_multiple_of(100),
         }
     }
 }

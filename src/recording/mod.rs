@@ -717,7 +717,7 @@ impl Recorder for RerunRecorder {
         let outcome = outcome_text(run.status, run.reason.as_ref(), run.iterations);
         let json = RunJson::new(run);
         let status = self.log_ending(&key, run, &outcome, &json);
-        if run.iterations + 1 <= SHORT_SERIES {
+        if run.iterations < SHORT_SERIES {
             self.log_series_styles(&key, true);
         }
         self.rec.reset_time();
