@@ -183,7 +183,14 @@ struct MergeArgs {
     /// The JSON files of the shards (`endoplan sweep --shard K/N --json FILE`), every K once.
     #[arg(value_name = "FILE.json")]
     files: Vec<std::path::PathBuf>,
-    /// Write the merged document to FILE (the same as one unsharded sweep's --json).
+    #[command(flatten)]
+    outputs: SweepOutputArgs,
+}
+
+/// The outputs of a sweep, or of the merged shards (the same document as one unsharded sweep).
+#[derive(Debug, Args)]
+struct SweepOutputArgs {
+    /// Write every problem's row and the summary as JSON to FILE.
     #[arg(long, value_name = "FILE")]
     json: Option<std::path::PathBuf>,
     /// Write one CSV line per problem and algorithm to FILE.
@@ -200,7 +207,7 @@ struct SweepArgs {
     #[command(flatten)]
     plan: PlanArgs,
     /// Grid of targets: NX values from X0 to X1, NY from Y0 to Y1, optionally NPSI values of ψ
-    /// (else ψ of --target). Default (without --grid and --random): 0.5:1.5:9,0.5:1.5:9.
+    /// (else ψ of --target). Default (without --grid and --random): 0.1:2:20,0.1:2:20.
     #[arg(long, value_name = "X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]", allow_hyphen_values = true)]
     grid: Option<String>,
     /// N random targets drawn uniformly from --box (SplitMix64 seeded with --seed).
@@ -221,15 +228,8 @@ struct SweepArgs {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
-    /// Write every problem's row and the summary as JSON to FILE.
-    #[arg(long, value_name = "FILE")]
-    json: Option<std::path::PathBuf>,
-    /// Write one CSV line per problem and algorithm to FILE.
-    #[arg(long, value_name = "FILE")]
-    csv: Option<std::path::PathBuf>,
-    /// Write a Rerun recording of the outcomes to FILE.rrd.
-    #[arg(long, value_name = "FILE.rrd")]
-    save: Option<std::path::PathBuf>,
+    #[command(flatten)]
+    outputs: SweepOutputArgs,
     /// Solve only shard K of N: the problems whose index i (0-based, in the order of the full
     /// list) has i mod N = K − 1; 1 ≤ K ≤ N ≤ 100000. Recombine the shards with `endoplan merge`.
     #[arg(long, value_name = "K/N")]
@@ -247,9 +247,9 @@ fn run_sweep(args: &SweepArgs) -> Result<ExitCode> {
         horizons: args.horizons.as_ref().map(|h| h.0.clone()),
         threads: args.threads,
         quiet: args.quiet,
-        json: args.json.clone(),
-        csv: args.csv.clone(),
-        save: args.save.clone(),
+        json: args.outputs.json.clone(),
+        csv: args.outputs.csv.clone(),
+        save: args.outputs.save.clone(),
         shard: args.shard.clone(),
     };
     let plan = request.validate()?;
@@ -272,9 +272,9 @@ fn run_sweep(args: &SweepArgs) -> Result<ExitCode> {
 fn run_merge(args: &MergeArgs) -> Result<ExitCode> {
     let request = endoplan::sweep::merge::MergeRequest {
         files: args.files.clone(),
-        json: args.json.clone(),
-        csv: args.csv.clone(),
-        save: args.save.clone(),
+        json: args.outputs.json.clone(),
+        csv: args.outputs.csv.clone(),
+        save: args.outputs.save.clone(),
     };
     let (results, outputs) = request.run()?;
     if let Err(e) = outputs.write(&results) {

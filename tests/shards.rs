@@ -6,12 +6,14 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use assert_cmd::Command;
 use rerun::components::{Color, LineStrip3D, Position3D};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use rerun::{LineStrips3D, Points3D};
 use serde_json::Value;
+
+mod common;
+use common::{endoplan, read_json, strip_timing};
 
 /// A small sweep: 9 targets, two inverses, a coarse grid and a large step so that it is quick.
 const SET: [&str; 11] = [
@@ -27,28 +29,6 @@ const SET: [&str; 11] = [
     "60",
     "--quiet",
 ];
-
-fn endoplan() -> Command {
-    Command::cargo_bin("endoplan").unwrap()
-}
-
-/// `v` without what depends on the machine: every "wall_time_s" and the "timing" block.
-fn strip_timing(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| k.as_str() != "wall_time_s" && k.as_str() != "timing")
-                .map(|(k, v)| (k.clone(), strip_timing(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(strip_timing).collect()),
-        other => other.clone(),
-    }
-}
-
-fn read_json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
 
 /// Runs the small sweep with `extra` and `--json dir/name`, and returns the file.
 fn sweep(dir: &Path, name: &str, extra: &[&str]) -> PathBuf {

@@ -4,34 +4,14 @@
 
 use std::path::Path;
 
-use assert_cmd::Command;
 use rerun::components::{Color, Position3D};
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use rerun::Points3D;
 use serde_json::Value;
 
-fn endoplan() -> Command {
-    Command::cargo_bin("endoplan").unwrap()
-}
-
-/// `v` without the keys that depend on the machine: every "wall_time_s" and the "timing" block.
-fn strip_timing(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.iter()
-                .filter(|(k, _)| k.as_str() != "wall_time_s" && k.as_str() != "timing")
-                .map(|(k, v)| (k.clone(), strip_timing(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.iter().map(strip_timing).collect()),
-        other => other.clone(),
-    }
-}
-
-fn read_json(p: &Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
-}
+mod common;
+use common::{endoplan, read_json, strip_timing};
 
 fn sweep_json(dir: &Path, name: &str, args: &[&str]) -> Value {
     let out = dir.join(name);
