@@ -8,7 +8,8 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::system::{ControlSystem, SingularAngle};
+use crate::drawing::{sphere, Part, Pose, Shape};
+use crate::system::{ControlSystem, SystemInfo, Watch};
 
 /// State dimension of the ball.
 pub const N: usize = 5;
@@ -132,12 +133,68 @@ impl ControlSystem<N, M, R> for RollingBall {
         format!("sin q4 = 0 to working precision (q4 = {:.6})", q[3])
     }
 
-    fn ground_position(&self, q: &SVector<f64, N>) -> Option<[f64; 2]> {
-        Some([q[0], q[1]])
+    fn ground_position(&self, q: &SVector<f64, N>) -> [f64; 2] {
+        [q[0], q[1]]
     }
 
-    fn singular_angle(&self) -> Option<SingularAngle> {
-        Some(SingularAngle { angle: 3, x: 0, y: 1 })
+    fn info(&self) -> SystemInfo {
+        SystemInfo {
+            key: "ball",
+            name: "rolling ball",
+            state: &["x", "y", "φ", "θ", "ψ"],
+            controls: &["u1 = φ'", "u2 = θ'"],
+            output: &["x", "y", "ψ"],
+            plotted: &[0, 1, 3, 4],
+            heading: Some(2),
+            q0: vec![0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_4, 0.0],
+            target: vec![1.0, 1.0, -std::f64::consts::FRAC_PI_4],
+            horizon: 2.0,
+            source: "the paper, Section 4 (rolling without slipping or spinning)",
+        }
+    }
+
+    /// The poles: sin q4 = 0, North for q4 ≡ 0 and South for q4 ≡ π (mod 2π).
+    fn watch(&self) -> Option<Watch> {
+        Some(Watch { name: "pole", margin: "|sin q4|", kinds: [("N", "North Pole"), ("S", "South Pole")] })
+    }
+
+    /// m(q) = sin q4, so that the barrier log m² is the paper's singularity of F, log sin²q4.
+    fn margin(&self, q: &SVector<f64, N>) -> f64 {
+        q[3].sin()
+    }
+
+    fn margin_gradient(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
+        let mut g = SVector::zeros();
+        g[3] = q[3].cos();
+        g
+    }
+
+    /// North (0) when q4 is nearest an even multiple of π, South (1) otherwise.
+    fn crossing_kind(&self, q: &SVector<f64, N>) -> usize {
+        ((q[3] / std::f64::consts::PI).round() as i64).rem_euclid(2) as usize
+    }
+
+    /// The ball: a solid core (radius 0.4 R, octants, red North and blue South caps) and a
+    /// see-through wire sphere of radius R, both in the body frame of [`crate::orientation`].
+    fn parts(&self) -> Vec<Part> {
+        let r = self.radius as f32;
+        let (strips, colors) = sphere::wireframe(r);
+        let core = Shape::Mesh(sphere::sphere(sphere::BALL_CORE * r));
+        vec![Part {
+            name: "ball",
+            shapes: vec![("mesh", core), ("wire", Shape::Lines { strips, colors, width: 0.75 })],
+        }]
+    }
+
+    /// The centre (x, y, R) and the orientation Rz(q5) Ry(q4) Rz(q3).
+    fn poses(&self, q: &SVector<f64, N>) -> Vec<Pose> {
+        let o = crate::orientation::orientation_of_state(q);
+        let [x, y, z] = self.path_point(q);
+        vec![Pose { translation: [x as f32, y as f32, z as f32], rotation: o.to_array() }]
+    }
+
+    fn path_point(&self, q: &SVector<f64, N>) -> [f64; 3] {
+        [q[0], q[1], self.radius]
     }
 }
 

@@ -498,8 +498,8 @@ mod tests {
             Algorithm::Dc(DcVariant::Projected),
             &basis.paper_lambda0(),
             |rec| {
-                if near.is_none() && rec.min_abs_sin.is_some_and(|m| m < 1e-4) {
-                    near = Some((rec.lambda.clone(), rec.min_abs_sin));
+                if near.is_none() && rec.min_margin.is_some_and(|m| m < 1e-4) {
+                    near = Some((rec.lambda.clone(), rec.min_margin));
                 }
                 ControlFlow::Continue(())
             },

@@ -27,6 +27,7 @@ mod atomic_file;
 pub mod ball;
 pub mod basis;
 pub mod config;
+pub mod drawing;
 pub mod integration;
 pub mod inverse;
 mod orientation;

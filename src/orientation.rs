@@ -57,7 +57,7 @@ mod tests {
     use crate::basis::FourierBasis;
     use crate::integration::{Extras, Integrator};
     use crate::planner::path_samples;
-    use crate::poles::{self, Pole};
+    use crate::poles;
     use crate::system::ControlSystem;
     use glam::DVec3;
     use nalgebra::{DVector, SVector};
@@ -152,13 +152,10 @@ mod tests {
         let (it, ball) = simulate(&lambda, q0, 500);
         let dt = it.dt();
         let samples = path_samples(&ball, dt, &it.trajectory, &it.controls).unwrap();
-        let crossings = poles::find_crossings(&samples);
-        assert_eq!(crossings.iter().map(|c| c.pole).collect::<Vec<_>>(), vec![Pole::South, Pole::North]);
-        let marker_height = |q: &SVector<f64, 5>, pole: Pole| {
-            let body = match pole {
-                Pole::North => NORTH_POLE_BODY,
-                Pole::South => SOUTH_POLE_BODY,
-            };
+        let crossings = poles::find_crossings(&samples, ["N", "S"]);
+        assert_eq!(crossings.iter().map(|c| c.kind).collect::<Vec<_>>(), vec![1, 0], "South, then North");
+        let marker_height = |q: &SVector<f64, 5>, kind: usize| {
+            let body = [NORTH_POLE_BODY, SOUTH_POLE_BODY][kind];
             // Height of the marker above the ground: R + R·(rotated marker)_z.
             let z = (orientation_f64(q[2], q[3], q[4]) * body.as_dvec3()).z;
             ball.radius * (1.0 + z)
@@ -169,8 +166,8 @@ mod tests {
             let da = ball.g(a) * it.controls[j];
             let db = ball.g(b) * it.controls[j + 1];
             let q = hermite(a, &da, b, &db, dt, (c.t - j as f64 * dt) / dt);
-            assert!(marker_height(&q, c.pole) < 1e-9 * ball.radius, "{:?} pole above ground at t* = {}", c.pole, c.t);
-            let other = if c.pole == Pole::North { Pole::South } else { Pole::North };
+            assert!(marker_height(&q, c.kind) < 1e-9 * ball.radius, "{} pole above ground at t* = {}", c.label, c.t);
+            let other = 1 - c.kind;
             assert!((marker_height(&q, other) - 2.0 * ball.radius).abs() < 1e-9);
             assert!((q[0] - c.x).abs() < 1e-9 && (q[1] - c.y).abs() < 1e-9, "contact point is the crossing's (x, y)");
         }
@@ -178,8 +175,8 @@ mod tests {
         for (j, q) in it.trajectory.iter().enumerate() {
             let t = j as f64 * dt;
             if crossings.iter().all(|c| (c.t - t).abs() > 2.0 * dt) {
-                for pole in [Pole::North, Pole::South] {
-                    assert!(marker_height(q, pole) > 1e-4 * ball.radius, "{pole:?} touches at t = {t} undetected");
+                for kind in [0, 1] {
+                    assert!(marker_height(q, kind) > 1e-4 * ball.radius, "pole {kind} touches at t = {t} undetected");
                 }
             }
         }

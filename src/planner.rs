@@ -347,7 +347,7 @@ pub struct IterationRecord<'a, const N: usize, const M: usize, const R: usize> {
     /// Pole crossings of the path.
     pub crossings: &'a [Crossing],
     /// Smallest |sin q_a| along the path (None for systems without a watched angle).
-    pub min_abs_sin: Option<f64>,
+    pub min_margin: Option<f64>,
     /// Smallest singular value of J(λ_k).
     pub sigma_min: f64,
     /// Condition number of the matrix inverted for the step (None when no step is taken).
@@ -386,13 +386,13 @@ pub struct Run<const N: usize, const M: usize, const R: usize> {
     /// Its pole crossings.
     pub crossings: Vec<Crossing>,
     /// Smallest |sin q_a| along it.
-    pub min_abs_sin: Option<f64>,
+    pub min_margin: Option<f64>,
     /// Candidate steps the pole guard rejected.
     pub rejected_steps: usize,
     /// How many of the iterates λ_0..λ_K had a path that crossed a pole.
     pub iterates_crossing: usize,
     /// The smallest |sin q_a| over every iterate's path.
-    pub min_abs_sin_all: Option<f64>,
+    pub min_margin_all: Option<f64>,
     /// Length of the ground path ∫√(x'² + y'²) dt (polygon through the samples).
     pub path_length: f64,
     /// ∫₀ᵀ |u|² dt = λᵀ G0 λ.
@@ -401,7 +401,8 @@ pub struct Run<const N: usize, const M: usize, const R: usize> {
     pub wall_time: Duration,
 }
 
-/// Samples of the watched angle and ground position along a path, for crossing detection.
+/// Samples of the watched margin and ground position along a path, for crossing detection
+/// (None for a system without a watched set).
 pub fn path_samples<S, const N: usize, const M: usize, const R: usize>(
     sys: &S,
     dt: f64,
@@ -415,7 +416,10 @@ where
     samples_with_rates(sys, dt, trajectory, &rates)
 }
 
-/// [`path_samples`] from rates q'(t_j) that the integrator already has.
+/// [`path_samples`] from rates q'(t_j) that the integrator already has: m(q) with its rate
+/// ∇m·q', and the ground position p(q) with its rate, the directional derivative of p along q'
+/// (a central difference: p is a system's closed-form map, and the rate only shapes the Hermite
+/// interpolant between two samples).
 fn samples_with_rates<S, const N: usize, const M: usize, const R: usize>(
     sys: &S,
     dt: f64,
@@ -425,28 +429,42 @@ fn samples_with_rates<S, const N: usize, const M: usize, const R: usize>(
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {
-    let sa = sys.singular_angle()?;
+    sys.watch()?;
     Some(
         trajectory
             .iter()
             .zip(rates)
             .enumerate()
-            .map(|(j, (q, dq))| PathSample {
-                t: j as f64 * dt,
-                value: [q[sa.angle], q[sa.x], q[sa.y]],
-                rate: [dq[sa.angle], dq[sa.x], dq[sa.y]],
+            .map(|(j, (q, dq))| {
+                let [x, y] = sys.ground_position(q);
+                let eps = 1e-6 / dq.amax().max(1.0);
+                let (p, m) = (sys.ground_position(&(q + dq * eps)), sys.ground_position(&(q - dq * eps)));
+                let rate = |i: usize| (p[i] - m[i]) / (2.0 * eps);
+                PathSample {
+                    t: j as f64 * dt,
+                    value: [sys.margin(q), x, y],
+                    rate: [sys.margin_gradient(q).dot(dq), rate(0), rate(1)],
+                    kind: sys.crossing_kind(q),
+                }
             })
             .collect(),
     )
 }
 
-/// Ground path length: the polygon through the ground positions of the samples (0 for a system
-/// without a ground position).
+/// The short labels of the watch's two kinds of crossing.
+fn labels<S, const N: usize, const M: usize, const R: usize>(sys: &S) -> [&'static str; 2]
+where
+    S: ControlSystem<N, M, R> + ?Sized,
+{
+    sys.watch().map_or(["", ""], |w| [w.kinds[0].0, w.kinds[1].0])
+}
+
+/// Ground path length: the polygon through the ground positions of the samples.
 fn path_length<S, const N: usize, const M: usize, const R: usize>(sys: &S, trajectory: &[SVector<f64, N>]) -> f64
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {
-    let ground: Vec<[f64; 2]> = trajectory.iter().filter_map(|q| sys.ground_position(q)).collect();
+    let ground: Vec<[f64; 2]> = trajectory.iter().map(|q| sys.ground_position(q)).collect();
     ground.windows(2).fold(0.0, |acc, w| acc + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
 }
 
@@ -467,7 +485,7 @@ struct Iterate<const N: usize, const M: usize, const R: usize> {
     trajectory: Vec<SVector<f64, N>>,
     controls: Vec<SVector<f64, M>>,
     crossings: Vec<Crossing>,
-    min_abs_sin: Option<f64>,
+    min_margin: Option<f64>,
 }
 
 impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
@@ -482,8 +500,8 @@ impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
             error: it.output - target,
             trajectory: it.trajectory.clone(),
             controls: it.controls.clone(),
-            crossings: samples.as_deref().map(poles::find_crossings).unwrap_or_default(),
-            min_abs_sin: samples.as_deref().map(poles::min_abs_sin),
+            crossings: samples.as_deref().map(|s| poles::find_crossings(s, labels(sys))).unwrap_or_default(),
+            min_margin: samples.as_deref().map(poles::min_abs_margin),
         }
     }
 }
@@ -510,7 +528,7 @@ impl Step {
 struct Tally {
     rejected_steps: usize,
     iterates_crossing: usize,
-    min_abs_sin_all: Option<f64>,
+    min_margin_all: Option<f64>,
 }
 
 impl Tally {
@@ -518,8 +536,8 @@ impl Tally {
         if !x.crossings.is_empty() {
             self.iterates_crossing += 1;
         }
-        if let Some(m) = x.min_abs_sin {
-            self.min_abs_sin_all = Some(self.min_abs_sin_all.map_or(m, |a| a.min(m)));
+        if let Some(m) = x.min_margin {
+            self.min_margin_all = Some(self.min_margin_all.map_or(m, |a| a.min(m)));
         }
     }
 }
@@ -660,7 +678,7 @@ fn iteration_record<'a, const N: usize, const M: usize, const R: usize>(
         trajectory: &x.trajectory,
         controls: &x.controls,
         crossings: &x.crossings,
-        min_abs_sin: x.min_abs_sin,
+        min_margin: x.min_margin,
         sigma_min: inverse::smallest_singular_value(&it.jacobian),
         condition: step.map(|s| s.condition),
         step_norm: step.map(|s| settings.gamma * scaled_norm(s.direction().as_slice())),
@@ -798,7 +816,7 @@ where
         trajectory: Vec::new(),
         controls: Vec::new(),
         crossings: Vec::new(),
-        min_abs_sin: None,
+        min_margin: None,
     });
     let path_length = path_length(sys, &x.trajectory);
     let control_energy = (x.lambda.transpose() * gram * &x.lambda)[(0, 0)];
@@ -814,10 +832,10 @@ where
         trajectory: x.trajectory,
         controls: x.controls,
         crossings: x.crossings,
-        min_abs_sin: x.min_abs_sin,
+        min_margin: x.min_margin,
         rejected_steps: tally.rejected_steps,
         iterates_crossing: tally.iterates_crossing,
-        min_abs_sin_all: tally.min_abs_sin_all,
+        min_margin_all: tally.min_margin_all,
         path_length,
         control_energy,
         wall_time,

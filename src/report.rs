@@ -67,13 +67,13 @@ pub struct RunJson {
     /// Pole crossings of its path.
     pub crossings: Vec<Crossing>,
     /// Smallest |sin q4| along its path.
-    pub min_abs_sin_q4: Option<f64>,
+    pub min_margin: Option<f64>,
     /// Candidate steps the pole guard rejected.
     pub rejected_steps: usize,
     /// How many of the iterates λ_0..λ_K had a path that crossed a pole.
     pub iterates_crossing: usize,
     /// Smallest |sin q4| over every iterate's path.
-    pub min_abs_sin_q4_all: Option<f64>,
+    pub min_margin_all: Option<f64>,
     /// Ground path length.
     pub path_length: f64,
     /// ∫|u|² dt.
@@ -162,10 +162,10 @@ impl RunJson {
             final_error_vector: run.error.iter().map(|&v| finite(v)).collect(),
             lambda: run.lambda.iter().copied().collect(),
             crossings: run.crossings.clone(),
-            min_abs_sin_q4: run.min_abs_sin.and_then(finite),
+            min_margin: run.min_margin.and_then(finite),
             rejected_steps: run.rejected_steps,
             iterates_crossing: run.iterates_crossing,
-            min_abs_sin_q4_all: run.min_abs_sin_all.and_then(finite),
+            min_margin_all: run.min_margin_all.and_then(finite),
             path_length: run.path_length,
             control_energy: run.control_energy,
             wall_time_s: run.wall_time.as_secs_f64(),
@@ -203,26 +203,16 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
         let _ = writeln!(s, "  pole crossings      {}", run.crossings.len());
         const SHOWN: usize = 10;
         for c in run.crossings.iter().take(SHOWN) {
-            let _ = writeln!(
-                s,
-                "    {} pole at t* = {:.4}  (x, y) = ({:.4}, {:.4})",
-                match c.pole {
-                    crate::poles::Pole::North => "North",
-                    crate::poles::Pole::South => "South",
-                },
-                c.t,
-                c.x,
-                c.y
-            );
+            let _ = writeln!(s, "    {} at t* = {:.4}  (x, y) = ({:.4}, {:.4})", c.label, c.t, c.x, c.y);
         }
         if run.crossings.len() > SHOWN {
             let _ = writeln!(s, "    … and {} more", run.crossings.len() - SHOWN);
         }
-        if let Some(m) = run.min_abs_sin {
+        if let Some(m) = run.min_margin {
             let _ = writeln!(s, "  min |sin q4|        {m:.3e}");
         }
         let _ = writeln!(s, "  iterates crossing   {} of {}", run.iterates_crossing, run.iterations + 1);
-        if let Some(m) = run.min_abs_sin_all {
+        if let Some(m) = run.min_margin_all {
             let _ = writeln!(s, "  min |sin q4|, all   {m:.3e}   (over every iterate's path)");
         }
         let _ = writeln!(s, "  rejected steps      {}", run.rejected_steps);

@@ -7,24 +7,54 @@
 
 use nalgebra::{SMatrix, SVector};
 
-/// Where a system's coordinates have a representation singularity that the analysis should
-/// watch: the times where `sin(q[angle])` vanishes, and the ground position `(q[x], q[y])` there.
-/// For the rolling ball it is the North/South pole, `sin q4 = 0`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct SingularAngle {
-    /// Index of the angle whose sine vanishes at the singularity.
-    pub angle: usize,
-    /// Index of the ground x coordinate.
-    pub x: usize,
-    /// Index of the ground y coordinate.
-    pub y: usize,
+/// What a system is, for `endoplan systems`, the CLI's defaults and the reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SystemInfo {
+    /// The name `--system` takes ("ball", "unicycle", …).
+    pub key: &'static str,
+    /// A name for people ("rolling ball").
+    pub name: &'static str,
+    /// The state coordinates' names, n of them.
+    pub state: &'static [&'static str],
+    /// The controls' names, m of them.
+    pub controls: &'static [&'static str],
+    /// The output coordinates' names, r of them.
+    pub output: &'static [&'static str],
+    /// The state coordinates the recording plots against time (indices into `state`).
+    pub plotted: &'static [usize],
+    /// Whether output i is an angle (drawn as a heading arrow at the target).
+    pub heading: Option<usize>,
+    /// The default initial state q0.
+    pub q0: Vec<f64>,
+    /// The default target y_d.
+    pub target: Vec<f64>,
+    /// The default horizon T.
+    pub horizon: f64,
+    /// Where the equations come from (one line).
+    pub source: &'static str,
+}
+
+/// The singular set a system watches along its paths: the ball's poles (sin q4 = 0), the
+/// trailer's jackknife, the arm's singular configurations. The system gives a margin m(q) that
+/// vanishes on the set; a crossing is a sign change of m along a path, and the pole guard's
+/// barrier is log m(q)².
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Watch {
+    /// What is watched, for people: "pole", "jackknife", "singular arm".
+    pub name: &'static str,
+    /// How the margin reads in tables and plots: "|sin q4|", "cos β", "σ_min(∂k/∂q)".
+    pub margin: &'static str,
+    /// The two kinds of crossing (short label, name), e.g. ("N", "North Pole"), ("S", "South Pole").
+    pub kinds: [(&'static str, &'static str); 2],
 }
 
 /// A driftless control system with output (3.1), of state dimension `N`, `M` controls and
 /// `R` outputs.
 pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
     /// A short name for reports ("rolling ball").
-    fn name(&self) -> &'static str;
+    fn name(&self) -> &'static str {
+        self.info().name
+    }
 
     /// The control matrix G(q) (its columns are the vector fields g_i of 3.1).
     fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M>;
@@ -59,15 +89,49 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
         format!("F(q) is singular at q = {:?}", q.as_slice())
     }
 
-    /// Where the system is on the ground plane (x, y), for path lengths, drawings and maps; None
-    /// for a system without a ground position.
-    fn ground_position(&self, _q: &SVector<f64, N>) -> Option<[f64; 2]> {
+    /// Where the system is on the ground plane (x, y), for path lengths, drawings and maps: the
+    /// ball's contact point, the arm's end effector.
+    fn ground_position(&self, q: &SVector<f64, N>) -> [f64; 2];
+
+    /// What the system is, with its defaults.
+    fn info(&self) -> SystemInfo;
+
+    /// The singular set to watch along paths, if the system has one.
+    fn watch(&self) -> Option<Watch> {
         None
     }
 
-    /// The representation singularity to watch along paths, if the system has one.
-    fn singular_angle(&self) -> Option<SingularAngle> {
-        None
+    /// The margin m(q): zero exactly on the watched set, and of one sign on each side of it
+    /// where crossing it is possible (the ball: sin q4). Only called when [`Self::watch`] is Some.
+    fn margin(&self, _q: &SVector<f64, N>) -> f64 {
+        f64::INFINITY
+    }
+
+    /// ∇m(q), for the barrier's gradient ∇ log m² = 2∇m/m and for m' = ∇m·q' along paths.
+    fn margin_gradient(&self, _q: &SVector<f64, N>) -> SVector<f64, N> {
+        SVector::zeros()
+    }
+
+    /// Which of [`Watch::kinds`] a crossing next to `q` is (0 or 1).
+    fn crossing_kind(&self, _q: &SVector<f64, N>) -> usize {
+        0
+    }
+
+    /// The body's rigid parts, in their own frames, with their geometry (logged once; none by
+    /// default: only the path is drawn).
+    fn parts(&self) -> Vec<crate::drawing::Part> {
+        Vec::new()
+    }
+
+    /// Where each of [`Self::parts`] is in state `q`, in the same order.
+    fn poses(&self, _q: &SVector<f64, N>) -> Vec<crate::drawing::Pose> {
+        Vec::new()
+    }
+
+    /// The point of the body whose path is drawn (the ball's centre, the arm's end effector).
+    fn path_point(&self, q: &SVector<f64, N>) -> [f64; 3] {
+        let [x, y] = self.ground_position(q);
+        [x, y, 0.0]
     }
 }
 

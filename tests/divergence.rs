@@ -5,8 +5,25 @@
 use std::ops::ControlFlow;
 
 use endoplan::planner::{self, Algorithm, DcVariant, PinvVariant, Problem, Settings, Status};
-use endoplan::system::ControlSystem;
+use endoplan::system::{ControlSystem, SystemInfo};
 use nalgebra::{DVector, SMatrix, SVector};
+
+/// What a test system says of itself (nothing the planner reads).
+fn test_info(name: &'static str) -> SystemInfo {
+    SystemInfo {
+        key: name,
+        name,
+        state: &[],
+        controls: &[],
+        output: &[],
+        plotted: &[],
+        heading: None,
+        q0: Vec::new(),
+        target: Vec::new(),
+        horizon: 1.0,
+        source: "a test",
+    }
+}
 
 /// q' = q·u, y = q: q(T) = q0·exp(∫u), which overflows for large λ.
 struct Exponential;
@@ -14,6 +31,12 @@ struct Exponential;
 impl ControlSystem<1, 1, 1> for Exponential {
     fn name(&self) -> &'static str {
         "exponential"
+    }
+    fn info(&self) -> SystemInfo {
+        test_info("exponential")
+    }
+    fn ground_position(&self, q: &SVector<f64, 1>) -> [f64; 2] {
+        [q[0], 0.0]
     }
     fn g(&self, q: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
         SMatrix::from_element(q[0])
@@ -38,6 +61,12 @@ struct Riccati;
 impl ControlSystem<1, 1, 1> for Riccati {
     fn name(&self) -> &'static str {
         "riccati"
+    }
+    fn info(&self) -> SystemInfo {
+        test_info("riccati")
+    }
+    fn ground_position(&self, q: &SVector<f64, 1>) -> [f64; 2] {
+        [q[0], 0.0]
     }
     fn g(&self, q: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
         SMatrix::from_element(q[0] * q[0])
@@ -152,8 +181,11 @@ impl ControlSystem<2, 2, 2> for PlanarPoint {
     fn inertia(&self, _q: &SVector<f64, 2>) -> SMatrix<f64, 2, 2> {
         SMatrix::identity()
     }
-    fn ground_position(&self, q: &SVector<f64, 2>) -> Option<[f64; 2]> {
-        Some([q[0], q[1]])
+    fn ground_position(&self, q: &SVector<f64, 2>) -> [f64; 2] {
+        [q[0], q[1]]
+    }
+    fn info(&self) -> SystemInfo {
+        test_info("planar point")
     }
 }
 
@@ -168,5 +200,5 @@ fn path_length_comes_from_the_ground_position() {
         planner::solve(&PlanarPoint, &problem, &settings, ALL[0], &DVector::zeros(2), |_| ControlFlow::Continue(()));
     assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
     assert!((run.path_length - 5.0).abs() < 1e-9, "path length {}", run.path_length);
-    assert!(run.crossings.is_empty() && run.min_abs_sin.is_none(), "no watched angle");
+    assert!(run.crossings.is_empty() && run.min_margin.is_none(), "no watched angle");
 }

@@ -62,7 +62,7 @@ fn ball_path(lambda: &[f64], n: usize) -> Vec<[f64; 5]> {
 fn sign_changes(path: &[[f64; 5]]) -> Vec<&'static str> {
     path.windows(2)
         .filter(|w| w[0][3].sin() * w[1][3].sin() < 0.0)
-        .map(|w| if (((w[0][3] + w[1][3]) / 2.0 / PI).round() as i64).rem_euclid(2) == 0 { "north" } else { "south" })
+        .map(|w| if (((w[0][3] + w[1][3]) / 2.0 / PI).round() as i64).rem_euclid(2) == 0 { "N" } else { "S" })
         .collect()
 }
 
@@ -77,7 +77,7 @@ fn check_report_is_honest(run: &Value) {
     let err = ((end[0] - 1.0).powi(2) + (end[1] - 1.0).powi(2) + (end[4] + FRAC_PI_4).powi(2)).sqrt();
     let reported = run["final_error"].as_f64().unwrap();
     assert!((err - reported).abs() < 1e-6 * (1.0 + err), "final error {reported} vs independent {err}");
-    let poles: Vec<&str> = run["crossings"].as_array().unwrap().iter().map(|c| c["pole"].as_str().unwrap()).collect();
+    let poles: Vec<&str> = run["crossings"].as_array().unwrap().iter().map(|c| c["label"].as_str().unwrap()).collect();
     assert_eq!(poles, sign_changes(&path), "reported crossings vs independent sign changes of sin q4");
 }
 
@@ -88,10 +88,7 @@ fn pseudoinverse_converges_and_rolls_through_the_north_pole() {
     assert_eq!(pinv["status"], "converged", "{pinv}");
     assert!(pinv["final_error"].as_f64().unwrap() < 1e-4);
     check_report_is_honest(pinv);
-    assert!(
-        sign_changes(&ball_path(&lambda_of(pinv), 4000)).contains(&"north"),
-        "the paper's claim for the pseudoinverse"
-    );
+    assert!(sign_changes(&ball_path(&lambda_of(pinv), 4000)).contains(&"N"), "the paper's claim for the pseudoinverse");
 }
 
 #[test]
@@ -130,7 +127,7 @@ fn with_the_pole_guard_both_converge_and_no_iterate_crosses() {
         assert_eq!(r["status"], "converged", "{r}");
         assert_eq!(r["iterates_crossing"], 0, "{r}");
         assert!(r["crossings"].as_array().unwrap().is_empty());
-        assert!(r["min_abs_sin_q4_all"].as_f64().unwrap() > 0.0);
+        assert!(r["min_margin_all"].as_f64().unwrap() > 0.0);
         check_report_is_honest(r);
     }
 }

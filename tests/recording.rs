@@ -103,7 +103,7 @@ fn the_recording_matches_the_json_summary() {
             "controls/u2",
             "metrics/error_norm",
             "metrics/log10_error",
-            "metrics/min_abs_sin_q4",
+            "metrics/min_margin",
             "metrics/sigma_min",
         ] {
             let p = format!("/{alg}/{sub}");

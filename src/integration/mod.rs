@@ -13,8 +13,8 @@
 //!   not, next to the pole, where F⁻¹ ∝ 1/sin²q4 spikes within one step);
 //! - the projected DC step's integral ∫ Pᵀ F⁻¹ Bᵀ Λ dt = Σ Σ_i P(t_i)ᵀ F_i⁻¹ B_iᵀ g_i, kept as
 //!   its transpose [`Integrator::jacobian_f`] (r × s);
-//! - for the pole guard, ∇h of h(λ) = Σ Σ_i h b_i log sin²q_a(Q_i) (the quadrature of
-//!   ∫ log sin²q4 dt) through a second costate μ with that running cost;
+//! - for the pole guard, ∇h of h(λ) = Σ Σ_i h b_i log m²(Q_i) (the quadrature of
+//!   ∫ log m(q)² dt, m the system's watched margin, sin q4 for the ball) through a second costate μ with that running cost;
 //! - for the restricted DC inverse, W_F = Σ Σ_i h b_i P(t_i)ᵀ F_i P(t_i), the metric (3.5).
 //!
 //! The forward-sensitivity method in [`forward`] computes J and C·S_F the classic way and is
@@ -46,11 +46,13 @@ pub enum IntegrationError {
         /// First time at which a non-finite value was seen.
         t: f64,
     },
-    /// The pole barrier log sin²q_a is undefined on the singularity itself.
-    #[error("the pole barrier is undefined at t = {t:.6}: the path sits on the pole")]
+    /// The barrier log m² is undefined on the watched set itself.
+    #[error("the pole barrier is undefined at t = {t:.6}: the path sits on the watched {what}")]
     OnPole {
         /// Time of the sample.
         t: f64,
+        /// What is watched ("pole").
+        what: &'static str,
     },
 }
 
@@ -61,7 +63,7 @@ pub struct Extras {
     pub dc_projected: bool,
     /// W_F = ∫ Pᵀ F P dt, for the DC inverse restricted to the basis (3.5).
     pub dc_restricted: bool,
-    /// ∇h, the gradient of the pole barrier h = ∫ log sin²q_a dt.
+    /// ∇h, the gradient of the barrier h = ∫ log m(q)² dt.
     pub barrier: bool,
 }
 
@@ -121,7 +123,7 @@ struct TimeCoefficients<const M: usize, const R: usize> {
 struct Costate<const N: usize, const R: usize> {
     lam: SMatrix<f64, N, R>,
     mu: SVector<f64, N>,
-    watched: Option<usize>,
+    watched: bool,
     d: SMatrix<f64, R, R>,
 }
 
@@ -268,7 +270,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         let mut co = Costate::<N, R> {
             lam: sys.c(&q_end).transpose(),
             mu: SVector::zeros(),
-            watched: if extras.barrier { sys.singular_angle().map(|s| s.angle) } else { None },
+            watched: extras.barrier && sys.watch().is_some(),
             d: SMatrix::zeros(),
         };
         // The coefficients of node j + 1 (its stage-1 share from step j + 1 is already in).
@@ -305,7 +307,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
 
     /// One step j of the backward pass, last stage first: g_4 = h b_4 Λ',
     /// g_i = h b_i Λ' + h a_{i+1,i} z_{i+1}, z_i = A_iᵀ g_i, Λ = Λ' + Σ z_i (and the same for the
-    /// barrier's costate μ with the running cost's source h b_i ∇log sin²q_a). Each stage's share
+    /// barrier's costate μ with the running cost's source h b_i ∇log m²). Each stage's share
     /// goes to the coefficients of its time point: `targets` = [node j, midpoint, node j + 1].
     fn backward_step<S: ControlSystem<N, M, R> + ?Sized>(
         &self,
@@ -337,14 +339,15 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             };
             let gb = g.transpose() * b;
             target.j += gb;
-            if let Some(angle) = co.watched {
+            if co.watched {
                 let gm = (h * B[i]) * mu_next + coupling * zm;
                 zm = sys.a_transpose_mul(qi, &b, &us[i], &gm);
-                let (s, c) = qi[angle].sin_cos();
-                if s == 0.0 {
-                    return Err(IntegrationError::OnPole { t: times[i] });
+                let m = sys.margin(qi);
+                if m == 0.0 {
+                    return Err(IntegrationError::OnPole { t: times[i], what: sys.watch().map_or("set", |w| w.name) });
                 }
-                zm[angle] += h * B[i] * 2.0 * c / s;
+                // ∇ log m² = 2∇m/m.
+                zm += sys.margin_gradient(qi) * (h * B[i] * 2.0 / m);
                 co.mu += zm;
                 target.barrier += gm.transpose() * b;
             }

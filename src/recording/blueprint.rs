@@ -83,7 +83,7 @@ pub fn default_blueprint(config: &Config) -> BlueprintWithProperties {
         .collect();
     let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
     let diagnostics = Tabs::new([
-        metric(runs, &["log10_min_abs_sin_q4"], "log10 min |sin q4|"),
+        metric(runs, &["log10_min_margin"], "log10 min |sin q4|"),
         metric(runs, &["log10_sigma_min"], "log10 σ_min(J)"),
         metric(runs, &["log10_condition"], "log10 cond"),
         metric(runs, &["step_norm"], "‖Δλ‖"),

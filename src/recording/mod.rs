@@ -17,7 +17,7 @@
 //! | `/ALG/ground` | a ground grid around start and target | static |
 //! | `/ALG/curves/{q1,q2,q4,q5}`, `/ALG/controls/{u1,u2}` | Fig. 2 curves of the iteration, 2D line strips ([`panels`]) | as `/ALG/path` |
 //! | `/ALG/curves/frame/…`, `/ALG/controls/frame/…` | panel frames, grid lines, tick labels, titles | as `/ALG/path` |
-//! | `/ALG/metrics/{error_norm,log10_error,min_abs_sin_q4,log10_min_abs_sin_q4,sigma_min,log10_sigma_min,log10_condition,step_norm,damping}` | scalars (the condition number only as log10) | `iteration` (every iterate); the final values at `t` = 0 and T |
+//! | `/ALG/metrics/{error_norm,log10_error,min_margin,log10_min_margin,sigma_min,log10_sigma_min,log10_condition,step_norm,damping}` | scalars (the condition number only as log10) | `iteration` (every iterate); the final values at `t` = 0 and T |
 //! | `/ALG/metrics/stop` | one marker at the last iterate of a run that failed or hit the cap (log10 ‖e‖) | `iteration` = K |
 //! | `/ALG/status` | how the run ended (TextLog) | `iteration` = K |
 //! | `/ALG/events` | the thinning, the first iterate whose path crosses a pole, rejected steps (TextLog) | `iteration` |
@@ -39,7 +39,7 @@
 //! [`METRIC_BATCH`] iterations.
 
 pub mod blueprint;
-pub mod mesh;
+pub mod body;
 pub mod panels;
 pub mod view_props;
 
@@ -49,15 +49,14 @@ use std::ops::ControlFlow;
 
 use nalgebra::{DVector, SVector};
 use rerun::{
-    Arrows3D, AsComponents, Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars, SeriesLines, SeriesPoints,
-    TextDocument, TextLog, TimeColumn, Transform3D,
+    Arrows3D, AsComponents, Color, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, SeriesPoints,
+    TextDocument, TextLog, TimeColumn,
 };
 
 use crate::ball::{self, RollingBall};
 use crate::config::{Config, RecordEvery};
-use crate::orientation::orientation_of_state;
 use crate::planner::{RunSpec, Status, StopReason};
-use crate::poles::{Crossing, Pole};
+use crate::poles::Crossing;
 use crate::report::{status_word, ProblemJson, RunJson};
 use crate::session::{BallIteration, BallRun, Recorder};
 use crate::system::ControlSystem as _;
@@ -93,10 +92,11 @@ pub fn run_color(index: usize) -> Color {
 }
 
 /// Colour of a pole marker.
-pub fn pole_color(p: Pole) -> Color {
-    match p {
-        Pole::North => Color::from_rgb(230, 40, 40),
-        Pole::South => Color::from_rgb(40, 90, 240),
+pub fn pole_color(kind: usize) -> Color {
+    if kind == 0 {
+        Color::from_rgb(230, 40, 40)
+    } else {
+        Color::from_rgb(40, 90, 240)
     }
 }
 
@@ -150,7 +150,7 @@ pub fn crossing_labels(crossings: &[Crossing]) -> Vec<([f64; 2], String)> {
     clusters
         .into_iter()
         .map(|(members, mean)| {
-            let text: Vec<String> = members.iter().map(|c| format!("{} t*={:.3}", c.pole.letter(), c.t)).collect();
+            let text: Vec<String> = members.iter().map(|c| format!("{} t*={:.3}", c.label, c.t)).collect();
             (mean, text.join(" · "))
         })
         .collect()
@@ -167,7 +167,7 @@ struct OwnedIteration {
     trajectory: Vec<SVector<f64, { ball::N }>>,
     controls: Vec<SVector<f64, { ball::M }>>,
     crossings: Vec<Crossing>,
-    min_abs_sin: Option<f64>,
+    min_margin: Option<f64>,
     sigma_min: f64,
     rejected_steps: usize,
 }
@@ -183,7 +183,7 @@ impl OwnedIteration {
             trajectory: r.trajectory.to_vec(),
             controls: r.controls.to_vec(),
             crossings: r.crossings.to_vec(),
-            min_abs_sin: r.min_abs_sin,
+            min_margin: r.min_margin,
             sigma_min: r.sigma_min,
             rejected_steps: r.rejected_steps,
         }
@@ -199,7 +199,7 @@ impl OwnedIteration {
             trajectory: &self.trajectory,
             controls: &self.controls,
             crossings: &self.crossings,
-            min_abs_sin: self.min_abs_sin,
+            min_margin: self.min_margin,
             sigma_min: self.sigma_min,
             condition: None,
             step_norm: None,
@@ -248,8 +248,8 @@ pub struct RerunRecorder {
 const METRICS: [(&str, &str); 10] = [
     ("error_norm", "‖e‖"),
     ("log10_error", "log10 ‖e‖"),
-    ("min_abs_sin_q4", "min |sin q4|"),
-    ("log10_min_abs_sin_q4", "log10 min |sin q4|"),
+    ("min_margin", "min |sin q4|"),
+    ("log10_min_margin", "log10 min |sin q4|"),
     ("sigma_min", "σ_min(J)"),
     ("log10_sigma_min", "log10 σ_min(J)"),
     ("log10_condition", "log10 cond"),
@@ -296,7 +296,7 @@ impl RerunRecorder {
 
     /// The ball's centre above the ground position of state `q`.
     fn centre_of(&self, q: &SVector<f64, { ball::N }>) -> [f32; 3] {
-        let [x, y] = self.system.ground_position(q).unwrap_or([0.0, 0.0]);
+        let [x, y] = self.system.ground_position(q);
         self.ground_point(x, y)
     }
 
@@ -307,24 +307,10 @@ impl RerunRecorder {
     fn log_static(&mut self, config: &Config) {
         let q0 = config.problem.q0;
         let yd = config.problem.target;
-        let mesh = mesh::sphere(BALL_CORE * self.radius as f32);
-        let (wire, wire_colors) = mesh::wireframe(self.radius as f32);
+        let parts = self.system.parts();
         let grid = ground_grid([q0[0], q0[1]], [yd[0], yd[1]]);
         for key in self.order.clone() {
-            let res = self.rec.log_static(
-                format!("/{key}/ball/mesh"),
-                &Mesh3D::new(mesh.positions.iter().copied())
-                    .with_vertex_normals(mesh.normals.iter().copied())
-                    .with_vertex_colors(mesh.colors.iter().copied())
-                    .with_triangle_indices(mesh.triangles.iter().copied()),
-            );
-            self.note(res);
-            let res = self.rec.log_static(
-                format!("/{key}/ball/wire"),
-                &LineStrips3D::new(wire.clone())
-                    .with_colors(wire_colors.iter().map(|c| Color::from_rgb(c[0], c[1], c[2])))
-                    .with_radii([rerun::Radius::new_ui_points(0.75)]),
-            );
+            let res = body::log_parts(&self.rec, &key, &parts);
             self.note(res);
             let res = self.rec.log_static(
                 format!("/{key}/ground"),
@@ -404,15 +390,14 @@ impl RerunRecorder {
     fn log_poles(&mut self, key: &str, crossings: &[Crossing]) {
         let z = self.radius as f32;
         let pos: Vec<[f32; 3]> = crossings.iter().map(|c| [c.x as f32, c.y as f32, z]).collect();
-        let radii: Vec<f32> =
-            crossings.iter().map(|c| if c.pole == Pole::North { NORTH_RADIUS } else { SOUTH_RADIUS }).collect();
-        let colors: Vec<Color> = crossings.iter().map(|c| pole_color(c.pole)).collect();
+        let radii: Vec<f32> = crossings.iter().map(|c| if c.kind == 0 { NORTH_RADIUS } else { SOUTH_RADIUS }).collect();
+        let colors: Vec<Color> = crossings.iter().map(|c| pole_color(c.kind)).collect();
         let res =
             self.rec.log(format!("/{key}/poles"), &Points3D::new(pos).with_radii(radii).with_colors(colors.clone()));
         self.note(res);
         let h = 0.12;
-        let origins = crossings.iter().map(|c| [c.x as f32, c.y as f32, if c.pole == Pole::North { z } else { z + h }]);
-        let vectors = crossings.iter().map(|c| [0.0, 0.0, if c.pole == Pole::North { h } else { -h }]);
+        let origins = crossings.iter().map(|c| [c.x as f32, c.y as f32, if c.kind == 0 { z } else { z + h }]);
+        let vectors = crossings.iter().map(|c| [0.0, 0.0, if c.kind == 0 { h } else { -h }]);
         let res = self.rec.log(
             format!("/{key}/poles/arrows"),
             &Arrows3D::from_vectors(vectors).with_origins(origins).with_colors(colors),
@@ -503,10 +488,7 @@ impl RerunRecorder {
         let traj = record.trajectory;
         self.log_path(key, traj);
         if let Some(q) = traj.last() {
-            let res = self.rec.log(
-                format!("/{key}/ball"),
-                &Transform3D::from_translation_rotation(self.centre_of(q), orientation_of_state(q)),
-            );
+            let res = body::log_poses(&self.rec, key, &self.system.parts(), &self.system.poses(q));
             self.note(res);
         }
         self.log_poles(key, record.crossings);
@@ -561,8 +543,8 @@ impl RerunRecorder {
         let k = r.index;
         self.log_scalar(key, k, "error_norm", Some(r.error_norm));
         self.log_scalar(key, k, "log10_error", log10(Some(r.error_norm)));
-        self.log_scalar(key, k, "min_abs_sin_q4", r.min_abs_sin);
-        self.log_scalar(key, k, "log10_min_abs_sin_q4", log10(r.min_abs_sin));
+        self.log_scalar(key, k, "min_margin", r.min_margin);
+        self.log_scalar(key, k, "log10_min_margin", log10(r.min_margin));
         self.log_scalar(key, k, "sigma_min", Some(r.sigma_min));
         self.log_scalar(key, k, "log10_sigma_min", log10(Some(r.sigma_min)));
         self.log_scalar(key, k, "log10_condition", log10(r.condition));
@@ -584,7 +566,7 @@ impl RerunRecorder {
         let mut events = Vec::new();
         let crossed = !r.crossings.is_empty();
         if crossed && !s.crossed {
-            let poles: Vec<&str> = r.crossings.iter().map(|c| c.pole.letter()).collect();
+            let poles: Vec<&str> = r.crossings.iter().map(|c| c.label.as_str()).collect();
             events.push(("WARN", format!("iterate {}: the path crosses a pole ({})", r.index, poles.join(", "))));
         } else if !crossed && s.crossed {
             events.push(("INFO", format!("iterate {}: the path is pole-free again", r.index)));
@@ -637,7 +619,7 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
                 outcome,
                 r.iterations,
                 r.crossings.len(),
-                r.min_abs_sin_q4.map_or("—".into(), |m| format!("{m:.1e}")),
+                r.min_margin.map_or("—".into(), |m| format!("{m:.1e}")),
                 r.iterates_crossing,
                 r.iterations + 1,
                 r.rejected_steps,
@@ -660,7 +642,7 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
     let _ = writeln!(s, "| run (variant) | final ‖e‖ | crossings (t*) | path length | ∫\\|u\\|² | time [s] |");
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for (r, _) in runs {
-        let crossings: Vec<String> = r.crossings.iter().map(|c| format!("{} {:.3}", c.pole.letter(), c.t)).collect();
+        let crossings: Vec<String> = r.crossings.iter().map(|c| format!("{} {:.3}", c.label, c.t)).collect();
         let _ = writeln!(
             s,
             "| {} ({}) | {} | {} | {:.4} | {:.4} | {:.3} |",
@@ -710,8 +692,7 @@ impl Recorder for RerunRecorder {
             // Nothing was evaluated (λ_0 failed): the ball waits at q0.
             let q0 = SVector::<f64, { ball::N }>::from_column_slice(&self.problem.q0);
             self.rec.set_time_sequence("iteration", 0);
-            let pose = Transform3D::from_translation_rotation(self.centre_of(&q0), orientation_of_state(&q0));
-            let res = self.rec.log(format!("/{key}/ball"), &pose);
+            let res = body::log_poses(&self.rec, &key, &self.system.parts(), &self.system.poses(&q0));
             self.note(res);
         }
         let outcome = outcome_text(run.status, run.reason.as_ref(), run.iterations);
@@ -796,21 +777,9 @@ impl RerunRecorder {
         self.rec.reset_time();
         let idx = decimate(run.trajectory.len(), MAX_FRAMES);
         let times: Vec<f64> = idx.iter().map(|&j| j as f64 * run.dt).collect();
-        let translations: Vec<[f32; 3]> = idx.iter().map(|&j| self.centre_of(&run.trajectory[j])).collect();
-        let rotations: Vec<glam::Quat> = idx.iter().map(|&j| orientation_of_state(&run.trajectory[j])).collect();
-        let columns = Transform3D::update_fields()
-            .with_many_translation(translations)
-            .with_many_quaternion(rotations)
-            .columns_of_unit_batches();
-        match columns {
-            Ok(columns) => {
-                let res =
-                    self.rec.send_columns(format!("/{key}/ball"), [TimeColumn::new_duration_secs("t", times)], columns);
-                self.note(res);
-            }
-            Err(e) => {
-                self.error.get_or_insert_with(|| e.to_string());
-            }
+        let poses: Vec<_> = idx.iter().map(|&j| self.system.poses(&run.trajectory[j])).collect();
+        if let Err(e) = body::send_pose_columns(&self.rec, key, &self.system.parts(), &times, &poses) {
+            self.error.get_or_insert(e);
         }
     }
 }
@@ -820,17 +789,13 @@ mod tests {
     use super::*;
     use crate::planner::StopReason;
 
-    fn crossing(t: f64, x: f64, y: f64, pole: Pole) -> Crossing {
-        Crossing { t, x, y, pole }
+    fn crossing(t: f64, x: f64, y: f64, kind: usize) -> Crossing {
+        Crossing { t, x, y, kind, label: ["N", "S"][kind].into() }
     }
 
     #[test]
     fn nearby_crossings_share_one_label() {
-        let c = [
-            crossing(0.249, -0.05, -0.06, Pole::North),
-            crossing(1.629, 0.95, 0.97, Pole::North),
-            crossing(1.954, 1.0, 1.02, Pole::South),
-        ];
+        let c = [crossing(0.249, -0.05, -0.06, 0), crossing(1.629, 0.95, 0.97, 0), crossing(1.954, 1.0, 1.02, 1)];
         let l = crossing_labels(&c);
         assert_eq!(l.len(), 2);
         assert_eq!(l[0].1, "N t*=0.249");

@@ -237,7 +237,10 @@ where
 {
     let n = trajectory.len();
     let stride = n.div_ceil(PATH_POINTS).max(1);
-    let at = |q: &nalgebra::SVector<f64, N>| sys.ground_position(q).map(|[x, y]| [x as f32, y as f32]);
+    let at = |q: &nalgebra::SVector<f64, N>| {
+        let [x, y] = sys.ground_position(q);
+        Some([x as f32, y as f32])
+    };
     let mut path: Vec<[f32; 2]> = trajectory.iter().step_by(stride).filter_map(at).collect();
     if let Some(last) = trajectory.last() {
         if !(n - 1).is_multiple_of(stride) {

@@ -10,7 +10,6 @@ use serde::{Deserialize, Serialize};
 use super::{Parameters, ProblemResult, Shard, Summary, SweepError, SweepResults};
 use crate::atomic_file::{self, AtomicFile, AtomicFileError};
 use crate::planner::Status;
-use crate::poles::Pole;
 use crate::report::RunJson;
 
 /// The validated output paths.
@@ -209,7 +208,7 @@ pub const CSV_COLUMNS: [&str; 24] = [
     "crossings",
     "north",
     "south",
-    "min_abs_sin_q4",
+    "min_margin",
     "path_length",
     "control_energy",
     "wall_time_s",
@@ -236,7 +235,7 @@ fn status_word(s: Status) -> &'static str {
 /// The CSV record of run `r` of problem `p`.
 fn record(p: &ProblemResult, r: &super::RunRow) -> [String; 24] {
     let j = &r.json;
-    let north = j.crossings.iter().filter(|c| c.pole == Pole::North).count();
+    let north = j.crossings.iter().filter(|c| c.kind == 0).count();
     [
         p.index.to_string(),
         p.target[0].to_string(),
@@ -252,7 +251,7 @@ fn record(p: &ProblemResult, r: &super::RunRow) -> [String; 24] {
         j.crossings.len().to_string(),
         north.to_string(),
         (j.crossings.len() - north).to_string(),
-        opt(j.min_abs_sin_q4),
+        opt(j.min_margin),
         j.path_length.to_string(),
         j.control_energy.to_string(),
         j.wall_time_s.to_string(),
@@ -312,11 +311,11 @@ mod tests {
             final_error: None,
             final_error_vector: vec![None; 3],
             lambda: vec![1.0],
-            crossings: vec![crate::poles::Crossing { t: 0.5, x: 0.1, y: 0.2, pole: Pole::South }],
-            min_abs_sin_q4: Some(0.25),
+            crossings: vec![crate::poles::Crossing { t: 0.5, x: 0.1, y: 0.2, kind: 1, label: "S".into() }],
+            min_margin: Some(0.25),
             rejected_steps: 2,
             iterates_crossing: 3,
-            min_abs_sin_q4_all: None,
+            min_margin_all: None,
             path_length: 1.5,
             control_energy: 2.5,
             wall_time_s: 0.125,

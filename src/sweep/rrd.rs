@@ -59,7 +59,7 @@ red: failed · dark red: not converged (iteration cap)";
 fn label(i: usize, p: &ProblemResult, a: usize) -> String {
     let Some(r) = p.runs.get(a) else { return String::new() };
     let j = &r.json;
-    let north = j.crossings.iter().filter(|c| c.pole == crate::poles::Pole::North).count();
+    let north = j.crossings.iter().filter(|c| c.kind == 0).count();
     let mut s = format!(
         "#{i} target ({:.3}, {:.3}, {:.3}) T {}: {} after {} it, ‖e‖ {}, {} crossing(s) ({} N, {} S), min|sin q4| {}, path {:.3}, energy {:.3}",
         p.target[0],
@@ -72,7 +72,7 @@ fn label(i: usize, p: &ProblemResult, a: usize) -> String {
         j.crossings.len(),
         north,
         j.crossings.len() - north,
-        j.min_abs_sin_q4.map_or("–".into(), |v| format!("{v:.2e}")),
+        j.min_margin.map_or("–".into(), |v| format!("{v:.2e}")),
         j.path_length,
         j.control_energy
     );

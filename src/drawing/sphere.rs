@@ -1,8 +1,11 @@
-//! The ball's sphere mesh, in body coordinates (see [`crate::orientation`]): eight coloured
+//! The ball's sphere mesh and wire sphere, in body coordinates (see [`crate::orientation`]): eight coloured
 //! octants so rolling is visible, a red cap around the North Pole (body −e_z, the contact point at
 //! q4 = 0) and a blue cap around the South Pole (body +e_z).
 
 use glam::Vec3;
+
+/// Radius of the ball's solid core, as a fraction of R (the wire sphere shows the ball itself).
+pub const BALL_CORE: f32 = 0.4;
 
 /// Latitude bands of the UV sphere.
 const BANDS: u32 = 12;
@@ -12,6 +15,7 @@ const SEGMENTS: u32 = 16;
 const CAP: f32 = 0.35;
 
 /// Vertex positions, normals, colours and triangles of the mesh.
+#[derive(Debug, Clone, PartialEq)]
 pub struct SphereMesh {
     /// Positions on the sphere of the given radius.
     pub positions: Vec<[f32; 3]>,
