@@ -18,7 +18,7 @@ use endoplan::planner::{self, Algorithm, DcVariant, PinvVariant};
 const STEPS: usize = 1000;
 
 fn solves(c: &mut Criterion) {
-    let config = match Request::default().validate() {
+    let config = match Request::default().validate_for(endoplan::RollingBall::default()) {
         Ok(c) => c,
         Err(e) => panic!("the paper's problem must be valid: {e}"),
     };
@@ -43,7 +43,7 @@ fn solves(c: &mut Criterion) {
 }
 
 fn evaluations(c: &mut Criterion) {
-    let config = match Request::default().validate() {
+    let config = match Request::default().validate_for(endoplan::RollingBall::default()) {
         Ok(c) => c,
         Err(e) => panic!("the paper's problem must be valid: {e}"),
     };

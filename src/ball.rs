@@ -9,7 +9,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::drawing::{sphere, Part, Pose, Shape};
-use crate::system::{ControlSystem, SystemInfo, Watch};
+use crate::system::{ControlSystem, CurvePanel, SystemInfo, Watch};
 
 /// State dimension of the ball.
 pub const N: usize = 5;
@@ -144,11 +144,21 @@ impl ControlSystem<N, M, R> for RollingBall {
             state: &["x", "y", "φ", "θ", "ψ"],
             controls: &["u1 = φ'", "u2 = θ'"],
             output: &["x", "y", "ψ"],
-            plotted: &[0, 1, 3, 4],
+            panels: &[
+                CurvePanel {
+                    frame: "position",
+                    title: "q1 (red), q2 (blue) [m]",
+                    coordinates: &[0, 1],
+                    marks_pi: false,
+                },
+                CurvePanel { frame: "q4", title: "q4 = θ [rad]; poles at kπ", coordinates: &[3], marks_pi: true },
+                CurvePanel { frame: "q5", title: "q5 = ψ [rad]", coordinates: &[4], marks_pi: false },
+            ],
             heading: Some(2),
             q0: vec![0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_4, 0.0],
             target: vec![1.0, 1.0, -std::f64::consts::FRAC_PI_4],
             horizon: 2.0,
+            watched: "the poles sin q4 = 0 (F(q) is singular there)",
             source: "the paper, Section 4 (rolling without slipping or spinning)",
         }
     }

@@ -4,9 +4,9 @@
 use nalgebra::{DVector, SVector};
 use thiserror::Error;
 
-use crate::ball;
 use crate::basis::FourierBasis;
 use crate::planner::{Algorithm, Damping, DcVariant, PinvVariant, Problem, RunSpec, Settings};
+use crate::system::ControlSystem;
 
 /// Accepted range of the horizon T.
 pub const HORIZON_RANGE: (f64, f64) = (1e-3, 1e3);
@@ -64,10 +64,12 @@ pub enum ConfigError {
         expected: String,
     },
     /// A list of the wrong length.
-    #[error("--{flag} needs {expected} comma-separated numbers, got {got}")]
+    #[error("--{flag} needs {expected} comma-separated numbers{what}, got {got}")]
     WrongLength {
         /// The flag's name.
         flag: &'static str,
+        /// For which system and what the numbers are (" for --system ball: (x, y, ψ)"), or "".
+        what: String,
         /// How many were given.
         got: usize,
         /// How many are needed.
@@ -90,12 +92,14 @@ pub struct Request {
     pub pinv: PinvVariant,
     /// DC variant.
     pub dc: DcVariant,
-    /// y_d.
-    pub target: Vec<f64>,
-    /// q0.
-    pub q0: Vec<f64>,
-    /// T.
-    pub horizon: f64,
+    /// The system (`--system`, a key of [`crate::systems::KEYS`]).
+    pub system: String,
+    /// y_d (default: the system's).
+    pub target: Option<Vec<f64>>,
+    /// q0 (default: the system's).
+    pub q0: Option<Vec<f64>>,
+    /// T (default: the system's).
+    pub horizon: Option<f64>,
     /// h.
     pub harmonics: usize,
     /// N.
@@ -111,7 +115,7 @@ pub struct Request {
 }
 
 impl Default for Request {
-    /// The paper's problem (Section 4).
+    /// The paper's problem (Section 4): the ball with its defaults.
     fn default() -> Self {
         Self {
             algorithm: "pinv,dc".into(),
@@ -120,9 +124,10 @@ impl Default for Request {
             damping: "none".into(),
             pinv: PinvVariant::L2,
             dc: DcVariant::Projected,
-            target: vec![1.0, 1.0, -std::f64::consts::FRAC_PI_4],
-            q0: vec![0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_4, 0.0],
-            horizon: 2.0,
+            system: crate::systems::DEFAULT_SYSTEM.into(),
+            target: None,
+            q0: None,
+            horizon: None,
             harmonics: 2,
             steps: 1000,
             gamma: 0.02,
@@ -133,13 +138,13 @@ impl Default for Request {
     }
 }
 
-/// A validated request for the rolling ball.
+/// A validated request for system `S` (n = `N` states, m = `M` controls, r = `R` outputs).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Config {
-    /// The system solved, drawn and measured (the paper's ball).
-    pub system: ball::RollingBall,
+pub struct Config<S, const N: usize, const M: usize, const R: usize> {
+    /// The system solved, drawn and measured.
+    pub system: S,
     /// The problem.
-    pub problem: Problem<{ ball::N }, { ball::R }>,
+    pub problem: Problem<N, R>,
     /// γ, tolerance, cap.
     pub settings: Settings,
     /// The runs, in order.
@@ -160,8 +165,17 @@ pub fn check_range(flag: &'static str, v: f64, lo: f64, hi: f64, open_lo: bool) 
 }
 
 fn check_list(flag: &'static str, v: &[f64], expected: usize) -> Result<(), ConfigError> {
+    check_list_of(flag, v, expected, String::new())
+}
+
+/// [`check_list`] of a system's coordinates: the error names the system and the coordinates.
+pub fn check_coordinates(flag: &'static str, v: &[f64], system: &str, names: &[&str]) -> Result<(), ConfigError> {
+    check_list_of(flag, v, names.len(), format!(" for --system {system}: ({})", names.join(", ")))
+}
+
+fn check_list_of(flag: &'static str, v: &[f64], expected: usize, what: String) -> Result<(), ConfigError> {
     if v.len() != expected {
-        return Err(ConfigError::WrongLength { flag, got: v.len(), expected });
+        return Err(ConfigError::WrongLength { flag, what, got: v.len(), expected });
     }
     for &x in v {
         if !(x.is_finite() && x.abs() <= COMPONENT_MAX) {
@@ -282,17 +296,28 @@ pub fn parse_damping(s: &str) -> Result<Damping, ConfigError> {
 }
 
 impl Request {
-    /// Checks every value and builds the configuration.
-    pub fn validate(&self) -> Result<Config, ConfigError> {
-        check_list("target", &self.target, ball::R)?;
-        check_list("q0", &self.q0, ball::N)?;
-        check_range("horizon", self.horizon, HORIZON_RANGE.0, HORIZON_RANGE.1, false)?;
+    /// Checks every value against `system` (the lengths of q0 and y_d, with its defaults for
+    /// what is not given) and builds the configuration.
+    pub fn validate_for<S, const N: usize, const M: usize, const R: usize>(
+        &self,
+        system: S,
+    ) -> Result<Config<S, N, M, R>, ConfigError>
+    where
+        S: ControlSystem<N, M, R>,
+    {
+        let info = system.info();
+        let target = self.target.clone().unwrap_or(info.target);
+        let q0 = self.q0.clone().unwrap_or(info.q0);
+        let horizon = self.horizon.unwrap_or(info.horizon);
+        check_coordinates("target", &target, info.key, info.output)?;
+        check_coordinates("q0", &q0, info.key, info.state)?;
+        check_range("horizon", horizon, HORIZON_RANGE.0, HORIZON_RANGE.1, false)?;
         check_count("harmonics", self.harmonics, 0, HARMONICS_MAX)?;
         check_count("steps", self.steps, STEPS_RANGE.0, STEPS_RANGE.1)?;
         check_range("gamma", self.gamma, GAMMA_RANGE.0, GAMMA_RANGE.1, true)?;
         check_range("tol", self.tol, TOL_RANGE.0, TOL_RANGE.1, false)?;
         check_count("max-iter", self.max_iter, 0, MAX_ITER_MAX)?;
-        let basis = FourierBasis::new(ball::M, self.harmonics, self.horizon);
+        let basis = FourierBasis::new(M, self.harmonics, horizon);
         let lambda0 = match &self.lambda0 {
             Some(l) => {
                 check_list("lambda0", l, basis.len())?;
@@ -304,11 +329,11 @@ impl Request {
         check_range("pole-kappa", self.pole_kappa, KAPPA_RANGE.0, KAPPA_RANGE.1, true)?;
         let damping = parse_damping(&self.damping)?;
         Ok(Config {
-            system: ball::RollingBall::default(),
+            system,
             problem: Problem {
-                q0: SVector::from_column_slice(&self.q0),
-                target: SVector::from_column_slice(&self.target),
-                horizon: self.horizon,
+                q0: SVector::from_column_slice(&q0),
+                target: SVector::from_column_slice(&target),
+                horizon,
                 harmonics: self.harmonics,
                 steps: self.steps,
             },
@@ -331,7 +356,7 @@ mod tests {
 
     #[test]
     fn defaults_are_the_papers_problem_and_valid() {
-        let c = Request::default().validate().unwrap();
+        let c = Request::default().validate_for(crate::ball::RollingBall::default()).unwrap();
         assert_eq!(c.lambda0.len(), 10);
         assert_eq!(c.lambda0[0], 1.0);
         assert_eq!(c.lambda0.iter().filter(|&&v| v != 0.0).count(), 1);
@@ -344,14 +369,15 @@ mod tests {
         let bad = |f: fn(&mut Request)| {
             let mut r = Request::default();
             f(&mut r);
-            r.validate().unwrap_err().to_string()
+            r.validate_for(crate::ball::RollingBall::default()).unwrap_err().to_string()
         };
         assert!(bad(|r| r.gamma = f64::NAN).contains("--gamma"));
         assert!(bad(|r| r.gamma = 0.0).contains("(0, 1]"));
-        assert!(bad(|r| r.horizon = -1.0).contains("--horizon"));
+        assert!(bad(|r| r.horizon = Some(-1.0)).contains("--horizon"));
         assert!(bad(|r| r.steps = 1).contains("[10, 100000]"));
-        assert!(bad(|r| r.target = vec![1.0, 1.0]).contains("needs 3"));
-        assert!(bad(|r| r.q0 = vec![0.0, 0.0, f64::INFINITY, 0.0, 0.0]).contains("--q0"));
+        assert!(bad(|r| r.target = Some(vec![1.0, 1.0]))
+            .contains("needs 3 comma-separated numbers for --system ball: (x, y, ψ)"));
+        assert!(bad(|r| r.q0 = Some(vec![0.0, 0.0, f64::INFINITY, 0.0, 0.0])).contains("--q0"));
         assert!(bad(|r| r.lambda0 = Some(vec![1.0; 13])).contains("needs 10"));
     }
 }

@@ -37,6 +37,8 @@ pub mod poles;
 pub mod recording;
 mod report;
 pub mod session;
+pub mod single;
 pub mod sinks;
 pub mod sweep;
 pub mod system;
+pub mod systems;

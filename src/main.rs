@@ -9,9 +9,10 @@ use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 
 use endoplan::config::{self, Request};
 use endoplan::planner::{DcVariant, PinvVariant};
-use endoplan::recording::{self, RerunRecorder};
 use endoplan::session;
+use endoplan::single::SingleRun;
 use endoplan::sinks;
+use endoplan::systems;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum OnOff {
@@ -38,12 +39,17 @@ fn parse_list(s: &str) -> Result<Numbers, String> {
 /// The planning problem and the algorithm's settings (defaults: the paper's Section 4).
 #[derive(Debug, Clone, Args)]
 struct PlanArgs {
+    /// The system: ball (the paper's rolling ball), unicycle, car-trailer or arm3; `endoplan
+    /// systems` lists them with their state, controls, output and defaults.
+    #[arg(long, value_name = "NAME", default_value = systems::DEFAULT_SYSTEM)]
+    system: String,
     /// The runs side by side, 1 to 4, comma-separated: pinv, dc (variants from --pinv, --dc),
     /// pinv-euclidean, dc-restricted, each optionally +guard (pole guard on); both = pinv,dc.
     #[arg(long, value_name = "RUN,...", default_value = "pinv,dc")]
     algorithm: String,
-    /// Pole guard for every run: a null-space barrier away from sin q4 = 0 and rejection of
-    /// steps whose path crosses a pole (off: the paper's algorithms).
+    /// Pole guard for every run: a null-space barrier away from the system's watched set (the
+    /// ball's poles sin q4 = 0) and rejection of steps whose path crosses it (off: the paper's
+    /// algorithms).
     #[arg(long, value_enum, default_value = "off")]
     pole_guard: OnOff,
     /// Gain κ of the pole guard's barrier, in (0, 1e6].
@@ -53,18 +59,17 @@ struct PlanArgs {
     /// singular value of the equilibrated Γ; adaptive:EPS:MU_MAX sets ε and μ_max), or a fixed μ.
     #[arg(long, value_name = "none|adaptive[:EPS:MU_MAX]|MU", default_value = "none", allow_hyphen_values = true)]
     damping: String,
-    /// Desired output y_d = (x, y, ψ) at T.
-    #[arg(long, value_name = "X,Y,PSI", value_parser = parse_list, allow_hyphen_values = true,
-          default_value = "1,1,-0.7853981633974483")]
-    target: Numbers,
-    /// Initial state q0 = (x, y, φ, θ, ψ).
-    #[arg(long, value_name = "Q1,...,Q5", value_parser = parse_list, allow_hyphen_values = true,
-          default_value = "0,0,0,0.7853981633974483,0")]
-    q0: Numbers,
-    /// Horizon T in [0.001, 1000].
-    #[arg(long, default_value_t = 2.0, allow_hyphen_values = true)]
-    horizon: f64,
-    /// Highest harmonic h of the Fourier controls, 0..=20 (s = 2(2h+1) parameters).
+    /// Desired output y_d at T, r numbers (default: the system's; the ball's is the paper's
+    /// (x, y, ψ) = (1, 1, −π/4)).
+    #[arg(long, value_name = "Y1,...,Yr", value_parser = parse_list, allow_hyphen_values = true)]
+    target: Option<Numbers>,
+    /// Initial state q0, n numbers (default: the system's; the ball's is (0, 0, 0, π/4, 0)).
+    #[arg(long, value_name = "Q1,...,Qn", value_parser = parse_list, allow_hyphen_values = true)]
+    q0: Option<Numbers>,
+    /// Horizon T in [0.001, 1000] (default: the system's; the ball's is 2).
+    #[arg(long, allow_hyphen_values = true)]
+    horizon: Option<f64>,
+    /// Highest harmonic h of the Fourier controls, 0..=20 (s = m(2h+1) parameters).
     #[arg(long, default_value_t = 2, allow_hyphen_values = true,
           value_parser = count("harmonics", 0, config::HARMONICS_MAX))]
     harmonics: usize,
@@ -88,7 +93,7 @@ struct PlanArgs {
     /// DC inverse: projected (3.9/3.10 projected onto the basis) or restricted (W = ∫PᵀFP).
     #[arg(long, value_enum, default_value = "projected")]
     dc: DcVariant,
-    /// Initial λ0, s = 2(2h+1) numbers (default: the paper's (1, 0, …, 0)).
+    /// Initial λ0, s = m(2h+1) numbers (default: the paper's (1, 0, …, 0)).
     #[arg(long, value_name = "L1,...,Ls", value_parser = parse_list, allow_hyphen_values = true)]
     lambda0: Option<Numbers>,
 }
@@ -102,8 +107,9 @@ impl PlanArgs {
             damping: self.damping.clone(),
             pinv: self.pinv,
             dc: self.dc,
-            target: self.target.0.clone(),
-            q0: self.q0.0.clone(),
+            system: self.system.clone(),
+            target: self.target.as_ref().map(|t| t.0.clone()),
+            q0: self.q0.as_ref().map(|q| q.0.clone()),
             horizon: self.horizon,
             harmonics: self.harmonics,
             steps: self.steps,
@@ -115,8 +121,9 @@ impl PlanArgs {
     }
 }
 
-/// Plans the motion of the rolling ball with the Jacobian pseudoinverse and the dynamically
-/// consistent Jacobian inverse, and reports (and records) every iteration.
+/// Plans the motion of a non-holonomic system (by default the paper's rolling ball) with the
+/// Jacobian pseudoinverse and the dynamically consistent Jacobian inverse, and reports (and
+/// records) every iteration.
 #[derive(Debug, Parser)]
 #[command(name = "endoplan", version, about, args_conflicts_with_subcommands = true)]
 struct Cli {
@@ -175,6 +182,9 @@ enum Command {
     /// Recombine the JSON files of `endoplan sweep --shard K/N` into the document of one
     /// unsharded sweep (rows in problem order, the summary recomputed) and print its summary.
     Merge(MergeArgs),
+    /// List the systems `--system` takes, with their state, controls, output, watched set and
+    /// default problem.
+    Systems,
 }
 
 /// `endoplan merge`: the shards' files and the outputs of the merged sweep.
@@ -206,9 +216,10 @@ struct SweepOutputArgs {
 struct SweepArgs {
     #[command(flatten)]
     plan: PlanArgs,
-    /// Grid of targets: NX values from X0 to X1, NY from Y0 to Y1, optionally NPSI values of ψ
-    /// (else ψ of --target). Default (without --grid and --random): 0.1:2:20,0.1:2:20.
-    #[arg(long, value_name = "X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]", allow_hyphen_values = true)]
+    /// Grid of targets over the output's coordinates in order (the ball's x, y[, ψ]): NA values
+    /// from A0 to A1 for the first, NB from B0 to B1 for the second, optionally more; the others
+    /// from --target. Default (without --grid and --random): 0.1:2:20,0.1:2:20.
+    #[arg(long, value_name = "A0:A1:NA,B0:B1:NB[,...]", allow_hyphen_values = true)]
     grid: Option<String>,
     /// N random targets drawn uniformly from --box (SplitMix64 seeded with --seed).
     #[arg(long, allow_hyphen_values = true, value_name = "N")]
@@ -216,8 +227,9 @@ struct SweepArgs {
     /// Seed of the random targets.
     #[arg(long, allow_hyphen_values = true, default_value_t = 0)]
     seed: u64,
-    /// Box of the random targets (default 0:2,0:2 with ψ of --target).
-    #[arg(long = "box", value_name = "X0:X1,Y0:Y1[,PSI0:PSI1]", allow_hyphen_values = true)]
+    /// Box of the random targets over the output's coordinates in order (default 0:2,0:2, the
+    /// others from --target).
+    #[arg(long = "box", value_name = "A0:A1,B0:B1[,...]", allow_hyphen_values = true)]
     random_box: Option<String>,
     /// Solve every target for each of these horizons (default: --horizon).
     #[arg(long, value_name = "T1,T2,...", value_parser = parse_list)]
@@ -252,9 +264,7 @@ fn run_sweep(args: &SweepArgs) -> Result<ExitCode> {
         save: args.outputs.save.clone(),
         shard: args.shard.clone(),
     };
-    let plan = request.validate()?;
-    let results = endoplan::sweep::run(&plan, Some(interrupt_flag()))?;
-    let written = plan.outputs.write(&results);
+    let (results, written) = request.run(Some(interrupt_flag()))?;
     print_stdout(&results.table())?;
     if let Err(e) = written {
         eprintln!("error: {e}");
@@ -300,93 +310,45 @@ impl SinkArgs {
     }
 }
 
-/// Opens the recording's sinks and its recorder, unless --no-record (or --json without a sink).
-fn open_recording(
-    cli: &Cli,
-    config: &config::Config,
-    record_every: config::RecordEvery,
-) -> Result<Option<(sinks::Recording, RerunRecorder)>, sinks::SinkError> {
-    if cli.no_record || (cli.json && !cli.sinks.any()) {
-        return Ok(None);
-    }
-    let blueprint = recording::blueprint::default_blueprint(config);
-    let sinks = sinks::open(&cli.sinks.request(), cli.json, blueprint)?;
-    for w in &sinks.warnings {
-        eprintln!("{w}");
-    }
-    let Some(stream) = sinks.stream().cloned() else { return Ok(None) };
-    let recorder = RerunRecorder::new(stream, config, record_every);
-    Ok(Some((sinks, recorder)))
-}
-
-/// Drops the recorder's stream handle, then flushes, closes and (for files) renames the recording
-/// into place, and says where it went on stderr.
-fn close_recording(sinks: sinks::Recording, recorder: RerunRecorder) -> Result<(), sinks::SinkError> {
-    if let Some(e) = recorder.into_error() {
-        eprintln!("warning: the recording may be incomplete: {e}");
-    }
-    let destinations = sinks.destinations.join(" and ");
-    let sinks_count = sinks.destinations.len();
-    match sinks.finish()? {
-        Some((path, true)) => eprintln!(
-            "no Rerun Viewer on PATH: saved the recording to {p}; open it with `rerun {p}` ({hint})",
-            p = path.display(),
-            hint = sinks::INSTALL_HINT
-        ),
-        Some((path, false)) => eprintln!("saved the recording to {}", path.display()),
-        None => eprintln!("sent the recording to {destinations}"),
-    }
-    if sinks_count > 1 {
-        eprintln!("(the recording went to {destinations})");
-    }
-    Ok(())
-}
-
 fn run(cli: &Cli) -> Result<ExitCode> {
     match &cli.command {
         Some(Command::Sweep(args)) => return run_sweep(args),
         Some(Command::Merge(args)) => return run_merge(args),
+        Some(Command::Systems) => {
+            print_stdout(&systems::table())?;
+            return Ok(ExitCode::SUCCESS);
+        }
         None => {}
     }
-    let config = cli.plan.request().validate()?;
-    let record_every = config::parse_record_every(&cli.record_every)?;
-    let stop = interrupt_flag();
-    // The recording's sinks are checked (and a --save file created) before anything is computed.
-    let mut recording = match open_recording(cli, &config, record_every) {
-        Ok(r) => r,
+    let request = cli.plan.request();
+    let single = SingleRun {
+        request: &request,
+        record_every: &cli.record_every,
+        record: !cli.no_record && (!cli.json || cli.sinks.any()),
+        sinks: cli.sinks.request(),
+        json: cli.json,
+        require_convergence: cli.require_convergence,
+        progress: std::io::stderr().is_terminal(),
+        stop: interrupt_flag(),
+    };
+    let finished = match single.run() {
+        Ok(f) => f,
         Err(e) => {
             eprintln!("error: {e}");
-            return Ok(ExitCode::from(session::EXIT_RUNTIME_ERROR));
+            return Ok(ExitCode::from(e.exit_code()));
         }
     };
-    let mut no_recording = session::NoRecording;
-    let recorder: &mut dyn session::Recorder = match &mut recording {
-        Some((_, r)) => r,
-        None => &mut no_recording,
-    };
-    let mut progress = session::Progress::new(recorder, std::io::stderr().is_terminal());
-    let mut guarded = session::Interruptible::new(&mut progress, stop);
-    let outcome = session::run(&config, &mut guarded);
-    let interrupted = guarded.interrupted;
-    if let Some((sinks, recorder)) = recording {
-        if let Err(e) = close_recording(sinks, recorder) {
-            eprintln!("error: {e}");
-            return Ok(ExitCode::from(session::EXIT_RUNTIME_ERROR));
-        }
-    }
-    let text =
-        if cli.json { serde_json::to_string_pretty(&outcome.document(&config))? + "\n" } else { outcome.tables() };
     if cli.sinks.stdout && !cli.no_record {
         // stdout carries the recording (`--stdout`): the tables go to stderr.
-        eprint!("{text}");
+        eprint!("{}", finished.text);
     } else {
-        print_stdout(&text)?;
+        print_stdout(&finished.text)?;
     }
-    if interrupted {
+    if finished.interrupted {
         eprintln!("interrupted: the summary above is partial");
         return Ok(ExitCode::from(session::EXIT_INTERRUPTED));
     }
-    Ok(ExitCode::from(outcome.exit_code(cli.require_convergence)))
+    Ok(ExitCode::from(finished.exit_code))
 }
 
 /// The flag Ctrl-C raises: the first press stops after the current iteration, a second one

@@ -8,12 +8,21 @@ use serde::{Deserialize, Deserializer, Serialize};
 use crate::config::Config;
 use crate::planner::{Run, Status, StopReason};
 use crate::poles::Crossing;
+use crate::system::{ControlSystem, Watch};
 
 /// The problem's parameters, as they appear in the JSON document.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ProblemJson {
     /// The system's name.
     pub system: &'static str,
+    /// Its `--system` key.
+    pub system_key: &'static str,
+    /// What `min_margin` measures ("|sin q4|"), null for a system without a watched set.
+    pub margin: Option<&'static str>,
+    /// The state coordinates' names (q0's order).
+    pub state: &'static [&'static str],
+    /// The output coordinates' names (the target's order).
+    pub output: &'static [&'static str],
     /// q0.
     pub q0: Vec<f64>,
     /// y_d.
@@ -64,15 +73,15 @@ pub struct RunJson {
     pub final_error_vector: Vec<Option<f64>>,
     /// The last evaluated λ.
     pub lambda: Vec<f64>,
-    /// Pole crossings of its path.
+    /// Crossings of the watched set (the ball's poles) along its path.
     pub crossings: Vec<Crossing>,
-    /// Smallest |sin q4| along its path.
+    /// Smallest |m| of the watched margin along its path (|sin q4| for the ball).
     pub min_margin: Option<f64>,
     /// Candidate steps the pole guard rejected.
     pub rejected_steps: usize,
     /// How many of the iterates λ_0..λ_K had a path that crossed a pole.
     pub iterates_crossing: usize,
-    /// Smallest |sin q4| over every iterate's path.
+    /// Smallest |m| over every iterate's path.
     pub min_margin_all: Option<f64>,
     /// Ground path length.
     pub path_length: f64,
@@ -128,10 +137,18 @@ fn finite(v: f64) -> Option<f64> {
 
 impl ProblemJson {
     /// The parameters of `config`.
-    pub fn new(config: &Config) -> Self {
+    pub fn new<S, const N: usize, const M: usize, const R: usize>(config: &Config<S, N, M, R>) -> Self
+    where
+        S: ControlSystem<N, M, R>,
+    {
         let p = &config.problem;
+        let info = config.system.info();
         Self {
-            system: "rolling ball",
+            system: info.name,
+            system_key: info.key,
+            margin: config.system.watch().map(|w| w.margin),
+            state: info.state,
+            output: info.output,
             q0: p.q0.iter().copied().collect(),
             target: p.target.iter().copied().collect(),
             horizon: p.horizon,
@@ -182,9 +199,13 @@ pub fn status_word(status: Status) -> &'static str {
     }
 }
 
-/// One human-readable table per run.
-pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, R>]) -> String {
+/// One human-readable table per run; `watch` names the crossings and the margin.
+pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, R>], watch: Option<Watch>) -> String {
     let mut s = String::new();
+    let (set, margin) = watch.map_or(("watched", "margin"), |w| (w.name, w.margin));
+    let row = |s: &mut String, label: String, value: String| {
+        let _ = writeln!(s, "  {label:<20}{value}");
+    };
     for run in runs {
         let alg = run.spec.algorithm;
         let guard = if run.spec.pole_guard { ", pole guard on" } else { "" };
@@ -200,7 +221,7 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
         } else {
             let _ = writeln!(s, "  final error ‖e‖     n/a (no λ was evaluated in full)");
         }
-        let _ = writeln!(s, "  pole crossings      {}", run.crossings.len());
+        row(&mut s, format!("{set} crossings"), run.crossings.len().to_string());
         const SHOWN: usize = 10;
         for c in run.crossings.iter().take(SHOWN) {
             let _ = writeln!(s, "    {} at t* = {:.4}  (x, y) = ({:.4}, {:.4})", c.label, c.t, c.x, c.y);
@@ -209,11 +230,11 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
             let _ = writeln!(s, "    … and {} more", run.crossings.len() - SHOWN);
         }
         if let Some(m) = run.min_margin {
-            let _ = writeln!(s, "  min |sin q4|        {m:.3e}");
+            row(&mut s, format!("min {margin}"), format!("{m:.3e}"));
         }
         let _ = writeln!(s, "  iterates crossing   {} of {}", run.iterates_crossing, run.iterations + 1);
         if let Some(m) = run.min_margin_all {
-            let _ = writeln!(s, "  min |sin q4|, all   {m:.3e}   (over every iterate's path)");
+            row(&mut s, format!("min {margin}, all"), format!("{m:.3e}   (over every iterate's path)"));
         }
         let _ = writeln!(s, "  rejected steps      {}", run.rejected_steps);
         let _ = writeln!(s, "  path length         {:.4}", run.path_length);

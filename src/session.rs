@@ -4,51 +4,47 @@
 use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::ball;
 use crate::config::Config;
 use crate::planner::{self, IterationRecord, Run, RunSpec, Status};
 use crate::report::{self, Document, ProblemJson, RunJson};
+use crate::system::ControlSystem;
 
-/// A run of the rolling ball.
-pub type BallRun = Run<{ ball::N }, { ball::M }, { ball::R }>;
-/// An iteration of the rolling ball.
-pub type BallIteration<'a> = IterationRecord<'a, { ball::N }, { ball::M }, { ball::R }>;
-
-/// Receives every iteration of every run, and every finished run.
-pub trait Recorder {
+/// Receives every iteration of every run, and every finished run, of a system with `N` states,
+/// `M` controls and `R` outputs.
+pub trait Recorder<const N: usize, const M: usize, const R: usize> {
     /// Called once per θ-iteration; `Break` stops that run after this iteration.
-    fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()>;
+    fn iteration(&mut self, run: &RunSpec, record: &IterationRecord<'_, N, M, R>) -> ControlFlow<()>;
     /// Called when a run has ended.
-    fn finished(&mut self, _run: &BallRun) {}
+    fn finished(&mut self, _run: &Run<N, M, R>) {}
 }
 
 /// A recorder that records nothing.
 pub struct NoRecording;
 
-impl Recorder for NoRecording {
-    fn iteration(&mut self, _: &RunSpec, _: &BallIteration<'_>) -> ControlFlow<()> {
+impl<const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for NoRecording {
+    fn iteration(&mut self, _: &RunSpec, _: &IterationRecord<'_, N, M, R>) -> ControlFlow<()> {
         ControlFlow::Continue(())
     }
 }
 
 /// Wraps a recorder so that a raised flag (set by the Ctrl-C handler) stops every run after its
 /// current iteration; the runs still end normally, so recordings close and summaries print.
-pub struct Interruptible<'a> {
-    inner: &'a mut dyn Recorder,
+pub struct Interruptible<'a, const N: usize, const M: usize, const R: usize> {
+    inner: &'a mut dyn Recorder<N, M, R>,
     stop: &'a AtomicBool,
     /// Whether the flag stopped a run.
     pub interrupted: bool,
 }
 
-impl<'a> Interruptible<'a> {
+impl<'a, const N: usize, const M: usize, const R: usize> Interruptible<'a, N, M, R> {
     /// `inner`, stopped when `stop` is raised.
-    pub fn new(inner: &'a mut dyn Recorder, stop: &'a AtomicBool) -> Self {
+    pub fn new(inner: &'a mut dyn Recorder<N, M, R>, stop: &'a AtomicBool) -> Self {
         Self { inner, stop, interrupted: false }
     }
 }
 
-impl Recorder for Interruptible<'_> {
-    fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()> {
+impl<const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for Interruptible<'_, N, M, R> {
+    fn iteration(&mut self, run: &RunSpec, record: &IterationRecord<'_, N, M, R>) -> ControlFlow<()> {
         let flow = self.inner.iteration(run, record);
         if self.stop.load(Ordering::SeqCst) {
             self.interrupted = true;
@@ -57,7 +53,7 @@ impl Recorder for Interruptible<'_> {
         flow
     }
 
-    fn finished(&mut self, run: &BallRun) {
+    fn finished(&mut self, run: &Run<N, M, R>) {
         self.inner.finished(run);
     }
 }
@@ -65,22 +61,22 @@ impl Recorder for Interruptible<'_> {
 /// Wraps a recorder with a progress line on stderr, at most once a second, for long runs
 /// ("pinv: iteration 1200, ‖e‖ = 3.2e-3"). Silent unless enabled (the CLI enables it when stderr
 /// is a terminal).
-pub struct Progress<'a> {
-    inner: &'a mut dyn Recorder,
+pub struct Progress<'a, const N: usize, const M: usize, const R: usize> {
+    inner: &'a mut dyn Recorder<N, M, R>,
     enabled: bool,
     last: std::time::Instant,
     shown: bool,
 }
 
-impl<'a> Progress<'a> {
+impl<'a, const N: usize, const M: usize, const R: usize> Progress<'a, N, M, R> {
     /// `inner` with progress lines when `enabled`.
-    pub fn new(inner: &'a mut dyn Recorder, enabled: bool) -> Self {
+    pub fn new(inner: &'a mut dyn Recorder<N, M, R>, enabled: bool) -> Self {
         Self { inner, enabled, last: std::time::Instant::now(), shown: false }
     }
 }
 
-impl Recorder for Progress<'_> {
-    fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()> {
+impl<const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for Progress<'_, N, M, R> {
+    fn iteration(&mut self, run: &RunSpec, record: &IterationRecord<'_, N, M, R>) -> ControlFlow<()> {
         if self.enabled && self.last.elapsed() >= std::time::Duration::from_secs(1) {
             self.last = std::time::Instant::now();
             self.shown = true;
@@ -89,7 +85,7 @@ impl Recorder for Progress<'_> {
         self.inner.iteration(run, record)
     }
 
-    fn finished(&mut self, run: &BallRun) {
+    fn finished(&mut self, run: &Run<N, M, R>) {
         if self.shown {
             eprintln!();
             self.shown = false;
@@ -111,20 +107,20 @@ pub const EXIT_RUNTIME_ERROR: u8 = 1;
 pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// The runs of one session.
-pub struct Outcome {
+pub struct Outcome<const N: usize, const M: usize, const R: usize> {
     /// One per requested algorithm, in order.
-    pub runs: Vec<BallRun>,
+    pub runs: Vec<Run<N, M, R>>,
 }
 
-impl Outcome {
+impl<const N: usize, const M: usize, const R: usize> Outcome<N, M, R> {
     /// The JSON document (`--json`).
-    pub fn document(&self, config: &Config) -> Document {
+    pub fn document<S: ControlSystem<N, M, R>>(&self, config: &Config<S, N, M, R>) -> Document {
         Document { problem: ProblemJson::new(config), runs: self.runs.iter().map(RunJson::new).collect() }
     }
 
     /// The tables for people.
-    pub fn tables(&self) -> String {
-        report::tables(&self.runs)
+    pub fn tables(&self, watch: Option<crate::system::Watch>) -> String {
+        report::tables(&self.runs, watch)
     }
 
     /// 0 when the exploration ran to its end, whatever the runs' outcomes; with
@@ -138,8 +134,14 @@ impl Outcome {
     }
 }
 
-/// Runs every algorithm of `config` on the rolling ball, one after the other.
-pub fn run(config: &Config, recorder: &mut dyn Recorder) -> Outcome {
+/// Runs every algorithm of `config` on its system, one after the other.
+pub fn run<S, const N: usize, const M: usize, const R: usize>(
+    config: &Config<S, N, M, R>,
+    recorder: &mut dyn Recorder<N, M, R>,
+) -> Outcome<N, M, R>
+where
+    S: ControlSystem<N, M, R>,
+{
     let runs = config
         .runs
         .iter()

@@ -20,9 +20,10 @@ pub struct SystemInfo {
     pub controls: &'static [&'static str],
     /// The output coordinates' names, r of them.
     pub output: &'static [&'static str],
-    /// The state coordinates the recording plots against time (indices into `state`).
-    pub plotted: &'static [usize],
-    /// Whether output i is an angle (drawn as a heading arrow at the target).
+    /// The recording's curve panels of state coordinates against t (1 to 3; the controls get
+    /// the panel after them).
+    pub panels: &'static [CurvePanel],
+    /// The output coordinate that is a heading angle, drawn as an arrow at the target.
     pub heading: Option<usize>,
     /// The default initial state q0.
     pub q0: Vec<f64>,
@@ -30,8 +31,23 @@ pub struct SystemInfo {
     pub target: Vec<f64>,
     /// The default horizon T.
     pub horizon: f64,
+    /// What is watched along paths, in words ("the poles sin q4 = 0", "nothing").
+    pub watched: &'static str,
     /// Where the equations come from (one line).
     pub source: &'static str,
+}
+
+/// One curve panel of the recording: some state coordinates against t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurvePanel {
+    /// The panel's name (its frame entity, e.g. `position`, `q4`).
+    pub frame: &'static str,
+    /// The title above the panel ("q4 = θ [rad]; poles at kπ").
+    pub title: &'static str,
+    /// The state coordinates drawn (indices into q; 1 to 3 curves, red, blue, yellow).
+    pub coordinates: &'static [usize],
+    /// Whether to mark the multiples of π (the ball's poles) and always include 0.
+    pub marks_pi: bool,
 }
 
 /// The singular set a system watches along its paths: the ball's poles (sin q4 = 0), the
@@ -92,6 +108,12 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
     /// Where the system is on the ground plane (x, y), for path lengths, drawings and maps: the
     /// ball's contact point, the arm's end effector.
     fn ground_position(&self, q: &SVector<f64, N>) -> [f64; 2];
+
+    /// Where a target y_d is on the ground plane, for the target marker and the sweep's maps:
+    /// by default its first two coordinates (every system here has y = (x, y, …)).
+    fn target_position(&self, y: &SVector<f64, R>) -> [f64; 2] {
+        [y.get(0).copied().unwrap_or(0.0), y.get(1).copied().unwrap_or(0.0)]
+    }
 
     /// What the system is, with its defaults.
     fn info(&self) -> SystemInfo;

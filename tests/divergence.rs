@@ -16,11 +16,12 @@ fn test_info(name: &'static str) -> SystemInfo {
         state: &[],
         controls: &[],
         output: &[],
-        plotted: &[],
+        panels: &[],
         heading: None,
         q0: Vec::new(),
         target: Vec::new(),
         horizon: 1.0,
+        watched: "nothing",
         source: "a test",
     }
 }

@@ -17,15 +17,22 @@ use super::panels;
 use super::view_props::{BlueprintWithProperties, ViewProperty};
 use crate::config::Config;
 use crate::planner::RunSpec;
+use crate::system::{ControlSystem, SystemInfo};
 
 /// The title of a run's 3D view (unique: run names are).
 pub fn scene_title(r: &RunSpec) -> String {
     format!("{} — {}", r.name, r.algorithm.label())
 }
 
-/// The title of a run's curves view.
-pub fn curves_title(r: &RunSpec) -> String {
-    format!("{}: q1, q2 | q4 | q5 | u1, u2 against t", r.name)
+/// The title of a run's curves view: its panels' curves ("q1, q2 | q4 | q5 | u1, u2").
+pub fn curves_title(r: &RunSpec, info: &SystemInfo, controls: usize) -> String {
+    let mut panels: Vec<String> = info
+        .panels
+        .iter()
+        .map(|p| p.coordinates.iter().map(|i| format!("q{}", i + 1)).collect::<Vec<_>>().join(", "))
+        .collect();
+    panels.push((1..=controls).map(|i| format!("u{i}")).collect::<Vec<_>>().join(", "));
+    format!("{}: {} against t", r.name, panels.join(" | "))
 }
 
 /// The 3D view of one run: everything under `/ALG` except the 2D curves, scalars and texts.
@@ -71,19 +78,26 @@ pub fn eye(start: [f64; 2], target: [f64; 2]) -> EyeControls3D {
 }
 
 /// The default blueprint (see the module docs) with its cameras and 2D bounds.
-pub fn default_blueprint(config: &Config) -> BlueprintWithProperties {
+pub fn default_blueprint<S, const N: usize, const M: usize, const R: usize>(
+    config: &Config<S, N, M, R>,
+) -> BlueprintWithProperties
+where
+    S: ControlSystem<N, M, R>,
+{
     let runs = &config.runs;
+    let info = config.system.info();
+    let margin = config.system.watch().map_or("margin", |w| w.margin);
     let columns: Vec<ContainerLike> = runs
         .iter()
         .map(|r| {
-            Vertical::new([scene(&r.key(), &scene_title(r)), curves(&r.key(), &curves_title(r))])
+            Vertical::new([scene(&r.key(), &scene_title(r)), curves(&r.key(), &curves_title(r, &info, M))])
                 .with_row_shares([0.58, 0.42])
                 .into()
         })
         .collect();
     let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
     let diagnostics = Tabs::new([
-        metric(runs, &["log10_min_margin"], "log10 min |sin q4|"),
+        metric(runs, &["log10_min_margin"], &format!("log10 min {margin}")),
         metric(runs, &["log10_sigma_min"], "log10 σ_min(J)"),
         metric(runs, &["log10_condition"], "log10 cond"),
         metric(runs, &["step_norm"], "‖Δλ‖"),
@@ -108,8 +122,8 @@ pub fn default_blueprint(config: &Config) -> BlueprintWithProperties {
         .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
         .with_auto_layout(false)
         .with_auto_views(false);
-    let (q0, yd) = (config.problem.q0, config.problem.target);
-    let eye = eye([q0[0], q0[1]], [yd[0], yd[1]]);
+    let eye =
+        eye(config.system.ground_position(&config.problem.q0), config.system.target_position(&config.problem.target));
     let [x0, y0, x1, y1] = panels::bounds(panels::columns_for(runs.len()));
     let bounds = VisualBounds2D::new(rerun::datatypes::Range2D {
         x_range: [f64::from(x0), f64::from(x1)].into(),
@@ -118,7 +132,7 @@ pub fn default_blueprint(config: &Config) -> BlueprintWithProperties {
     let mut properties = Vec::new();
     for r in runs {
         properties.push(ViewProperty::new(scene_title(r), "EyeControls3D", &eye));
-        properties.push(ViewProperty::new(curves_title(r), "VisualBounds2D", &bounds));
+        properties.push(ViewProperty::new(curves_title(r, &info, M), "VisualBounds2D", &bounds));
     }
     BlueprintWithProperties { blueprint, properties }
 }

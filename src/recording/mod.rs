@@ -53,13 +53,13 @@ use rerun::{
     TextDocument, TextLog, TimeColumn,
 };
 
-use crate::ball::{self, RollingBall};
 use crate::config::{Config, RecordEvery};
+use crate::planner::{IterationRecord, Run};
 use crate::planner::{RunSpec, Status, StopReason};
 use crate::poles::Crossing;
 use crate::report::{status_word, ProblemJson, RunJson};
-use crate::session::{BallIteration, BallRun, Recorder};
-use crate::system::ControlSystem as _;
+use crate::session::Recorder;
+use crate::system::{ControlSystem, SystemInfo};
 use panels::Panel;
 
 /// Most points per logged curve or path of one iteration.
@@ -158,22 +158,22 @@ pub fn crossing_labels(crossings: &[Crossing]) -> Vec<([f64; 2], String)> {
 
 /// An iteration record whose data is owned: the last iterate seen, kept until the run ends so that
 /// it can be recorded in full even when the thinning skipped it.
-struct OwnedIteration {
+struct OwnedIteration<const N: usize, const M: usize, const R: usize> {
     index: usize,
     lambda: DVector<f64>,
-    error: SVector<f64, { ball::R }>,
+    error: SVector<f64, R>,
     error_norm: f64,
     dt: f64,
-    trajectory: Vec<SVector<f64, { ball::N }>>,
-    controls: Vec<SVector<f64, { ball::M }>>,
+    trajectory: Vec<SVector<f64, N>>,
+    controls: Vec<SVector<f64, M>>,
     crossings: Vec<Crossing>,
     min_margin: Option<f64>,
     sigma_min: f64,
     rejected_steps: usize,
 }
 
-impl OwnedIteration {
-    fn of(r: &BallIteration<'_>) -> Self {
+impl<const N: usize, const M: usize, const R: usize> OwnedIteration<N, M, R> {
+    fn of(r: &IterationRecord<'_, N, M, R>) -> Self {
         Self {
             index: r.index,
             lambda: r.lambda.clone(),
@@ -189,8 +189,8 @@ impl OwnedIteration {
         }
     }
 
-    fn view(&self) -> BallIteration<'_> {
-        BallIteration {
+    fn view(&self) -> IterationRecord<'_, N, M, R> {
+        IterationRecord {
             index: self.index,
             lambda: &self.lambda,
             error: self.error,
@@ -210,10 +210,9 @@ impl OwnedIteration {
 }
 
 /// What the recorder remembers of one run while it goes on.
-#[derive(Default)]
-struct RunState {
+struct RunState<const N: usize, const M: usize, const R: usize> {
     /// The last iterate seen, when the thinning did not keep it.
-    pending: Option<OwnedIteration>,
+    pending: Option<OwnedIteration<N, M, R>>,
     /// Whether the previous iterate's path crossed a pole.
     crossed: bool,
     /// Rejected steps at the last event about them.
@@ -228,18 +227,38 @@ struct RunState {
     unsent: usize,
 }
 
-/// Logs every iteration and run of a session to a Rerun stream.
-pub struct RerunRecorder {
+impl<const N: usize, const M: usize, const R: usize> Default for RunState<N, M, R> {
+    fn default() -> Self {
+        Self {
+            pending: None,
+            crossed: false,
+            rejected: 0,
+            last: Vec::new(),
+            kept: 0,
+            pending_metrics: Vec::new(),
+            unsent: 0,
+        }
+    }
+}
+
+/// Logs every iteration and run of a session of system `S` to a Rerun stream.
+pub struct RerunRecorder<S, const N: usize, const M: usize, const R: usize> {
     rec: RecordingStream,
-    /// The system solved (its radius and ground positions draw the scene).
-    system: RollingBall,
-    radius: f64,
+    /// The system solved: it draws its body, places the path and names the curves.
+    system: S,
+    info: SystemInfo,
+    /// The body's parts (their shapes are logged once, their poses per iterate).
+    parts: Vec<crate::drawing::Part>,
+    /// Height of the drawn path above the ground (the ball's centre: R).
+    height: f64,
+    /// The margin's name ("|sin q4|"), or "margin".
+    margin: &'static str,
     horizon: f64,
     record_every: RecordEvery,
     problem: ProblemJson,
     runs: Vec<(RunJson, String)>,
     order: Vec<String>,
-    state: HashMap<String, RunState>,
+    state: HashMap<String, RunState<N, M, R>>,
     /// The first logging error (logging goes on; the session reports it once).
     pub error: Option<String>,
 }
@@ -248,8 +267,8 @@ pub struct RerunRecorder {
 const METRICS: [(&str, &str); 10] = [
     ("error_norm", "‖e‖"),
     ("log10_error", "log10 ‖e‖"),
-    ("min_margin", "min |sin q4|"),
-    ("log10_min_margin", "log10 min |sin q4|"),
+    ("min_margin", "min {margin}"),
+    ("log10_min_margin", "log10 min {margin}"),
     ("sigma_min", "σ_min(J)"),
     ("log10_sigma_min", "log10 σ_min(J)"),
     ("log10_condition", "log10 cond"),
@@ -258,14 +277,21 @@ const METRICS: [(&str, &str); 10] = [
     ("stop", "stop"),
 ];
 
-impl RerunRecorder {
+impl<S, const N: usize, const M: usize, const R: usize> RerunRecorder<S, N, M, R>
+where
+    S: ControlSystem<N, M, R> + Clone,
+{
     /// A recorder for `config`'s session on `rec`, keeping the iterates `record_every` selects;
     /// logs the static entities at once.
-    pub fn new(rec: RecordingStream, config: &Config, record_every: RecordEvery) -> Self {
+    pub fn new(rec: RecordingStream, config: &Config<S, N, M, R>, record_every: RecordEvery) -> Self {
+        let system = config.system.clone();
         let mut me = Self {
             rec,
-            system: config.system,
-            radius: config.system.radius,
+            info: system.info(),
+            parts: system.parts(),
+            height: system.path_point(&config.problem.q0)[2],
+            margin: system.watch().map_or("margin", |w| w.margin),
+            system,
             horizon: config.problem.horizon,
             record_every,
             problem: ProblemJson::new(config),
@@ -291,24 +317,25 @@ impl RerunRecorder {
     }
 
     fn ground_point(&self, x: f64, y: f64) -> [f32; 3] {
-        [x as f32, y as f32, self.radius as f32]
+        [x as f32, y as f32, self.height as f32]
     }
 
-    /// The ball's centre above the ground position of state `q`.
-    fn centre_of(&self, q: &SVector<f64, { ball::N }>) -> [f32; 3] {
-        let [x, y] = self.system.ground_position(q);
-        self.ground_point(x, y)
+    /// The drawn path's point of state `q` (the ball's centre).
+    fn centre_of(&self, q: &SVector<f64, N>) -> [f32; 3] {
+        self.system.path_point(q).map(|v| v as f32)
     }
 
     fn color_of(&self, key: &str) -> Color {
         run_color(self.order.iter().position(|k| k == key).unwrap_or(0))
     }
 
-    fn log_static(&mut self, config: &Config) {
+    fn log_static(&mut self, config: &Config<S, N, M, R>) {
         let q0 = config.problem.q0;
         let yd = config.problem.target;
-        let parts = self.system.parts();
-        let grid = ground_grid([q0[0], q0[1]], [yd[0], yd[1]]);
+        let parts = self.parts.clone();
+        let start = self.system.ground_position(&q0);
+        let goal = self.system.target_position(&yd);
+        let grid = ground_grid(start, goal);
         for key in self.order.clone() {
             let res = body::log_parts(&self.rec, &key, &parts);
             self.note(res);
@@ -319,26 +346,28 @@ impl RerunRecorder {
             self.note(res);
             let res = self.rec.log_static(
                 format!("/{key}/start"),
-                &Points3D::new([self.ground_point(q0[0], q0[1])])
+                &Points3D::new([self.ground_point(start[0], start[1])])
                     .with_labels(["start"])
                     .with_colors([Color::from_rgb(60, 200, 60)])
                     .with_radii([0.03]),
             );
             self.note(res);
-            let heading = [(0.25 * yd[2].cos()) as f32, (0.25 * yd[2].sin()) as f32, 0.0];
-            let target = [&Points3D::new([self.ground_point(yd[0], yd[1])])
+            let target = [&Points3D::new([self.ground_point(goal[0], goal[1])])
                 .with_labels(["target"])
                 .with_colors([Color::from_rgb(230, 60, 220)])
                 .with_radii([0.03]) as &dyn AsComponents];
             let res = self.rec.log_static(format!("/{key}/target"), &target);
             self.note(res);
-            let res = self.rec.log_static(
-                format!("/{key}/target/heading"),
-                &Arrows3D::from_vectors([heading])
-                    .with_origins([self.ground_point(yd[0], yd[1])])
-                    .with_colors([Color::from_rgb(230, 60, 220)]),
-            );
-            self.note(res);
+            if let Some(h) = self.info.heading {
+                let heading = [(0.25 * yd[h].cos()) as f32, (0.25 * yd[h].sin()) as f32, 0.0];
+                let res = self.rec.log_static(
+                    format!("/{key}/target/heading"),
+                    &Arrows3D::from_vectors([heading])
+                        .with_origins([self.ground_point(goal[0], goal[1])])
+                        .with_colors([Color::from_rgb(230, 60, 220)]),
+                );
+                self.note(res);
+            }
             self.log_series_styles(&key, false);
             let note = match self.record_every {
                 RecordEvery::Every(k) => format!("--record-every {k}: λ_0, every {k}-th iterate and the last in full"),
@@ -359,7 +388,7 @@ impl RerunRecorder {
     fn log_series_styles(&mut self, key: &str, markers: bool) {
         let color = self.color_of(key);
         for (name, what) in METRICS {
-            let label = format!("{key} {what}");
+            let label = format!("{key} {}", what.replace("{margin}", self.margin));
             let res = if name == "stop" {
                 let points = SeriesPoints::new()
                     .with_names([format!("{key} stopped")])
@@ -388,7 +417,7 @@ impl RerunRecorder {
 
     /// Pole markers at the path's height, their arrows and their (clustered) labels.
     fn log_poles(&mut self, key: &str, crossings: &[Crossing]) {
-        let z = self.radius as f32;
+        let z = self.height as f32;
         let pos: Vec<[f32; 3]> = crossings.iter().map(|c| [c.x as f32, c.y as f32, z]).collect();
         let radii: Vec<f32> = crossings.iter().map(|c| if c.kind == 0 { NORTH_RADIUS } else { SOUTH_RADIUS }).collect();
         let colors: Vec<Color> = crossings.iter().map(|c| pole_color(c.kind)).collect();
@@ -415,7 +444,7 @@ impl RerunRecorder {
         self.note(res);
     }
 
-    fn log_path(&mut self, key: &str, trajectory: &[SVector<f64, { ball::N }>]) {
+    fn log_path(&mut self, key: &str, trajectory: &[SVector<f64, N>]) {
         let idx = decimate(trajectory.len(), MAX_CURVE_POINTS);
         let pts: Vec<[f32; 3]> = idx.iter().map(|&j| self.centre_of(&trajectory[j])).collect();
         let strip =
@@ -424,71 +453,60 @@ impl RerunRecorder {
         self.note(res);
     }
 
-    /// The four Fig. 2 panels of one path.
-    fn log_curves(
-        &mut self,
-        key: &str,
-        traj: &[SVector<f64, { ball::N }>],
-        ctl: &[SVector<f64, { ball::M }>],
-        dt: f64,
-    ) {
+    /// The curve panels of one path (the system's state panels, then the controls).
+    fn log_curves(&mut self, key: &str, traj: &[SVector<f64, N>], ctl: &[SVector<f64, M>], dt: f64) {
+        const COLOURS: [(u8, u8, u8); 3] = [(240, 90, 90), (90, 170, 250), (240, 200, 80)];
+        let colour = |i: usize| {
+            let (r, g, b) = COLOURS[i % COLOURS.len()];
+            Color::from_rgb(r, g, b)
+        };
         let idx = decimate(traj.len(), MAX_CURVE_POINTS);
-        let col = |i: usize| traj.iter().map(|q| q[i]).collect::<Vec<_>>();
-        let ctl = |i: usize| ctl.iter().map(|u| u[i]).collect::<Vec<_>>();
-        let (c1, c2) = (Color::from_rgb(240, 90, 90), Color::from_rgb(90, 170, 250));
-        let curves = format!("/{key}/curves");
         let cols = panels::columns_for(self.order.len());
-        let panels = [
-            Panel {
+        let curves = format!("/{key}/curves");
+        let mut list: Vec<Panel<'_>> = self
+            .info
+            .panels
+            .iter()
+            .enumerate()
+            .map(|(slot, p)| Panel {
                 base: curves.clone(),
-                frame: "position",
-                slot: 0,
+                frame: p.frame,
+                slot,
                 cols,
-                title: "q1 (red), q2 (blue) [m]".into(),
-                poles: false,
-                curves: vec![("q1", c1, col(0)), ("q2", c2, col(1))],
-            },
-            Panel {
-                base: curves.clone(),
-                frame: "q4",
-                slot: 1,
-                cols,
-                title: "q4 = θ [rad]; poles at kπ".into(),
-                poles: true,
-                curves: vec![("q4", Color::from_rgb(240, 200, 80), col(3))],
-            },
-            Panel {
-                base: curves,
-                frame: "q5",
-                slot: 2,
-                cols,
-                title: "q5 = ψ [rad]".into(),
-                poles: false,
-                curves: vec![("q5", c2, col(4))],
-            },
-            Panel {
-                base: format!("/{key}/controls"),
-                frame: "controls",
-                slot: 3,
-                cols,
-                title: "u1 (red), u2 (blue)".into(),
-                poles: false,
-                curves: vec![("u1", c1, ctl(0)), ("u2", c2, ctl(1))],
-            },
-        ];
-        for p in &panels {
+                title: p.title.into(),
+                poles: p.marks_pi,
+                curves: p
+                    .coordinates
+                    .iter()
+                    .enumerate()
+                    .map(|(c, &i)| (panels::Q_NAMES[i], colour(c), traj.iter().map(|q| q[i]).collect()))
+                    .collect(),
+            })
+            .collect();
+        let names =
+            (0..M).map(|i| format!("u{} ({})", i + 1, ["red", "blue", "yellow"][i % 3])).collect::<Vec<_>>().join(", ");
+        list.push(Panel {
+            base: format!("/{key}/controls"),
+            frame: "controls",
+            slot: panels::SLOTS - 1,
+            cols,
+            title: names,
+            poles: false,
+            curves: (0..M).map(|i| (panels::U_NAMES[i], colour(i), ctl.iter().map(|u| u[i]).collect())).collect(),
+        });
+        for p in &list {
             let res = panels::log_panel(&self.rec, p, dt, self.horizon, &idx);
             self.note(res);
         }
     }
 
     /// Everything of one iterate except the scalars: path, ball, poles, curves.
-    fn log_full(&mut self, key: &str, record: &BallIteration<'_>) {
+    fn log_full(&mut self, key: &str, record: &IterationRecord<'_, N, M, R>) {
         self.rec.set_time_sequence("iteration", record.index as i64);
         let traj = record.trajectory;
         self.log_path(key, traj);
         if let Some(q) = traj.last() {
-            let res = body::log_poses(&self.rec, key, &self.system.parts(), &self.system.poses(q));
+            let res = body::log_poses(&self.rec, key, &self.parts, &self.system.poses(q));
             self.note(res);
         }
         self.log_poles(key, record.crossings);
@@ -538,7 +556,7 @@ impl RerunRecorder {
         }
     }
 
-    fn log_scalars(&mut self, key: &str, r: &BallIteration<'_>) {
+    fn log_scalars(&mut self, key: &str, r: &IterationRecord<'_, N, M, R>) {
         let log10 = |v: Option<f64>| v.filter(|v| *v > 0.0).map(f64::log10);
         let k = r.index;
         self.log_scalar(key, k, "error_norm", Some(r.error_norm));
@@ -561,7 +579,7 @@ impl RerunRecorder {
 
     /// Text events: the first iterate whose path crosses a pole (again after a pole-free one),
     /// and rejected steps.
-    fn log_events(&mut self, key: &str, r: &BallIteration<'_>) {
+    fn log_events(&mut self, key: &str, r: &IterationRecord<'_, N, M, R>) {
         let Some(s) = self.state.get_mut(key) else { return };
         let mut events = Vec::new();
         let crossed = !r.crossings.is_empty();
@@ -609,7 +627,8 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
     let names: Vec<&str> = runs.iter().map(|(r, _)| r.name.as_str()).collect();
     let _ = writeln!(s, "# endoplan: {}\n", if names.is_empty() { "running…".into() } else { names.join(" vs ") });
     if !runs.is_empty() {
-        let _ = writeln!(s, "| run | status | iter. | cross. | min\\|sin q4\\| | iterates crossing | rej. |");
+        let margin = p.margin.unwrap_or("margin").replace('|', "\\|");
+        let _ = writeln!(s, "| run | status | iter. | cross. | min {margin} | iterates crossing | rej. |");
         let _ = writeln!(s, "|---|---|---|---|---|---|---|");
         for (r, outcome) in runs {
             let _ = writeln!(
@@ -628,8 +647,8 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
     }
     let _ = writeln!(s, "\n## The problem ({})\n", p.system);
     let _ = writeln!(s, "| parameter | value |\n|---|---|");
-    let _ = writeln!(s, "| q0 = (x, y, φ, θ, ψ) | ({}) |", list(&p.q0));
-    let _ = writeln!(s, "| target y_d = (x, y, ψ) | ({}) |", list(&p.target));
+    let _ = writeln!(s, "| q0 = ({}) | ({}) |", p.state.join(", "), list(&p.q0));
+    let _ = writeln!(s, "| target y_d = ({}) | ({}) |", p.output.join(", "), list(&p.target));
     let _ = writeln!(s, "| horizon T | {} |", p.horizon);
     let _ = writeln!(s, "| harmonics h (s = {}) | {} |", p.parameters, p.harmonics);
     let _ = writeln!(s, "| RK4 steps N | {} |", p.steps);
@@ -663,8 +682,11 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
     s
 }
 
-impl Recorder for RerunRecorder {
-    fn iteration(&mut self, run: &RunSpec, record: &BallIteration<'_>) -> ControlFlow<()> {
+impl<S, const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for RerunRecorder<S, N, M, R>
+where
+    S: ControlSystem<N, M, R> + Clone,
+{
+    fn iteration(&mut self, run: &RunSpec, record: &IterationRecord<'_, N, M, R>) -> ControlFlow<()> {
         let key = run.key();
         self.state.entry(key.clone()).or_default();
         self.rec.set_time_sequence("iteration", record.index as i64);
@@ -682,7 +704,7 @@ impl Recorder for RerunRecorder {
         ControlFlow::Continue(())
     }
 
-    fn finished(&mut self, run: &BallRun) {
+    fn finished(&mut self, run: &Run<N, M, R>) {
         let key = run.spec.key();
         self.send_metrics(&key);
         let state = self.state.remove(&key).unwrap_or_default();
@@ -690,9 +712,9 @@ impl Recorder for RerunRecorder {
             self.log_full(&key, &p.view());
         } else if state.kept == 0 {
             // Nothing was evaluated (λ_0 failed): the ball waits at q0.
-            let q0 = SVector::<f64, { ball::N }>::from_column_slice(&self.problem.q0);
+            let q0 = SVector::<f64, N>::from_column_slice(&self.problem.q0);
             self.rec.set_time_sequence("iteration", 0);
-            let res = body::log_poses(&self.rec, &key, &self.system.parts(), &self.system.poses(&q0));
+            let res = body::log_poses(&self.rec, &key, &self.parts, &self.system.poses(&q0));
             self.note(res);
         }
         let outcome = outcome_text(run.status, run.reason.as_ref(), run.iterations);
@@ -712,11 +734,14 @@ impl Recorder for RerunRecorder {
     }
 }
 
-impl RerunRecorder {
+impl<S, const N: usize, const M: usize, const R: usize> RerunRecorder<S, N, M, R>
+where
+    S: ControlSystem<N, M, R> + Clone,
+{
     /// At iteration K: the status text, the outcome label above the ball, and the stop marker of
     /// a run that failed or hit the cap.
     /// Returns the status text.
-    fn log_ending(&mut self, key: &str, run: &BallRun, outcome: &str, json: &RunJson) -> TextLog {
+    fn log_ending(&mut self, key: &str, run: &Run<N, M, R>, outcome: &str, json: &RunJson) -> TextLog {
         self.rec.set_time_sequence("iteration", run.iterations as i64);
         let status = match &run.reason {
             Some(r) => format!("{key}: {outcome} — {r}"),
@@ -737,15 +762,15 @@ impl RerunRecorder {
         status
     }
 
-    fn outcome_label(&self, run: &BallRun, outcome: &str) -> Points3D {
-        let q0 = SVector::<f64, { ball::N }>::from_column_slice(&self.problem.q0);
+    fn outcome_label(&self, run: &Run<N, M, R>, outcome: &str) -> Points3D {
+        let q0 = SVector::<f64, N>::from_column_slice(&self.problem.q0);
         let [x, y, _] = self.centre_of(run.trajectory.last().unwrap_or(&q0));
         let color = match run.status {
             Status::Converged => Color::from_rgb(120, 230, 120),
             Status::NotConverged => Color::from_rgb(255, 190, 60),
             Status::Failed => Color::from_rgb(255, 70, 70),
         };
-        Points3D::new([[x, y, (2.0 * self.radius) as f32 + 0.3]])
+        Points3D::new([[x, y, (2.0 * self.height) as f32 + 0.3]])
             .with_labels([format!("{}: {outcome}", run.spec.name)])
             .with_colors([color])
             .with_radii([0.01])
@@ -754,7 +779,7 @@ impl RerunRecorder {
 
     /// The final solution on the duration timeline `t`: path, crossings, curves and the outcome at
     /// t = 0, the metrics' final values at t = 0 and T, the ball at every frame.
-    fn log_final_on_t(&mut self, key: &str, run: &BallRun, last: &[(&'static str, f64)]) {
+    fn log_final_on_t(&mut self, key: &str, run: &Run<N, M, R>, last: &[(&'static str, f64)]) {
         for t in [0.0, self.horizon] {
             self.rec.set_duration_secs("t", t);
             for &(name, v) in last {
@@ -778,7 +803,7 @@ impl RerunRecorder {
         let idx = decimate(run.trajectory.len(), MAX_FRAMES);
         let times: Vec<f64> = idx.iter().map(|&j| j as f64 * run.dt).collect();
         let poses: Vec<_> = idx.iter().map(|&j| self.system.poses(&run.trajectory[j])).collect();
-        if let Err(e) = body::send_pose_columns(&self.rec, key, &self.system.parts(), &times, &poses) {
+        if let Err(e) = body::send_pose_columns(&self.rec, key, &self.parts, &times, &poses) {
             self.error.get_or_insert(e);
         }
     }

@@ -20,6 +20,13 @@ const LABEL_DY: f32 = 0.09;
 /// Vertical gap between panels (room for the t labels and the next title).
 pub const GAP_Y: f32 = 0.75;
 
+/// Panel slots of a run (the system's state panels from slot 0, the controls in the last).
+pub const SLOTS: usize = 4;
+/// Entity names of state curves.
+pub const Q_NAMES: [&str; 9] = ["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q9"];
+/// Entity names of control curves.
+pub const U_NAMES: [&str; 6] = ["u1", "u2", "u3", "u4", "u5", "u6"];
+
 /// Panels per row for a session of `runs` runs side by side.
 pub fn columns_for(runs: usize) -> usize {
     if runs <= 2 {

@@ -16,9 +16,10 @@ use thiserror::Error;
 use super::output::{Document, Outputs, ProblemJson, FORMAT, FORMAT_VERSION};
 use super::shard::SHARDS_MAX;
 use super::{summary, Outcome, Parameters, ProblemResult, RunRow, Shard, SweepError, SweepMeta, SweepResults};
-use crate::ball::{self, RollingBall};
 use crate::basis::FourierBasis;
 use crate::integration::Integrator;
+use crate::system::ControlSystem;
+use crate::systems::{with_system, Visit};
 
 /// Why shards cannot be merged.
 #[derive(Debug, Error)]
@@ -235,39 +236,65 @@ pub fn check_shards(docs: &[(PathBuf, Document)]) -> Result<(), MergeError> {
     Ok(())
 }
 
-/// The final ground path of `lambda` on problem `p`, re-integrated exactly as the planner did
-/// (the same RK4 forward pass, so the same samples), for the recording; empty when the run had
-/// no evaluated path.
-fn recompute_path(params: &Parameters, p: &ProblemJson, lambda: &[f64]) -> Vec<[f32; 2]> {
-    let basis = FourierBasis::new(ball::M, params.harmonics, p.horizon);
-    if lambda.len() != basis.len() {
+/// The final ground path of `lambda` on problem `p` of `system`, re-integrated exactly as the
+/// planner did (the same RK4 forward pass, so the same samples), for the recording; empty when
+/// the run had no evaluated path.
+fn recompute_path<S, const N: usize, const M: usize, const R: usize>(
+    system: &S,
+    params: &Parameters,
+    p: &ProblemJson,
+    lambda: &[f64],
+) -> Vec<[f32; 2]>
+where
+    S: ControlSystem<N, M, R>,
+{
+    let basis = FourierBasis::new(M, params.harmonics, p.horizon);
+    if lambda.len() != basis.len() || p.q0.len() != N {
         return Vec::new();
     }
-    let mut it = Integrator::<{ ball::N }, { ball::M }, { ball::R }>::new(basis, params.steps);
-    let q0 = SVector::<f64, { ball::N }>::from(p.q0);
-    let system = RollingBall::default(); // the ball's parameters are not settable: the sweep's own
-    match it.forward(&system, &q0, &DVector::from_column_slice(lambda)) {
-        Ok(()) => super::ground_path(&system, &it.trajectory),
+    let mut it = Integrator::<N, M, R>::new(basis, params.steps);
+    let q0 = SVector::<f64, N>::from_column_slice(&p.q0);
+    match it.forward(system, &q0, &DVector::from_column_slice(lambda)) {
+        Ok(()) => super::ground_path(system, &it.trajectory),
         Err(_) => Vec::new(),
     }
 }
 
-/// The sweep's result row of a document row (with the final paths when `paths`).
-fn problem_result(params: &Parameters, p: ProblemJson, paths: bool) -> ProblemResult {
-    let runs = p
-        .runs
-        .iter()
-        .map(|j| RunRow {
-            outcome: Outcome::of(j.status, j.crossings.len()),
-            ground_path: if paths && j.final_error.is_some() {
-                recompute_path(params, &p, &j.lambda)
-            } else {
-                Vec::new()
-            },
-            json: j.clone(),
-        })
-        .collect();
-    ProblemResult { index: p.index, target: p.target, q0: p.q0, horizon: p.horizon, runs }
+/// The sweep's result rows of document rows, with the final paths re-integrated for the system
+/// of the sweep when `paths` (its default parameters: those of the sweep, which cannot be set).
+struct ResultRows<'a> {
+    params: &'a Parameters,
+    rows: Vec<ProblemJson>,
+    paths: bool,
+}
+
+impl Visit for ResultRows<'_> {
+    type Output = Vec<ProblemResult>;
+    fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Vec<ProblemResult>
+    where
+        S: ControlSystem<N, M, R> + Clone + Send + Sync + 'static,
+    {
+        let (params, paths) = (self.params, self.paths);
+        self.rows
+            .into_par_iter()
+            .map(|p| {
+                let runs = p
+                    .runs
+                    .iter()
+                    .map(|j| RunRow {
+                        outcome: Outcome::of(j.status, j.crossings.len()),
+                        ground_path: if paths && j.final_error.is_some() {
+                            recompute_path(&sys, params, &p, &j.lambda)
+                        } else {
+                            Vec::new()
+                        },
+                        json: j.clone(),
+                    })
+                    .collect();
+                ProblemResult { index: p.index, target: p.target.clone(), q0: p.q0.clone(), horizon: p.horizon, runs }
+            })
+            .collect()
+    }
 }
 
 /// Merges checked documents into the results of the whole sweep; `paths` re-integrates the
@@ -287,7 +314,8 @@ pub fn merge_documents(docs: Vec<(PathBuf, Document)>, paths: bool) -> Result<Sw
     let elapsed: f64 = docs.iter().map(|(_, d)| d.timing.elapsed_s).filter(|t| t.is_finite() && *t >= 0.0).sum();
     let mut rows: Vec<ProblemJson> = docs.into_iter().flat_map(|(_, d)| d.problems).collect();
     rows.sort_by_key(|p| p.index);
-    let problems: Vec<ProblemResult> = rows.into_par_iter().map(|p| problem_result(&parameters, p, paths)).collect();
+    let problems = with_system(&parameters.system, ResultRows { params: &parameters, rows, paths })
+        .map_err(|e| MergeError::Output { source: e.into() })?;
     let summary = summary::summarize(&problems);
     Ok(SweepResults {
         problems,

@@ -21,9 +21,11 @@ use serde::Serialize;
 use thiserror::Error;
 
 use crate::config::{check_count, check_range, Config, ConfigError, Request, HORIZON_RANGE};
+use crate::planner::Run;
 use crate::planner::Status;
 use crate::report::RunJson;
-use crate::session::{self, BallRun, NoRecording};
+use crate::session::{self, NoRecording};
+use crate::system::ControlSystem;
 
 pub use shard::{Parameters, Shard};
 pub use spec::{Grid, TargetBox};
@@ -105,15 +107,16 @@ pub enum SweepError {
 /// What the user asks of a sweep, before validation (the CLI fills it).
 #[derive(Debug, Clone, Default)]
 pub struct SweepRequest {
-    /// The problem flags shared with the single run (target ψ, q0, horizon, algorithms, …).
+    /// The problem flags shared with the single run (the system, the target's coordinates that
+    /// are not swept, q0, horizon, algorithms, …).
     pub base: Request,
-    /// `--grid X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]`.
+    /// `--grid A0:A1:NA,B0:B1:NB[,…]` over the output's coordinates.
     pub grid: Option<String>,
     /// `--random N`.
     pub random: Option<usize>,
     /// `--seed S`.
     pub seed: u64,
-    /// `--box X0:X1,Y0:Y1[,PSI0:PSI1]` for the random targets.
+    /// `--box A0:A1,B0:B1[,…]` for the random targets.
     pub random_box: Option<String>,
     /// `--horizons T1,T2,…` (else the base horizon).
     pub horizons: Option<Vec<f64>>,
@@ -131,30 +134,31 @@ pub struct SweepRequest {
     pub shard: Option<String>,
 }
 
-/// The default grid: x, y ∈ [0.1, 2] in steps of 0.1, 20 × 20 = 400 targets (the paper's
-/// (1, 1) among them) with ψ of `--target`. Its time with the default runs is in the README.
+/// The default grid: the output's first two coordinates (the ball's x, y) over [0.1, 2] in
+/// steps of 0.1, 20 × 20 = 400 targets (the paper's (1, 1) among them), the rest of `--target`.
+/// Its time with the default runs is in the README.
 pub const DEFAULT_GRID: &str = "0.1:2:20,0.1:2:20";
-/// The default box for random targets: x, y ∈ [0, 2] with the base ψ.
+/// The default box for random targets: the first two output coordinates in [0, 2].
 pub const DEFAULT_BOX: &str = "0:2,0:2";
 
-/// One problem of a sweep.
+/// One problem of a sweep of system `S`.
 #[derive(Debug, Clone)]
-pub struct SweepProblem {
+pub struct SweepProblem<S, const N: usize, const M: usize, const R: usize> {
     /// Its index in the full problem list (0-based).
     pub index: usize,
     /// y_d.
-    pub target: [f64; 3],
+    pub target: Vec<f64>,
     /// T.
     pub horizon: f64,
     /// The validated single-run configuration of this problem.
-    pub config: Config,
+    pub config: Config<S, N, M, R>,
 }
 
-/// A validated sweep.
+/// A validated sweep of system `S`.
 #[derive(Debug, Clone)]
-pub struct SweepPlan {
+pub struct SweepPlan<S, const N: usize, const M: usize, const R: usize> {
     /// The problems in order.
-    pub problems: Vec<SweepProblem>,
+    pub problems: Vec<SweepProblem<S, N, M, R>>,
     /// Worker threads (None: rayon's default).
     pub threads: Option<usize>,
     /// Whether to hide the progress bar.
@@ -219,7 +223,10 @@ pub struct RunRow {
 
 impl RunRow {
     /// The row of `run` of `system`.
-    pub fn new(system: &crate::ball::RollingBall, run: &BallRun) -> Self {
+    pub fn new<S, const N: usize, const M: usize, const R: usize>(system: &S, run: &Run<N, M, R>) -> Self
+    where
+        S: ControlSystem<N, M, R>,
+    {
         let json = RunJson::new(run);
         let outcome = Outcome::of(run.status, run.crossings.len());
         Self { json, outcome, ground_path: ground_path(system, &run.trajectory) }
@@ -256,9 +263,9 @@ pub struct ProblemResult {
     /// Its index in the full problem list.
     pub index: usize,
     /// y_d.
-    pub target: [f64; 3],
+    pub target: Vec<f64>,
     /// q0.
-    pub q0: [f64; 5],
+    pub q0: Vec<f64>,
     /// T.
     pub horizon: f64,
     /// One row per algorithm, in run order.
@@ -283,16 +290,24 @@ pub struct SweepResults {
 }
 
 impl SweepRequest {
-    /// Checks every value, builds every problem's configuration and checks the output paths,
-    /// before anything is computed. With `--shard K/N` only that shard's problems are kept, each
-    /// with its index in the full list, and the fingerprint covers the full list.
-    pub fn validate(&self) -> Result<SweepPlan, SweepError> {
-        let base = self.base.validate()?;
+    /// Checks every value against `system`, builds every problem's configuration and checks the
+    /// output paths, before anything is computed. With `--shard K/N` only that shard's problems
+    /// are kept, each with its index in the full list, and the fingerprint covers the full list.
+    pub fn validate_for<S, const N: usize, const M: usize, const R: usize>(
+        &self,
+        system: S,
+    ) -> Result<SweepPlan<S, N, M, R>, SweepError>
+    where
+        S: ControlSystem<N, M, R> + Clone,
+    {
+        let base = self.base.validate_for(system.clone())?;
+        let names = system.info().output;
         if let Some(t) = self.threads {
             check_count("threads", t, 1, THREADS_MAX)?;
         }
         let shard = self.shard.as_deref().map(shard::parse_shard).transpose()?;
-        let targets = self.targets(base.problem.target[2])?;
+        let base_target: Vec<f64> = base.problem.target.iter().copied().collect();
+        let targets = self.targets(&base_target, names)?;
         let horizons = self.horizons(base.problem.horizon)?;
         let count = targets.len().saturating_mul(horizons.len());
         if count > spec::PROBLEMS_MAX {
@@ -308,10 +323,11 @@ impl SweepRequest {
         for target in &targets {
             for &horizon in &horizons {
                 let mut req = self.base.clone();
-                req.target = target.to_vec();
-                req.horizon = horizon;
+                req.target = Some(target.clone());
+                req.horizon = Some(horizon);
                 let index = problems.len();
-                problems.push(SweepProblem { index, target: *target, horizon, config: req.validate()? });
+                let config = req.validate_for(system.clone())?;
+                problems.push(SweepProblem { index, target: target.clone(), horizon, config });
             }
         }
         let parameters = Parameters::of(&base);
@@ -323,9 +339,9 @@ impl SweepRequest {
         Ok(SweepPlan { problems, threads: self.threads, quiet: self.quiet, outputs, meta })
     }
 
-    /// The targets of `--grid` and `--random` (else the default grid), with ψ = `psi` where it is
-    /// not swept.
-    fn targets(&self, psi: f64) -> Result<Vec<[f64; 3]>, SweepError> {
+    /// The targets of `--grid` and `--random` (else the default grid) over the output
+    /// coordinates `names`, with `base`'s values where they are not swept.
+    fn targets(&self, base: &[f64], names: &[&str]) -> Result<Vec<Vec<f64>>, SweepError> {
         if self.random_box.is_some() && self.random.is_none() {
             return Err(SweepError::BadSpec {
                 flag: "box",
@@ -336,15 +352,15 @@ impl SweepRequest {
         }
         let mut targets = Vec::new();
         if let Some(g) = &self.grid {
-            targets.extend(spec::parse_grid(g)?.targets(psi));
+            targets.extend(spec::parse_grid(g, names)?.targets(base));
         }
         if let Some(n) = self.random {
             check_count("random", n, 1, spec::RANDOM_MAX)?;
-            let b = spec::parse_box(self.random_box.as_deref().unwrap_or(DEFAULT_BOX))?;
-            targets.extend(b.draw(n, self.seed, psi));
+            let b = spec::parse_box(self.random_box.as_deref().unwrap_or(DEFAULT_BOX), names)?;
+            targets.extend(b.draw(n, self.seed, base));
         }
         if self.grid.is_none() && self.random.is_none() {
-            targets.extend(spec::parse_grid(DEFAULT_GRID)?.targets(psi));
+            targets.extend(spec::parse_grid(DEFAULT_GRID, names)?.targets(base));
         }
         Ok(targets)
     }
@@ -368,7 +384,13 @@ impl SweepRequest {
 
 /// Solves one problem with every algorithm of its configuration, exactly as the single run does;
 /// None when `stop` was raised before or while it ran (the problem is then left out).
-pub fn solve_problem(p: &SweepProblem, stop: Option<&AtomicBool>) -> Option<ProblemResult> {
+pub fn solve_problem<S, const N: usize, const M: usize, const R: usize>(
+    p: &SweepProblem<S, N, M, R>,
+    stop: Option<&AtomicBool>,
+) -> Option<ProblemResult>
+where
+    S: ControlSystem<N, M, R>,
+{
     let never = AtomicBool::new(false);
     let stop = stop.unwrap_or(&never);
     if stop.load(Ordering::SeqCst) {
@@ -380,11 +402,10 @@ pub fn solve_problem(p: &SweepProblem, stop: Option<&AtomicBool>) -> Option<Prob
     if guarded.interrupted {
         return None;
     }
-    let q0 = &p.config.problem.q0;
     Some(ProblemResult {
         index: p.index,
-        target: p.target,
-        q0: [q0[0], q0[1], q0[2], q0[3], q0[4]],
+        target: p.target.clone(),
+        q0: p.config.problem.q0.iter().copied().collect(),
         horizon: p.horizon,
         runs: outcome.runs.iter().map(|r| RunRow::new(&p.config.system, r)).collect(),
     })
@@ -393,7 +414,13 @@ pub fn solve_problem(p: &SweepProblem, stop: Option<&AtomicBool>) -> Option<Prob
 /// Solves every problem of `plan` in parallel (results in problem order) and summarises them.
 /// When `stop` is raised (Ctrl-C), problems not yet finished are left out and the results say
 /// so.
-pub fn run(plan: &SweepPlan, stop: Option<&AtomicBool>) -> Result<SweepResults, SweepError> {
+pub fn run<S, const N: usize, const M: usize, const R: usize>(
+    plan: &SweepPlan<S, N, M, R>,
+    stop: Option<&AtomicBool>,
+) -> Result<SweepResults, SweepError>
+where
+    S: ControlSystem<N, M, R> + Send + Sync,
+{
     let visible = !plan.quiet && std::io::stderr().is_terminal();
     let bar = progress_bar(plan.problems.len(), plan.meta.shard, visible);
     let solve_all = || -> (Vec<Option<ProblemResult>>, usize) {
@@ -457,11 +484,43 @@ pub fn progress_bar(len: usize, shard: Option<Shard>, visible: bool) -> Progress
     b
 }
 
+/// A sweep to run for the system its request names: validate, solve every problem (until
+/// `stop` is raised), and write the requested outputs. Output errors come back with the results,
+/// so that the summary can still be shown.
+pub struct Job<'a> {
+    /// The request.
+    pub request: &'a SweepRequest,
+    /// Ctrl-C's flag.
+    pub stop: Option<&'a AtomicBool>,
+}
+
+/// The results of a [`Job`] and the error of writing its outputs, if any.
+pub type JobOutcome = (SweepResults, Result<(), SweepError>);
+
+impl crate::systems::Visit for Job<'_> {
+    type Output = Result<JobOutcome, SweepError>;
+    fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
+    where
+        S: ControlSystem<N, M, R> + Clone + Send + Sync + 'static,
+    {
+        let plan = self.request.validate_for(sys)?;
+        let results = run(&plan, self.stop)?;
+        let written = plan.outputs.write(&results);
+        Ok((results, written))
+    }
+}
+
+impl SweepRequest {
+    /// Validates the request for its system (`base.system`) and runs it as a [`Job`].
+    pub fn run(&self, stop: Option<&AtomicBool>) -> Result<JobOutcome, SweepError> {
+        crate::systems::with_system(&self.base.system, Job { request: self, stop })?
+    }
+}
+
 /// Validates `req`, runs the sweep (without interruption) and writes every requested output.
 pub fn execute(req: &SweepRequest) -> Result<SweepResults, SweepError> {
-    let plan = req.validate()?;
-    let results = run(&plan, None)?;
-    plan.outputs.write(&results)?;
+    let (results, written) = req.run(None)?;
+    written?;
     Ok(results)
 }
 

@@ -86,8 +86,9 @@ impl Outputs {
             write_atomically(p, text.as_bytes())?;
         }
         if let Some(p) = &self.csv {
-            let text =
-                csv(&results.problems).map_err(|e| SweepError::Write { path: p.display().to_string(), detail: e })?;
+            let names = crate::systems::info(&results.meta.parameters.system).map(|i| i.output).unwrap_or(&[]);
+            let text = csv(&results.problems, names)
+                .map_err(|e| SweepError::Write { path: p.display().to_string(), detail: e })?;
             write_atomically(p, &text)?;
         }
         if let Some(p) = &self.save {
@@ -114,9 +115,9 @@ pub struct ProblemJson {
     /// Its index in the full problem list.
     pub index: usize,
     /// y_d.
-    pub target: [f64; 3],
+    pub target: Vec<f64>,
     /// q0.
-    pub q0: [f64; 5],
+    pub q0: Vec<f64>,
     /// T.
     pub horizon: f64,
     /// The same run objects as the single run's `--json`.
@@ -176,8 +177,8 @@ pub fn document(results: &SweepResults) -> Document {
             .iter()
             .map(|p| ProblemJson {
                 index: p.index,
-                target: p.target,
-                q0: p.q0,
+                target: p.target.clone(),
+                q0: p.q0.clone(),
                 horizon: p.horizon,
                 runs: p.runs.iter().map(|r| r.json.clone()).collect(),
             })
@@ -191,13 +192,9 @@ pub fn document(results: &SweepResults) -> Document {
     }
 }
 
-/// The CSV columns: the original ones, then the run's name, guard, iterates through a pole,
-/// rejected steps and the reason's kind.
-pub const CSV_COLUMNS: [&str; 24] = [
-    "problem",
-    "x",
-    "y",
-    "psi",
+/// The CSV columns after `problem` and the target's coordinates (named after the system's
+/// output, e.g. `x,y,ψ`); `crossing_labels` lists the final path's crossings ("N N S").
+pub const CSV_COLUMNS: [&str; 20] = [
     "horizon",
     "algorithm",
     "variant",
@@ -206,8 +203,7 @@ pub const CSV_COLUMNS: [&str; 24] = [
     "iterations",
     "final_error",
     "crossings",
-    "north",
-    "south",
+    "crossing_labels",
     "min_margin",
     "path_length",
     "control_energy",
@@ -218,7 +214,24 @@ pub const CSV_COLUMNS: [&str; 24] = [
     "iterates_crossing",
     "rejected_steps",
     "reason_kind",
+    "min_margin_all",
 ];
+
+/// The CSV header: `problem`, the output coordinates `names` spelt in ASCII (ψ as `psi`, for
+/// spreadsheets and data frames), then [`CSV_COLUMNS`].
+pub fn csv_header(names: &[&str]) -> Vec<String> {
+    let mut header = vec!["problem".to_string()];
+    header.extend(names.iter().map(|n| ascii_name(n)));
+    header.extend(CSV_COLUMNS.map(String::from));
+    header
+}
+
+/// A coordinate's name in ASCII: the Greek letters the systems use written out.
+fn ascii_name(name: &str) -> String {
+    const GREEK: [(char, &str); 6] =
+        [('ψ', "psi"), ('φ', "phi"), ('θ', "theta"), ('β', "beta"), ('ω', "omega"), ('γ', "gamma")];
+    name.chars().map(|c| GREEK.iter().find(|(g, _)| *g == c).map_or(c.to_string(), |(_, a)| (*a).to_string())).collect()
+}
 
 fn opt(v: Option<f64>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
@@ -233,14 +246,12 @@ fn status_word(s: Status) -> &'static str {
 }
 
 /// The CSV record of run `r` of problem `p`.
-fn record(p: &ProblemResult, r: &super::RunRow) -> [String; 24] {
+fn record(p: &ProblemResult, r: &super::RunRow) -> Vec<String> {
     let j = &r.json;
-    let north = j.crossings.iter().filter(|c| c.kind == 0).count();
-    [
-        p.index.to_string(),
-        p.target[0].to_string(),
-        p.target[1].to_string(),
-        p.target[2].to_string(),
+    let labels: Vec<&str> = j.crossings.iter().map(|c| c.label.as_str()).collect();
+    let mut out = vec![p.index.to_string()];
+    out.extend(p.target.iter().map(f64::to_string));
+    out.extend([
         p.horizon.to_string(),
         j.algorithm.to_string(),
         j.variant.to_string(),
@@ -249,8 +260,7 @@ fn record(p: &ProblemResult, r: &super::RunRow) -> [String; 24] {
         j.iterations.to_string(),
         opt(j.final_error),
         j.crossings.len().to_string(),
-        north.to_string(),
-        (j.crossings.len() - north).to_string(),
+        labels.join(" "),
         opt(j.min_margin),
         j.path_length.to_string(),
         j.control_energy.to_string(),
@@ -261,14 +271,16 @@ fn record(p: &ProblemResult, r: &super::RunRow) -> [String; 24] {
         j.iterates_crossing.to_string(),
         j.rejected_steps.to_string(),
         j.reason_kind.unwrap_or("").to_string(),
-    ]
+        opt(j.min_margin_all),
+    ]);
+    out
 }
 
 /// The CSV text (by the `csv` crate, which quotes fields as needed): a header and one line per
 /// problem and algorithm.
-pub fn csv(problems: &[ProblemResult]) -> Result<Vec<u8>, String> {
+pub fn csv(problems: &[ProblemResult], names: &[&str]) -> Result<Vec<u8>, String> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(CSV_COLUMNS).map_err(|e| e.to_string())?;
+    w.write_record(csv_header(names)).map_err(|e| e.to_string())?;
     for p in problems {
         for r in &p.runs {
             w.write_record(record(p, r)).map_err(|e| e.to_string())?;
@@ -321,19 +333,20 @@ mod tests {
             wall_time_s: 0.125,
         };
         let row = super::super::RunRow { json, outcome: super::super::Outcome::Failed, ground_path: vec![] };
-        let p = ProblemResult { index: 7, target: [1.0, -0.5, 0.25], q0: [0.0; 5], horizon: 2.0, runs: vec![row] };
-        let text = String::from_utf8(csv(&[p]).unwrap()).unwrap();
-        assert!(text.starts_with(&CSV_COLUMNS.join(",")), "{text}");
+        let p =
+            ProblemResult { index: 7, target: vec![1.0, -0.5, 0.25], q0: vec![0.0; 5], horizon: 2.0, runs: vec![row] };
+        let text = String::from_utf8(csv(&[p], &["x", "y", "ψ"]).unwrap()).unwrap();
+        assert!(text.starts_with("problem,x,y,psi,horizon,algorithm"), "{text}");
         assert!(text.contains("\"singular, \"\"very\"\"\nsingular\""), "quoted as RFC 4180 says: {text}");
         let mut r = csv::Reader::from_reader(text.as_bytes());
         let records: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
         assert_eq!(records.len(), 1);
         let f: Vec<&str> = records[0].iter().collect();
-        assert_eq!(f.len(), CSV_COLUMNS.len());
+        assert_eq!(f.len(), CSV_COLUMNS.len() + 4);
         assert_eq!(&f[..10], ["7", "1", "-0.5", "0.25", "2", "dc", "projected", "failed", "failed", "4"]);
-        assert_eq!(&f[10..14], ["", "1", "0", "1"], "no error, one crossing, through the South Pole");
-        assert_eq!(f[18], "singular, \"very\"\nsingular");
-        assert_eq!(&f[19..], ["dc+guard", "true", "3", "2", "singular_mobility"]);
+        assert_eq!(&f[10..14], ["", "1", "S", "0.25"], "no error, one crossing, through the South Pole");
+        assert_eq!(f[17], "singular, \"very\"\nsingular");
+        assert_eq!(&f[18..], ["dc+guard", "true", "3", "2", "singular_mobility", ""]);
     }
 
     #[test]

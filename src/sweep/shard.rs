@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::{SweepError, SweepProblem};
 use crate::config::Config;
 use crate::planner::Damping;
+use crate::system::ControlSystem;
 
 /// Most shards a sweep can be split into.
 pub const SHARDS_MAX: usize = 100_000;
@@ -91,6 +92,8 @@ pub struct RunParameters {
 pub struct Parameters {
     /// The endoplan version that solved them.
     pub endoplan: String,
+    /// The system (`--system` key).
+    pub system: String,
     /// The runs, in order.
     pub runs: Vec<RunParameters>,
     /// q0.
@@ -115,7 +118,10 @@ pub struct Parameters {
 
 impl Parameters {
     /// The shared parameters of `base` (the validated base configuration of the sweep).
-    pub fn of(base: &Config) -> Self {
+    pub fn of<S, const N: usize, const M: usize, const R: usize>(base: &Config<S, N, M, R>) -> Self
+    where
+        S: ControlSystem<N, M, R>,
+    {
         let damping = match base.settings.damping {
             Damping::None => "none".to_string(),
             Damping::Adaptive { epsilon, mu_max } => format!("adaptive({epsilon:?}, {mu_max:?})"),
@@ -123,6 +129,7 @@ impl Parameters {
         };
         Self {
             endoplan: env!("CARGO_PKG_VERSION").to_string(),
+            system: base.system.info().key.to_string(),
             runs: base
                 .runs
                 .iter()
@@ -169,7 +176,10 @@ impl Fnv128 {
 
 /// The fingerprint of a sweep: FNV-1a (128 bits, as 32 hex digits) of its parameters (as JSON)
 /// and of every problem's target and horizon (their IEEE bits), in problem order.
-pub fn fingerprint(parameters: &Parameters, problems: &[SweepProblem]) -> String {
+pub fn fingerprint<S, const N: usize, const M: usize, const R: usize>(
+    parameters: &Parameters,
+    problems: &[SweepProblem<S, N, M, R>],
+) -> String {
     let mut h = Fnv128::new();
     // Serialising plain numbers, strings and vectors cannot fail; an empty string would only
     // weaken the hash, never break the sweep.
@@ -236,7 +246,7 @@ mod tests {
         };
         r.base.algorithm = "pinv".into();
         f(&mut r);
-        r.validate().unwrap().meta.fingerprint
+        r.validate_for(crate::ball::RollingBall::default()).unwrap().meta.fingerprint
     }
 
     #[test]
@@ -268,8 +278,8 @@ mod tests {
             fingerprint_of(|r| r.base.max_iter = 7),
             fingerprint_of(|r| r.base.damping = "adaptive".into()),
             fingerprint_of(|r| r.base.pole_kappa = 0.5),
-            fingerprint_of(|r| r.base.q0 = vec![0.0, 0.0, 0.0, 0.7, 0.0]),
-            fingerprint_of(|r| r.base.target = vec![1.0, 1.0, 0.5]),
+            fingerprint_of(|r| r.base.q0 = Some(vec![0.0, 0.0, 0.0, 0.7, 0.0])),
+            fingerprint_of(|r| r.base.target = Some(vec![1.0, 1.0, 0.5])),
             fingerprint_of(|r| r.base.lambda0 = Some(vec![2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])),
         ];
         for (i, f) in changed.iter().enumerate() {
@@ -280,8 +290,10 @@ mod tests {
     #[test]
     fn a_shard_keeps_its_problems_with_their_global_indices() {
         let full = crate::sweep::SweepRequest { grid: Some("0:1:3,0:1:3".into()), ..Default::default() };
-        let all = full.validate().unwrap();
-        let part = crate::sweep::SweepRequest { shard: Some("2/4".into()), ..full }.validate().unwrap();
+        let all = full.validate_for(crate::ball::RollingBall::default()).unwrap();
+        let part = crate::sweep::SweepRequest { shard: Some("2/4".into()), ..full }
+            .validate_for(crate::ball::RollingBall::default())
+            .unwrap();
         let idx: Vec<usize> = part.problems.iter().map(|p| p.index).collect();
         assert_eq!(idx, vec![1, 5]);
         for p in &part.problems {

@@ -1,5 +1,6 @@
-//! The sets of problems a sweep solves: a grid of targets (`--grid X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]`),
-//! random targets in a box (`--random N --seed S [--box X0:X1,Y0:Y1[,PSI0:PSI1]]`), and the
+//! The sets of problems a sweep solves: a grid of targets over the system's output coordinates
+//! (`--grid A0:A1:NA,B0:B1:NB[,…]`, for the ball (x, y[, ψ])), random targets in a box
+//! (`--random N --seed S [--box A0:A1,B0:B1[,…]]`), and the
 //! horizons (`--horizons T1,T2,…`). Parsing and drawing are deterministic: the same strings and
 //! seed give the same targets in the same order.
 
@@ -15,9 +16,10 @@ pub const RANDOM_MAX: usize = PROBLEMS_MAX;
 
 /// The accepted form of `--grid`, for error messages.
 pub const GRID_FORM: &str =
-    "X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI] with finite X0 ≤ X1 (|value| ≤ 1e6) and NX in [1, 1000]";
+    "A0:A1:NA,B0:B1:NB[,…], one range per output coordinate in order, with finite A0 ≤ A1 (|value| ≤ 1e6) and NA in [1, 1000]";
 /// The accepted form of `--box`, for error messages.
-pub const BOX_FORM: &str = "X0:X1,Y0:Y1[,PSI0:PSI1] with finite X0 ≤ X1 (|value| ≤ 1e6)";
+pub const BOX_FORM: &str =
+    "A0:A1,B0:B1[,…], one range per output coordinate in order, with finite A0 ≤ A1 (|value| ≤ 1e6)";
 
 /// `n` evenly spaced values from `lo` to `hi` inclusive (`n` = 1 gives `lo`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,15 +59,12 @@ impl Axis {
     }
 }
 
-/// A grid of targets; ψ is swept when `psi` is given, else taken from the base target.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A grid of targets: `axes[i]` sweeps output coordinate i (the first 2 to r coordinates); the
+/// coordinates after them are taken from the base target.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
-    /// Output x.
-    pub x: Axis,
-    /// Output y.
-    pub y: Axis,
-    /// Output ψ, if swept.
-    pub psi: Option<Axis>,
+    /// One axis per swept output coordinate, in order.
+    pub axes: Vec<Axis>,
 }
 
 /// An interval [lo, hi].
@@ -77,16 +76,12 @@ pub struct Interval {
     pub hi: f64,
 }
 
-/// A box of targets for random sampling; ψ is drawn when `psi` is given, else taken from the base
-/// target.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A box of targets for random sampling: `intervals[i]` for output coordinate i (the first 2 to
+/// r coordinates); the coordinates after them are taken from the base target.
+#[derive(Debug, Clone, PartialEq)]
 pub struct TargetBox {
-    /// Output x.
-    pub x: Interval,
-    /// Output y.
-    pub y: Interval,
-    /// Output ψ, if drawn.
-    pub psi: Option<Interval>,
+    /// One interval per drawn output coordinate, in order.
+    pub intervals: Vec<Interval>,
 }
 
 fn bad(flag: &'static str, spec: &str, problem: String, expected: &str) -> SweepError {
@@ -111,27 +106,28 @@ fn ordered(flag: &'static str, spec: &str, expected: &str, axis: &str, lo: f64, 
     Ok(())
 }
 
-const AXES: [&str; 3] = ["x", "y", "ψ"];
-
 /// One parsed range: axis name, LO, HI, and the fields after them.
-type Range<'s> = (&'static str, f64, f64, Vec<&'s str>);
+type Range<'s, 'n> = (&'n str, f64, f64, Vec<&'s str>);
 
-/// Splits `spec` into 2 or 3 comma-separated ranges (x, y, optionally ψ), each `LO:HI` followed
-/// by `extra` more `:`-fields; checks LO ≤ HI. Returns, per range, its axis name, LO, HI and the
-/// extra fields. `shape` names the range's form in messages ("LO:HI:N").
-fn split_ranges<'s>(
+/// Splits `spec` into 2 to `names.len()` comma-separated ranges (one per output coordinate, in
+/// order), each `LO:HI` followed by `extra` more `:`-fields; checks LO ≤ HI. Returns, per range,
+/// its coordinate's name, LO, HI and the extra fields. `shape` names the range's form in
+/// messages ("LO:HI:N").
+fn split_ranges<'s, 'n>(
     flag: &'static str,
     spec: &'s str,
-    form: &'static str,
+    names: &[&'n str],
+    form: &str,
     shape: &str,
     extra: usize,
-) -> Result<Vec<Range<'s>>, SweepError> {
+) -> Result<Vec<Range<'s, 'n>>, SweepError> {
     let parts: Vec<&str> = spec.split(',').collect();
-    if !(2..=3).contains(&parts.len()) {
-        return Err(bad(flag, spec, format!("got {} comma-separated range(s)", parts.len()), form));
+    if !(2..=names.len().max(2)).contains(&parts.len()) {
+        let form = format!("{form}, 2 to {} ranges over ({})", names.len(), names.join(", "));
+        return Err(bad(flag, spec, format!("got {} comma-separated range(s)", parts.len()), &form));
     }
-    let mut out = Vec::with_capacity(3);
-    for (part, axis) in parts.iter().zip(AXES) {
+    let mut out = Vec::with_capacity(parts.len());
+    for (part, axis) in parts.iter().zip(names.iter().copied()) {
         let f: Vec<&str> = part.split(':').collect();
         if f.len() != 2 + extra {
             return Err(bad(flag, spec, format!("the {axis} range '{part}' is not {shape}"), form));
@@ -144,11 +140,11 @@ fn split_ranges<'s>(
     Ok(out)
 }
 
-/// Parses `--grid X0:X1:NX,Y0:Y1:NY[,PSI0:PSI1:NPSI]`.
-pub fn parse_grid(spec: &str) -> Result<Grid, SweepError> {
+/// Parses `--grid A0:A1:NA,B0:B1:NB[,…]` over the output coordinates `names`.
+pub fn parse_grid(spec: &str, names: &[&str]) -> Result<Grid, SweepError> {
     let flag = "grid";
-    let mut axes = Vec::with_capacity(3);
-    for (axis, lo, hi, rest) in split_ranges(flag, spec, GRID_FORM, "LO:HI:N", 1)? {
+    let mut axes = Vec::with_capacity(names.len());
+    for (axis, lo, hi, rest) in split_ranges(flag, spec, names, GRID_FORM, "LO:HI:N", 1)? {
         let count = rest[0].trim();
         let n: usize = count
             .parse()
@@ -158,22 +154,22 @@ pub fn parse_grid(spec: &str) -> Result<Grid, SweepError> {
         }
         axes.push(Axis { lo, hi, n });
     }
-    Ok(Grid { x: axes[0], y: axes[1], psi: axes.get(2).copied() })
+    Ok(Grid { axes })
 }
 
-/// Parses `--box X0:X1,Y0:Y1[,PSI0:PSI1]`.
-pub fn parse_box(spec: &str) -> Result<TargetBox, SweepError> {
-    let ivs: Vec<Interval> = split_ranges("box", spec, BOX_FORM, "LO:HI", 0)?
+/// Parses `--box A0:A1,B0:B1[,…]` over the output coordinates `names`.
+pub fn parse_box(spec: &str, names: &[&str]) -> Result<TargetBox, SweepError> {
+    let intervals = split_ranges("box", spec, names, BOX_FORM, "LO:HI", 0)?
         .into_iter()
         .map(|(_, lo, hi, _)| Interval { lo, hi })
         .collect();
-    Ok(TargetBox { x: ivs[0], y: ivs[1], psi: ivs.get(2).copied() })
+    Ok(TargetBox { intervals })
 }
 
 impl Grid {
     /// Number of targets.
     pub fn len(&self) -> usize {
-        self.x.n * self.y.n * self.psi.map_or(1, |a| a.n)
+        self.axes.iter().map(|a| a.n).product()
     }
 
     /// Always false: every axis has at least one value.
@@ -181,19 +177,20 @@ impl Grid {
         false
     }
 
-    /// The targets (x, y, ψ), x slowest, then y, then ψ; ψ = `psi` when not swept.
-    pub fn targets(&self, psi: f64) -> Vec<[f64; 3]> {
-        let psis: Vec<f64> = match self.psi {
-            Some(a) => a.values().collect(),
-            None => vec![psi],
-        };
-        let mut out = Vec::with_capacity(self.len());
-        for x in self.x.values() {
-            for y in self.y.values() {
-                for &p in &psis {
-                    out.push([x, y, p]);
-                }
-            }
+    /// The targets: `base` with its first coordinates swept, the first axis slowest.
+    pub fn targets(&self, base: &[f64]) -> Vec<Vec<f64>> {
+        let mut out = vec![base.to_vec()];
+        for (i, axis) in self.axes.iter().enumerate() {
+            out = out
+                .into_iter()
+                .flat_map(|t| {
+                    axis.values().map(move |v| {
+                        let mut t = t.clone();
+                        t[i] = v;
+                        t
+                    })
+                })
+                .collect();
         }
         out
     }
@@ -233,16 +230,17 @@ impl SplitMix64 {
 }
 
 impl TargetBox {
-    /// `n` targets drawn uniformly from the box with SplitMix64 seeded by `seed`: x, y, then ψ
-    /// (if drawn) for each target in turn; ψ = `psi` when not drawn.
-    pub fn draw(&self, n: usize, seed: u64, psi: f64) -> Vec<[f64; 3]> {
+    /// `n` targets drawn uniformly from the box with SplitMix64 seeded by `seed`: `base` with
+    /// its first coordinates drawn in order for each target in turn.
+    pub fn draw(&self, n: usize, seed: u64, base: &[f64]) -> Vec<Vec<f64>> {
         let mut rng = SplitMix64::new(seed);
         (0..n)
             .map(|_| {
-                let x = rng.uniform(self.x);
-                let y = rng.uniform(self.y);
-                let p = self.psi.map_or(psi, |iv| rng.uniform(iv));
-                [x, y, p]
+                let mut t = base.to_vec();
+                for (v, iv) in t.iter_mut().zip(&self.intervals) {
+                    *v = rng.uniform(*iv);
+                }
+                t
             })
             .collect()
     }
@@ -252,23 +250,25 @@ impl TargetBox {
 mod tests {
     use super::*;
 
+    const BALL: [&str; 3] = ["x", "y", "ψ"];
+
     #[test]
     fn grid_values_are_evenly_spaced_and_end_exactly() {
-        let g = parse_grid("-1:2:4,0.5:0.5:1,-3.5:0:8").unwrap();
-        assert_eq!(g.x.values().collect::<Vec<_>>(), vec![-1.0, 0.0, 1.0, 2.0]);
-        assert_eq!(g.y.values().collect::<Vec<_>>(), vec![0.5]);
-        let psi: Vec<f64> = g.psi.unwrap().values().collect();
+        let g = parse_grid("-1:2:4,0.5:0.5:1,-3.5:0:8", &BALL).unwrap();
+        assert_eq!(g.axes[0].values().collect::<Vec<_>>(), vec![-1.0, 0.0, 1.0, 2.0]);
+        assert_eq!(g.axes[1].values().collect::<Vec<_>>(), vec![0.5]);
+        let psi: Vec<f64> = g.axes[2].values().collect();
         assert_eq!(psi.len(), 8);
         assert_eq!(psi[0], -3.5);
         assert_eq!(psi[7], 0.0);
         assert_eq!(g.len(), 32);
-        let t = g.targets(9.0);
+        let t = g.targets(&[9.0, 9.0, 9.0]);
         assert_eq!(t.len(), 32);
         assert_eq!(t[0], [-1.0, 0.5, -3.5]);
         assert_eq!(t[8], [0.0, 0.5, -3.5]);
-        let g2 = parse_grid("0:1:2,0:1:3").unwrap();
+        let g2 = parse_grid("0:1:2,0:1:3", &BALL).unwrap();
         assert_eq!(
-            g2.targets(-0.5),
+            g2.targets(&[7.0, 7.0, -0.5]),
             vec![
                 [0.0, 0.0, -0.5],
                 [0.0, 0.5, -0.5],
@@ -295,7 +295,7 @@ mod tests {
             ("0:1:3,0:1:-2", "the y count '-2' is not a whole number"),
             ("0:1:3,0:1:3,0:1:2.5", "the ψ count '2.5'"),
         ] {
-            let e = parse_grid(spec).unwrap_err().to_string();
+            let e = parse_grid(spec, &BALL).unwrap_err().to_string();
             assert!(e.contains(needle), "{spec}: {e}");
             assert!(e.starts_with("--grid "), "{e}");
             assert!(e.contains("[1, 1000]"), "{e}");
@@ -305,14 +305,15 @@ mod tests {
 
     #[test]
     fn boxes_parse_and_reject_bad_input() {
-        let b = parse_box("0:2,-1:1").unwrap();
-        assert_eq!(b.x, Interval { lo: 0.0, hi: 2.0 });
-        assert_eq!(b.y, Interval { lo: -1.0, hi: 1.0 });
-        assert!(b.psi.is_none());
-        let e = parse_box("0:2:3,0:1").unwrap_err().to_string();
+        let b = parse_box("0:2,-1:1", &BALL).unwrap();
+        assert_eq!(b.intervals, vec![Interval { lo: 0.0, hi: 2.0 }, Interval { lo: -1.0, hi: 1.0 }]);
+        let e = parse_box("0:2:3,0:1", &BALL).unwrap_err().to_string();
         assert!(e.contains("is not LO:HI") && e.contains("--box"), "{e}");
-        let e = parse_box("0:2").unwrap_err().to_string();
+        let e = parse_box("0:2", &BALL).unwrap_err().to_string();
         assert!(e.contains("got 1 comma-separated"), "{e}");
+        // A two-output system takes two ranges at most, and the message says over what.
+        let e = parse_box("0:1,0:1,0:1", &["x", "y"]).unwrap_err().to_string();
+        assert!(e.contains("got 3 comma-separated") && e.contains("2 to 2 ranges over (x, y)"), "{e}");
     }
 
     #[test]
@@ -328,17 +329,17 @@ mod tests {
 
     #[test]
     fn random_targets_stay_in_the_box_and_depend_on_the_seed_only() {
-        let b = parse_box("0:2,-1:1,-3:3").unwrap();
-        let a = b.draw(500, 42, 0.0);
-        assert_eq!(a, b.draw(500, 42, 0.0));
-        assert_ne!(a, b.draw(500, 43, 0.0));
+        let b = parse_box("0:2,-1:1,-3:3", &BALL).unwrap();
+        let a = b.draw(500, 42, &[0.0; 3]);
+        assert_eq!(a, b.draw(500, 42, &[0.0; 3]));
+        assert_ne!(a, b.draw(500, 43, &[0.0; 3]));
         assert!(a
             .iter()
             .all(|t| (0.0..2.0).contains(&t[0]) && (-1.0..1.0).contains(&t[1]) && (-3.0..3.0).contains(&t[2])));
         // Roughly uniform: the mean of x is near 1.
         let mean = a.iter().map(|t| t[0]).sum::<f64>() / a.len() as f64;
         assert!((mean - 1.0).abs() < 0.1, "{mean}");
-        let fixed = parse_box("0:1,0:1").unwrap().draw(3, 1, -0.25);
+        let fixed = parse_box("0:1,0:1", &BALL).unwrap().draw(3, 1, &[5.0, 5.0, -0.25]);
         assert!(fixed.iter().all(|t| t[2] == -0.25));
     }
 }

@@ -79,7 +79,7 @@ pub struct Disagreement {
     /// Index of the problem in the sweep's full problem list.
     pub problem: usize,
     /// Its target.
-    pub target: [f64; 3],
+    pub target: Vec<f64>,
     /// Its horizon.
     pub horizon: f64,
     /// Whether the outcomes (clean / through a pole / not converged / failed) differ.
@@ -184,7 +184,7 @@ fn disagreements(results: &[ProblemResult]) -> Vec<Disagreement> {
             }
             Some(Disagreement {
                 problem: r.index,
-                target: r.target,
+                target: r.target.clone(),
                 horizon: r.horizon,
                 outcomes_differ,
                 pole_disagreement,
@@ -266,7 +266,7 @@ impl Summary {
                 s,
                 "{:>6}  {:<28} {:>6}  {:<34} {:<34}",
                 "#",
-                "target (x, y, ψ)",
+                "target",
                 "T",
                 names.first().map_or("", String::as_str),
                 names.get(1).map_or("", String::as_str)
@@ -277,7 +277,7 @@ impl Summary {
                     s,
                     "{:>6}  {:<28} {:>6}  {:<34} {:<34}",
                     d.problem,
-                    format!("({:.3}, {:.3}, {:.3})", d.target[0], d.target[1], d.target[2]),
+                    format!("({})", d.target.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(", ")),
                     format!("{}", d.horizon),
                     cell(0),
                     cell(1)
