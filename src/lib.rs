@@ -40,3 +40,4 @@ pub mod session;
 pub mod sinks;
 pub mod sweep;
 pub mod system;
+pub mod unicycle;
