@@ -26,6 +26,7 @@ pub use planner::{
 mod atomic_file;
 pub mod ball;
 pub mod basis;
+pub mod car_trailer;
 pub mod config;
 pub mod drawing;
 pub mod integration;
