@@ -2,8 +2,8 @@
 //!
 //! x' = v cos θ,  y' = v sin θ,  θ' = ω,  β' = ω − (v/d) sin β,   y = k(q) = (x, y, θ).
 //!
-//! **Geometry** (LaValle, *Planning Algorithms* (2006) §13.1.2.4, "a car pulling trailers";
-//! Laumond 1993). (x, y) is the car's reference point, the midpoint of its rear axle, heading θ;
+//! **Geometry** (LaValle, *Planning Algorithms* (2006) §13.1.2.4, "a car pulling trailers",
+//! eq. (13.19) with one trailer, its θ₁ being our θ − β; Laumond 1993). (x, y) is the car's reference point, the midpoint of its rear axle, heading θ;
 //! the trailer is hitched at that point and its axle is a distance d behind the hitch along the
 //! trailer's axis. With θ_t the trailer's absolute heading and β = θ − θ_t the car's angle
 //! relative to the trailer (β > 0: the car has turned left of the trailer), the trailer's
@@ -16,7 +16,11 @@
 //!
 //! **Output.** k(q) = (x, y, θ), r = 3, β free: the problem is shaped like the ball's (three
 //! outputs, two controls, one free coordinate), and keeping off the jackknife is left to the
-//! algorithm (and to the pole guard's barrier log cos²β), not prescribed by the target.
+//! algorithm (and to the pole guard's barrier log cos²β), not prescribed by the target. Since
+//! neither the output nor the equations of (x, y, θ) involve β, the end-point map K(λ) and its
+//! Jacobian are the unicycle's ([`crate::unicycle`]): the Jacobian pseudoinverse plans for the
+//! car exactly as for a unicycle, and the trailer is seen only by what depends on β — the DC
+//! inverses through F(β), the pole guard through cos β, and the crossing count.
 //!
 //! **Inertia.** The car has mass m_c and yaw inertia J_c about its reference point (for a
 //! centre of mass a distance a ahead on the car's axis, its velocity v e_θ + a ω e_θ⊥ gives
@@ -110,8 +114,14 @@ impl CarTrailer {
         let d = self.hitch;
         let (s, c) = self.trailer_heading(q).sin_cos();
         let jp = SMatrix::<f64, 2, N>::new(
-            1.0, 0.0, d * s, -d * s, //
-            0.0, 1.0, -d * c, d * c,
+            1.0,
+            0.0,
+            d * s,
+            -d * s, //
+            0.0,
+            1.0,
+            -d * c,
+            d * c,
         );
         let jt = SMatrix::<f64, 1, N>::new(0.0, 0.0, 1.0, -1.0);
         let mut m = jp.transpose() * jp * self.trailer_mass + jt.transpose() * jt * self.trailer_inertia;
@@ -127,10 +137,14 @@ impl ControlSystem<N, M, R> for CarTrailer {
         let (s, c) = q[2].sin_cos();
         let sb = q[3].sin();
         SMatrix::<f64, N, M>::new(
-            c, 0.0, //
-            s, 0.0, //
-            0.0, 1.0, //
-            -sb / self.hitch, 1.0,
+            c,
+            0.0, //
+            s,
+            0.0, //
+            0.0,
+            1.0, //
+            -sb / self.hitch,
+            1.0,
         )
     }
 
@@ -175,10 +189,14 @@ impl ControlSystem<N, M, R> for CarTrailer {
         [q[0], q[1]]
     }
 
-    /// The default problem: a lane change from the origin to (x, y, θ) = (2, 0.5, 0) in T = 2,
-    /// from the trailer in line (β = 0). λ0 = (1, 0, …, 0) drives straight to (2, 0, 0), so the
-    /// planner has to add the sideways S-bend; the L² pseudoinverse converges on it without
-    /// folding the trailer (see the tests).
+    /// The default problem: parallel parking, from the origin to (x, y, θ) = (0, 1, 0) in T = 2,
+    /// from the trailer in line (β = 0): the car ends one hitch-and-a-bit to the left of where
+    /// it started, facing the same way. λ0 = (1, 0, …, 0) drives straight ahead to (2, 0, 0),
+    /// so the planner has to undo the forward motion and add a sideways one, which the pair can
+    /// only do by swinging the trailer: the L² pseudoinverse converges on it with the trailer
+    /// folded to |β| ≈ 1.4 (cos β ≈ 0.17) and no iterate crossing the jackknife (see the tests
+    /// and the ignored report). A harder problem is the lane change backwards, (−1, 0.5, 0):
+    /// there the pseudoinverse's final path crosses the jackknife.
     fn info(&self) -> SystemInfo {
         SystemInfo {
             key: "car-trailer",
@@ -189,14 +207,18 @@ impl ControlSystem<N, M, R> for CarTrailer {
             plotted: &[0, 1, 2, 3],
             heading: Some(2),
             q0: vec![0.0, 0.0, 0.0, 0.0],
-            target: vec![2.0, 0.5, 0.0],
+            target: vec![0.0, 1.0, 0.0],
             horizon: 2.0,
             source: "a car pulling one trailer (LaValle 2006 §13.1.2.4; Laumond 1993), β = θ − θ_trailer",
         }
     }
 
     fn watch(&self) -> Option<Watch> {
-        Some(Watch { name: "jackknife", margin: "cos β", kinds: [("J+", "jackknife β = +π/2"), ("J−", "jackknife β = −π/2")] })
+        Some(Watch {
+            name: "jackknife",
+            margin: "cos β",
+            kinds: [("J+", "jackknife β = +π/2"), ("J−", "jackknife β = −π/2")],
+        })
     }
 
     /// m(q) = cos β: zero at the jackknife β = ±π/2, positive while the pair is unfolded.
@@ -237,7 +259,11 @@ impl ControlSystem<N, M, R> for CarTrailer {
                     ),
                     (
                         "hitch",
-                        Shape::Lines { strips: vec![vec![[0.0, 0.0, 0.0], [d, 0.0, 0.0]]], colors: vec![[160, 160, 160]], width: 1.0 },
+                        Shape::Lines {
+                            strips: vec![vec![[0.0, 0.0, 0.0], [d, 0.0, 0.0]]],
+                            colors: vec![[160, 160, 160]],
+                            width: 1.0,
+                        },
                     ),
                 ],
             },
@@ -367,7 +393,11 @@ mod tests {
         let sys = CarTrailer::default();
         for b in [0.0, 1.0, std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2, 3.0] {
             let f = sys.inertia(&SVector::<f64, N>::new(0.3, -0.2, 1.1, b));
-            assert!(f.determinant() >= (1.0 - 1e-12) * sys.car_mass * sys.car_inertia, "det F = {} at β = {b}", f.determinant());
+            assert!(
+                f.determinant() >= (1.0 - 1e-12) * sys.car_mass * sys.car_inertia,
+                "det F = {} at β = {b}",
+                f.determinant()
+            );
         }
     }
 
@@ -395,6 +425,52 @@ mod tests {
         assert!((hitch - glam::Vec3::new(1.0, 2.0, 0.0)).length() < 1e-5, "{hitch}");
     }
 
+    /// The output (x, y, θ) and its dynamics do not involve β, so the pseudoinverse (whose metric
+    /// does not see F) plans for the car exactly as for a unicycle: the same iterates, computed
+    /// by the unicycle's independent code. The DC inverse does see the trailer, through F(β).
+    #[test]
+    fn the_pseudoinverse_plans_the_car_as_a_unicycle() {
+        let car = CarTrailer::default();
+        let uni = crate::unicycle::Unicycle::default();
+        let p = default_problem(&car);
+        let pu = Problem {
+            q0: SVector::from_column_slice(&p.q0.as_slice()[..3]),
+            target: p.target,
+            horizon: p.horizon,
+            harmonics: p.harmonics,
+            steps: p.steps,
+        };
+        let settings = Settings { max_iter: 60, ..Settings::default() };
+        let lambda0 = FourierBasis::new(M, p.harmonics, p.horizon).paper_lambda0();
+        let collect = |alg: Algorithm, uni_too: bool| {
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            solve(&car, &p, &settings, alg, &lambda0, |r| {
+                a.push(r.lambda.clone());
+                ControlFlow::Continue(())
+            });
+            if uni_too {
+                solve(&uni, &pu, &settings, alg, &lambda0, |r| {
+                    b.push(r.lambda.clone());
+                    ControlFlow::Continue(())
+                });
+            }
+            (a, b)
+        };
+        let (a, b) = collect(Algorithm::Pinv(PinvVariant::L2), true);
+        assert_eq!(a.len(), 61);
+        assert_eq!(a.len(), b.len());
+        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+            let rel = (x - y).norm() / x.norm();
+            assert!(rel < 1e-12, "iterate {k}: relative difference {rel:e}");
+        }
+        // The restricted DC inverse of the car is not the pseudoinverse: F(β) is not a multiple of I.
+        let (dc, _) = collect(Algorithm::Dc(crate::planner::DcVariant::Restricted), false);
+        // Measured: 1e-16 at k = 1 (J and W_F are block diagonal along λ0's straight path), 1e-2
+        // at k = 5, 0.3 at k = 30.
+        let rel = (&dc[30] - &a[30]).norm() / a[30].norm();
+        assert!(rel > 0.1, "relative difference {rel:e} at iterate 30");
+    }
+
     #[test]
     fn the_pseudoinverse_solves_the_default_problem() {
         let sys = CarTrailer::default();
@@ -409,7 +485,12 @@ mod tests {
         // The end-point path keeps the trailer unfolded: the margin cos β is the path's own.
         let min_cos = run.trajectory.iter().map(|q| q[3].cos()).fold(f64::INFINITY, f64::min);
         assert!(run.crossings.is_empty());
-        assert!(run.min_margin.is_some_and(|m| (m - min_cos).abs() < 1e-6 && m > 0.0), "{:?} vs {min_cos}", run.min_margin);
+        assert_eq!(run.iterates_crossing, 0);
+        assert!(
+            run.min_margin.is_some_and(|m| (m - min_cos).abs() < 1e-6 && m > 0.0),
+            "{:?} vs {min_cos}",
+            run.min_margin
+        );
     }
 }
 
@@ -436,9 +517,17 @@ mod report {
             steps: 500,
         };
         let lambda0 = FourierBasis::new(M, p.harmonics, p.horizon).paper_lambda0();
-        for alg in [Algorithm::Pinv(PinvVariant::L2), Algorithm::Dc(DcVariant::Projected), Algorithm::Dc(DcVariant::Restricted)] {
+        for alg in [
+            Algorithm::Pinv(PinvVariant::L2),
+            Algorithm::Dc(DcVariant::Projected),
+            Algorithm::Dc(DcVariant::Restricted),
+        ] {
             for guard in [false, true] {
-                let spec = RunSpec { name: format!("{}{}", alg.run_name(), if guard { "+guard" } else { "" }), algorithm: alg, pole_guard: guard };
+                let spec = RunSpec {
+                    name: format!("{}{}", alg.run_name(), if guard { "+guard" } else { "" }),
+                    algorithm: alg,
+                    pole_guard: guard,
+                };
                 let run = solve(&sys, &p, &Settings::default(), spec, &lambda0, |_| ControlFlow::Continue(()));
                 let min_cos = run.trajectory.iter().map(|q| q[3].cos()).fold(f64::INFINITY, f64::min);
                 let max_b = run.trajectory.iter().map(|q| q[3].abs()).fold(0.0, f64::max);

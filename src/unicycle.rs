@@ -99,7 +99,10 @@ impl ControlSystem<N, M, R> for Unicycle {
     }
 
     fn describe_singular_inertia(&self, _q: &SVector<f64, N>) -> String {
-        format!("F = diag(m, J) = diag({}, {}) is constant: a mass or inertia is not positive", self.mass, self.yaw_inertia)
+        format!(
+            "F = diag(m, J) = diag({}, {}) is constant: a mass or inertia is not positive",
+            self.mass, self.yaw_inertia
+        )
     }
 
     fn ground_position(&self, q: &SVector<f64, N>) -> [f64; 2] {
@@ -133,13 +136,14 @@ impl ControlSystem<N, M, R> for Unicycle {
         vec![Part {
             name: "body",
             shapes: vec![
-                (
-                    "disc",
-                    Shape::Lines { strips: vec![circle(r, z, 32)], colors: vec![[80, 160, 220]], width: 1.5 },
-                ),
+                ("disc", Shape::Lines { strips: vec![circle(r, z, 32)], colors: vec![[80, 160, 220]], width: 1.5 }),
                 (
                     "heading",
-                    Shape::Arrows { origins: vec![[0.0, 0.0, z]], vectors: vec![[1.5 * r, 0.0, 0.0]], color: [230, 120, 40] },
+                    Shape::Arrows {
+                        origins: vec![[0.0, 0.0, z]],
+                        vectors: vec![[1.5 * r, 0.0, 0.0]],
+                        color: [230, 120, 40],
+                    },
                 ),
             ],
         }]
@@ -261,9 +265,8 @@ mod tests {
         let sys = Unicycle::default();
         let p = default_problem(&sys);
         let settings = Settings::default();
-        let run = solve(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2), &lambda0(&p), |_| {
-            ControlFlow::Continue(())
-        });
+        let run =
+            solve(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2), &lambda0(&p), |_| ControlFlow::Continue(()));
         assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
         assert!(run.error_norm < settings.tol);
         // The end point of the returned path is the target.
@@ -294,7 +297,10 @@ mod tests {
         }
     }
 
-    /// With m ≠ J the DC inverse weighs v and ω differently, and the iterates part.
+    /// With m ≠ J the DC inverse weighs v and ω differently, and the iterates part. (Not at the
+    /// first step: along λ0's straight path J is block diagonal — x moves with v's coefficients,
+    /// (y, θ) with ω's to first order — and so is W_F, and a block's scale does not change its
+    /// right inverse. Measured: 5e-17 at k = 1, 3e-3 at k = 5, 6e-2 at k = 30.)
     #[test]
     fn with_unequal_weights_the_restricted_dc_differs() {
         let sys = Unicycle::default();
@@ -302,7 +308,52 @@ mod tests {
         let settings = Settings { max_iter: 30, ..Settings::default() };
         let (_, a) = iterates(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2));
         let (_, b) = iterates(&sys, &p, &settings, Algorithm::Dc(DcVariant::Restricted));
-        let rel = (&a[5] - &b[5]).norm() / a[5].norm();
-        assert!(rel > 1e-3, "relative difference {rel:e} at iterate 5");
+        assert_eq!((a.len(), b.len()), (31, 31));
+        let rel = (&a[30] - &b[30]).norm() / a[30].norm();
+        assert!(rel > 1e-2, "relative difference {rel:e} at iterate 30");
+    }
+}
+
+#[cfg(test)]
+mod report {
+    use std::ops::ControlFlow;
+
+    use super::*;
+    use crate::basis::FourierBasis;
+    use crate::planner::{solve, Algorithm, DcVariant, PinvVariant, Problem, Settings};
+
+    /// Prints how every inverse does on the default problem (`cargo test --lib
+    /// unicycle::report -- --ignored --nocapture`); asserts nothing.
+    #[test]
+    #[ignore]
+    fn default_problem_runs() {
+        let sys = Unicycle::default();
+        let info = sys.info();
+        let p = Problem {
+            q0: SVector::from_column_slice(&info.q0),
+            target: SVector::from_column_slice(&info.target),
+            horizon: info.horizon,
+            harmonics: 2,
+            steps: 500,
+        };
+        let lambda0 = FourierBasis::new(M, p.harmonics, p.horizon).paper_lambda0();
+        for alg in [
+            Algorithm::Pinv(PinvVariant::L2),
+            Algorithm::Pinv(PinvVariant::Euclidean),
+            Algorithm::Dc(DcVariant::Projected),
+            Algorithm::Dc(DcVariant::Restricted),
+        ] {
+            let run = solve(&sys, &p, &Settings::default(), alg, &lambda0, |_| ControlFlow::Continue(()));
+            println!(
+                "{:<16} {:?} iters {} |e| {:.2e} reason {:?} energy {:.3} length {:.3}",
+                alg.run_name(),
+                run.status,
+                run.iterations,
+                run.error_norm,
+                run.reason.as_ref().map(|r| r.to_string()),
+                run.control_energy,
+                run.path_length
+            );
+        }
     }
 }
