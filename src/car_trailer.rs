@@ -3,8 +3,8 @@
 //! x' = v cos θ,  y' = v sin θ,  θ' = ω,  β' = ω − (v/d) sin β,   y = k(q) = (x, y, θ).
 //!
 //! **Geometry** (LaValle, *Planning Algorithms* (2006) §13.1.2.4, "a car pulling trailers",
-//! eq. (13.19) with one trailer, its θ₁ being our θ − β; Laumond 1993). (x, y) is the car's reference point, the midpoint of its rear axle, heading θ;
-//! the trailer is hitched at that point and its axle is a distance d behind the hitch along the
+//! eq. (13.19) with one trailer, its θ₁ being our θ − β; Laumond 1993). (x, y) is the car's
+//! reference point, the midpoint of its rear axle, heading θ; the trailer is hitched at that point and its axle is a distance d behind the hitch along the
 //! trailer's axis. With θ_t the trailer's absolute heading and β = θ − θ_t the car's angle
 //! relative to the trailer (β > 0: the car has turned left of the trailer), the trailer's
 //! heading is **θ_t = θ − β**, and its axle is at p_t = (x − d cos θ_t, y − d sin θ_t). The
@@ -41,8 +41,9 @@
 //! det F ≥ m_c J_c > 0 everywhere, so F is invertible everywhere — also at the jackknife — and
 //! the DC inverses are defined on every path.
 //!
-//! **Watched set.** The jackknife |β| = π/2 (the car at right angles to the trailer: beyond it,
-//! backing up folds the pair further), with margin m(q) = cos β.
+//! **Watched set.** The jackknife |β| = π/2, with margin m(q) = cos β: the car at right angles
+//! to the trailer, whose axle then stands still (its speed is v cos β) and only pivots; beyond
+//! it, driving forward pushes the trailer backwards.
 
 use nalgebra::{SMatrix, SVector};
 
