@@ -26,6 +26,7 @@ pub use planner::{
 mod atomic_file;
 pub mod ball;
 pub mod basis;
+pub mod car_trailer;
 pub mod config;
 pub mod drawing;
 pub mod integration;
@@ -42,3 +43,4 @@ pub mod sinks;
 pub mod sweep;
 pub mod system;
 pub mod systems;
+pub mod unicycle;
