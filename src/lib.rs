@@ -24,6 +24,7 @@ pub use planner::{
 };
 
 mod atomic_file;
+pub mod arm3;
 pub mod ball;
 pub mod basis;
 pub mod config;
