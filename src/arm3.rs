@@ -33,9 +33,9 @@
 //! sin q2 = 0). Why w and not σ_min(C): w is a closed form in the joint angles with an exact
 //! gradient ∇w = Σ f_k ∇f_k / w wherever w > 0, and the pole guard's barrier log w² = log det(C Cᵀ)
 //! is smooth there; σ_min = w/σ_max has a gradient only where σ_min < σ_max and needs C's
-//! singular vectors. Both vanish on the same set, and w = σ_min·σ_max with σ_min ≤ σ_max ≤ ΣL_i, so
-//! w/ΣL_i ≤ σ_min ≤ √w: a small w is a
-//! small σ_min; [`Arm3::sigma_min`] gives σ_min itself (from w, without cancellation) for reports.
+//! singular vectors. Both vanish on the same set, and w = σ_min·σ_max with σ_min ≤ σ_max ≤ ‖C‖_F,
+//! so w/‖C‖_F ≤ σ_min ≤ √w: a small w is a small σ_min and conversely ([`Arm3::sigma_min`] gives
+//! σ_min itself, from w without cancellation, for reports).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -483,6 +483,7 @@ mod tests {
             assert!((w - det.sqrt()).abs() < 1e-12 * det.sqrt().max(1.0), "w = {w}, √det = {}", det.sqrt());
             assert!((w - lo * hi).abs() < 1e-12, "w = {w}, σ₁σ₂ = {}", lo * hi);
             assert!((arm.sigma_min(&q) - lo).abs() < 1e-12, "σ_min {} vs SVD {lo}", arm.sigma_min(&q));
+            assert!(w / c.norm() <= lo * (1.0 + 1e-12) && lo <= w.sqrt() * (1.0 + 1e-12));
         }
     }
 
