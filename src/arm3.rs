@@ -40,7 +40,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::drawing::{rectangle, Part, Pose, Shape};
-use crate::system::{ControlSystem, SystemInfo, Watch};
+use crate::system::{ControlSystem, CurvePanel, SystemInfo, Watch};
 
 /// State dimension of the arm (joint angles).
 pub const N: usize = 3;
@@ -245,11 +245,17 @@ impl ControlSystem<N, M, R> for Arm3 {
             state: &["q1", "q2", "q3"],
             controls: &["u1 = q1'", "u2 = q2'", "u3 = q3'"],
             output: &["x", "y"],
-            plotted: &[0, 1, 2],
+            panels: &[CurvePanel {
+                frame: "joints",
+                title: "q1 (red), q2 (blue), q3 (yellow) [rad]",
+                coordinates: &[0, 1, 2],
+                marks_pi: false,
+            }],
             heading: None,
             q0: vec![0.3, 0.6, 0.6],
             target: vec![-0.6, 1.3],
             horizon: 2.0,
+            watched: "kinematic singularities (all links collinear; margin w = √det(C Cᵀ))",
             source: "the paper, Section 2 (a planar 3R arm; M(q) of uniform slender links, Spong et al. 2006, §7)",
         }
     }

@@ -48,7 +48,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::drawing::{rectangle, Part, Pose, Shape};
-use crate::system::{ControlSystem, SystemInfo, Watch};
+use crate::system::{ControlSystem, CurvePanel, SystemInfo, Watch};
 
 /// State dimension of the car with a trailer.
 pub const N: usize = 4;
@@ -205,11 +205,18 @@ impl ControlSystem<N, M, R> for CarTrailer {
             state: &["x", "y", "θ", "β"],
             controls: &["v", "ω"],
             output: &["x", "y", "θ"],
-            plotted: &[0, 1, 2, 3],
+            panels: &[
+                CurvePanel { frame: "position", title: "x (red), y (blue) [m]", coordinates: &[0, 1], marks_pi: false },
+                CurvePanel { frame: "heading", title: "θ [rad]", coordinates: &[2], marks_pi: false },
+                CurvePanel {
+                    frame: "hitch", title: "β [rad]; jackknife at ±π/2", coordinates: &[3], marks_pi: false
+                },
+            ],
             heading: Some(2),
             q0: vec![0.0, 0.0, 0.0, 0.0],
             target: vec![0.0, 1.0, 0.0],
             horizon: 2.0,
+            watched: "the jackknife |β| = π/2 (margin cos β)",
             source: "a car pulling one trailer (LaValle 2006 §13.1.2.4; Laumond 1993), β = θ − θ_trailer",
         }
     }

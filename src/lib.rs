@@ -23,8 +23,8 @@ pub use planner::{
     solve, Algorithm, Damping, DcVariant, PinvVariant, Problem, Run, RunSpec, Settings, Status, StopReason,
 };
 
-mod atomic_file;
 pub mod arm3;
+mod atomic_file;
 pub mod ball;
 pub mod basis;
 pub mod car_trailer;

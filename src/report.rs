@@ -199,12 +199,13 @@ pub fn status_word(status: Status) -> &'static str {
     }
 }
 
-/// One human-readable table per run; `watch` names the crossings and the margin.
+/// One human-readable table per run; `watch` names the crossings and the margin (a system
+/// without a watched set has no crossing rows).
 pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, R>], watch: Option<Watch>) -> String {
     let mut s = String::new();
-    let (set, margin) = watch.map_or(("watched", "margin"), |w| (w.name, w.margin));
-    let row = |s: &mut String, label: String, value: String| {
-        let _ = writeln!(s, "  {label:<20}{value}");
+    let width = watch.map_or(0, |w| w.margin.chars().count().max(w.name.chars().count() + 6) + 6).max(18);
+    let row = |s: &mut String, label: &str, value: String| {
+        let _ = writeln!(s, "  {label:<width$}  {value}");
     };
     for run in runs {
         let alg = run.spec.algorithm;
@@ -214,32 +215,35 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
             Some(r) => format!("{} — {r}", status_word(run.status)),
             None => status_word(run.status).to_string(),
         };
-        let _ = writeln!(s, "  status              {status}");
-        let _ = writeln!(s, "  iterations          {}", run.iterations);
-        if run.error_norm.is_finite() {
-            let _ = writeln!(s, "  final error ‖e‖     {:.3e}", run.error_norm);
+        row(&mut s, "status", status);
+        row(&mut s, "iterations", run.iterations.to_string());
+        let error = if run.error_norm.is_finite() {
+            format!("{:.3e}", run.error_norm)
         } else {
-            let _ = writeln!(s, "  final error ‖e‖     n/a (no λ was evaluated in full)");
+            "n/a (no λ was evaluated in full)".into()
+        };
+        row(&mut s, "final error ‖e‖", error);
+        if let Some(w) = watch {
+            row(&mut s, &format!("{} crossings", w.name), run.crossings.len().to_string());
+            const SHOWN: usize = 10;
+            for c in run.crossings.iter().take(SHOWN) {
+                let _ = writeln!(s, "    {} at t* = {:.4}  (x, y) = ({:.4}, {:.4})", c.label, c.t, c.x, c.y);
+            }
+            if run.crossings.len() > SHOWN {
+                let _ = writeln!(s, "    … and {} more", run.crossings.len() - SHOWN);
+            }
+            if let Some(m) = run.min_margin {
+                row(&mut s, &format!("min {}", w.margin), format!("{m:.3e}"));
+            }
+            row(&mut s, "iterates crossing", format!("{} of {}", run.iterates_crossing, run.iterations + 1));
+            if let Some(m) = run.min_margin_all {
+                row(&mut s, &format!("min {}, all", w.margin), format!("{m:.3e}   (over every iterate's path)"));
+            }
         }
-        row(&mut s, format!("{set} crossings"), run.crossings.len().to_string());
-        const SHOWN: usize = 10;
-        for c in run.crossings.iter().take(SHOWN) {
-            let _ = writeln!(s, "    {} at t* = {:.4}  (x, y) = ({:.4}, {:.4})", c.label, c.t, c.x, c.y);
-        }
-        if run.crossings.len() > SHOWN {
-            let _ = writeln!(s, "    … and {} more", run.crossings.len() - SHOWN);
-        }
-        if let Some(m) = run.min_margin {
-            row(&mut s, format!("min {margin}"), format!("{m:.3e}"));
-        }
-        let _ = writeln!(s, "  iterates crossing   {} of {}", run.iterates_crossing, run.iterations + 1);
-        if let Some(m) = run.min_margin_all {
-            row(&mut s, format!("min {margin}, all"), format!("{m:.3e}   (over every iterate's path)"));
-        }
-        let _ = writeln!(s, "  rejected steps      {}", run.rejected_steps);
-        let _ = writeln!(s, "  path length         {:.4}", run.path_length);
-        let _ = writeln!(s, "  control energy      {:.4}   (∫|u|² dt)", run.control_energy);
-        let _ = writeln!(s, "  wall time           {:.3} s", run.wall_time.as_secs_f64());
+        row(&mut s, "rejected steps", run.rejected_steps.to_string());
+        row(&mut s, "path length", format!("{:.4}", run.path_length));
+        row(&mut s, "control energy", format!("{:.4}   (∫|u|² dt)", run.control_energy));
+        row(&mut s, "wall time", format!("{:.3} s", run.wall_time.as_secs_f64()));
     }
     s
 }

@@ -41,6 +41,9 @@ macro_rules! registry {
 // The registry: one line per system.
 registry! {
     "ball" => crate::ball::RollingBall,
+    "unicycle" => crate::unicycle::Unicycle,
+    "car-trailer" => crate::car_trailer::CarTrailer,
+    "arm3" => crate::arm3::Arm3,
 }
 
 /// The key of the system the CLI plans for without `--system`: the paper's ball.

@@ -18,7 +18,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::drawing::{circle, Part, Pose, Shape};
-use crate::system::{ControlSystem, SystemInfo};
+use crate::system::{ControlSystem, CurvePanel, SystemInfo};
 
 /// State dimension of the unicycle.
 pub const N: usize = 3;
@@ -120,11 +120,15 @@ impl ControlSystem<N, M, R> for Unicycle {
             state: &["x", "y", "θ"],
             controls: &["v", "ω"],
             output: &["x", "y", "θ"],
-            plotted: &[0, 1, 2],
+            panels: &[
+                CurvePanel { frame: "position", title: "x (red), y (blue) [m]", coordinates: &[0, 1], marks_pi: false },
+                CurvePanel { frame: "heading", title: "θ [rad]", coordinates: &[2], marks_pi: false },
+            ],
             heading: Some(2),
             q0: vec![0.0, 0.0, 0.0],
             target: vec![1.0, 1.0, std::f64::consts::FRAC_PI_2],
             horizon: 2.0,
+            watched: "nothing (no representation singularity; F is constant)",
             source: "the unicycle (Laumond 1998, LaValle 2006 §13.1.2), F = GᵀMG with M = diag(m, m, J)",
         }
     }
