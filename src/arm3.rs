@@ -263,7 +263,7 @@ impl ControlSystem<N, M, R> for Arm3 {
     /// The kinematic singularities, (q2, q3) ∈ {0, π}²: stretched for (0, 0), folded otherwise.
     fn watch(&self) -> Option<Watch> {
         Some(Watch {
-            name: "singular arm", margin: "w = √det(C Cᵀ)", kinds: [("S0", "stretched"), ("S1", "folded")]
+            name: "singular arm", margin: "w = √det(C·C^T)", kinds: [("S0", "stretched"), ("S1", "folded")]
         })
     }
 

@@ -101,9 +101,15 @@ fn bad_values_get_one_line_naming_the_problem() {
         // the system, and the lengths that depend on it
         (vec!["--system", "boat"], "one of ball, unicycle, car-trailer, arm3"),
         (vec!["--system", ""], "--system"),
-        (vec!["--system", "unicycle", "--q0", "0,0,0,0.7,0"], "needs 3 comma-separated numbers for --system unicycle: (x, y, θ)"),
+        (
+            vec!["--system", "unicycle", "--q0", "0,0,0,0.7,0"],
+            "needs 3 comma-separated numbers for --system unicycle: (x, y, θ)",
+        ),
         (vec!["--system", "car-trailer", "--q0", "0,0,0"], "needs 4 comma-separated numbers for --system car-trailer"),
-        (vec!["--system", "arm3", "--target", "1,1,-0.785"], "needs 2 comma-separated numbers for --system arm3: (x, y)"),
+        (
+            vec!["--system", "arm3", "--target", "1,1,-0.785"],
+            "needs 2 comma-separated numbers for --system arm3: (x, y)",
+        ),
         (vec!["--system", "arm3", "--lambda0", "1,0,0,0,0,0,0,0,0,0"], "needs 15"),
         (vec!["--system", "ball", "--target", "1,1"], "needs 3 comma-separated numbers for --system ball: (x, y, ψ)"),
     ];

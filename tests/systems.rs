@@ -16,7 +16,7 @@ const SYSTEMS: [(&str, &[&str], usize, Option<&str>); 4] = [
     ("ball", &["ball"], 3, Some("|sin q4|")),
     ("unicycle", &["body"], 3, None),
     ("car-trailer", &["car", "trailer"], 3, Some("cos β")),
-    ("arm3", &["link1", "link2", "link3"], 2, Some("w = √det(C Cᵀ)")),
+    ("arm3", &["link1", "link2", "link3"], 2, Some("w = √det(C·C^T)")),
 ];
 
 fn endoplan() -> Command {
@@ -92,7 +92,18 @@ fn every_system_sweeps_over_its_outputs() {
         let json = dir.path().join(format!("{key}.json"));
         let csv = dir.path().join(format!("{key}.csv"));
         let out = endoplan()
-            .args(["sweep", "--system", key, "--grid", "0.5:1:2,0.5:1:2", "--algorithm", "pinv", "--steps", "200", "-q"])
+            .args([
+                "sweep",
+                "--system",
+                key,
+                "--grid",
+                "0.5:1:2,0.5:1:2",
+                "--algorithm",
+                "pinv",
+                "--steps",
+                "200",
+                "-q",
+            ])
             .args(["--max-iter", "3000", "--json"])
             .arg(&json)
             .arg("--csv")

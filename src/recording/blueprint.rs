@@ -65,11 +65,22 @@ fn metric(runs: &[RunSpec], names: &[&str], title: &str) -> ContainerLike {
     TimeSeriesView::new(title).with_origin("/").with_contents(contents).into()
 }
 
-/// The camera of a 3D view: orbiting the centre of the start–target box from the south-west,
-/// above, at a distance that shows the box with a margin (its size × 1.3, at least 1.3 m).
-pub fn eye(start: [f64; 2], target: [f64; 2]) -> EyeControls3D {
-    let c = [0.5 * (start[0] + target[0]), 0.5 * (start[1] + target[1])];
-    let span = (start[0] - target[0]).abs().max((start[1] - target[1]).abs()).max(1.0) * 1.3;
+/// The camera of a 3D view: orbiting the centre of the box around `points` (start, target and
+/// the body's parts at the start, e.g. the arm's base) from the south-west, above, at a distance
+/// that shows the box with a margin (its size × 1.3, at least 1.3 m).
+pub fn eye(points: &[[f64; 2]]) -> EyeControls3D {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in points {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if points.is_empty() {
+        (lo, hi) = ([0.0; 2], [0.0; 2]);
+    }
+    let c = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])];
+    let span = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1.0) * 1.3;
     EyeControls3D::new()
         .with_kind(Eye3DKind::Orbital)
         .with_look_target([c[0] as f32, c[1] as f32, 0.0])
@@ -86,7 +97,6 @@ where
 {
     let runs = &config.runs;
     let info = config.system.info();
-    let margin = config.system.watch().map_or("margin", |w| w.margin);
     let columns: Vec<ContainerLike> = runs
         .iter()
         .map(|r| {
@@ -96,14 +106,17 @@ where
         })
         .collect();
     let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
-    let diagnostics = Tabs::new([
-        metric(runs, &["log10_min_margin"], &format!("log10 min {margin}")),
+    let mut tabs = Vec::new();
+    if let Some(w) = config.system.watch() {
+        tabs.push(metric(runs, &["log10_min_margin"], &format!("log10 min {}", w.margin)));
+    }
+    let diagnostics = Tabs::new(tabs.into_iter().chain([
         metric(runs, &["log10_sigma_min"], "log10 σ_min(J)"),
         metric(runs, &["log10_condition"], "log10 cond"),
         metric(runs, &["step_norm"], "‖Δλ‖"),
         metric(runs, &["damping"], "damping μ"),
         metric(runs, &["error_norm"], "‖e‖"),
-    ]);
+    ]));
     let log_contents: Vec<String> =
         runs.iter().flat_map(|r| [format!("+ /{}/status", r.key()), format!("+ /{}/events", r.key())]).collect();
     let bottom = Horizontal::new([
@@ -122,8 +135,10 @@ where
         .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
         .with_auto_layout(false)
         .with_auto_views(false);
-    let eye =
-        eye(config.system.ground_position(&config.problem.q0), config.system.target_position(&config.problem.target));
+    let (q0, target) = (&config.problem.q0, &config.problem.target);
+    let mut framed = vec![config.system.ground_position(q0), config.system.target_position(target)];
+    framed.extend(config.system.poses(q0).iter().map(|p| [f64::from(p.translation[0]), f64::from(p.translation[1])]));
+    let eye = eye(&framed);
     let [x0, y0, x1, y1] = panels::bounds(panels::columns_for(runs.len()));
     let bounds = VisualBounds2D::new(rerun::datatypes::Range2D {
         x_range: [f64::from(x0), f64::from(x1)].into(),

@@ -488,7 +488,7 @@ where
         list.push(Panel {
             base: format!("/{key}/controls"),
             frame: "controls",
-            slot: panels::SLOTS - 1,
+            slot: self.info.panels.len().min(panels::SLOTS - 1),
             cols,
             title: names,
             poles: false,
