@@ -91,6 +91,7 @@ fn every_system_sweeps_over_its_outputs() {
     for (key, _, r, _) in SYSTEMS {
         let json = dir.path().join(format!("{key}.json"));
         let csv = dir.path().join(format!("{key}.csv"));
+        let rrd = dir.path().join(format!("{key}.rrd"));
         let out = endoplan()
             .args([
                 "sweep",
@@ -108,6 +109,8 @@ fn every_system_sweeps_over_its_outputs() {
             .arg(&json)
             .arg("--csv")
             .arg(&csv)
+            .arg("--save")
+            .arg(&rrd)
             .output()
             .unwrap();
         assert_eq!(out.status.code(), Some(0), "{key}: {}", String::from_utf8_lossy(&out.stderr));
@@ -124,5 +127,7 @@ fn every_system_sweeps_over_its_outputs() {
         assert_eq!(firsts, [[0.5, 0.5], [0.5, 1.0], [1.0, 0.5], [1.0, 1.0]], "{key}: the grid is over y1, y2");
         let header = std::fs::read_to_string(&csv).unwrap().lines().next().unwrap().to_string();
         assert_eq!(header.split(',').count(), 1 + r + 20, "{key}: {header}");
+        let maps = entities(&rrd);
+        assert!(maps.iter().any(|p| p.starts_with("/pinv/")), "{key}: no outcome map in {maps:?}");
     }
 }

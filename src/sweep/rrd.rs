@@ -7,7 +7,7 @@
 //! with a margin, so that far-flung paths do not shrink it. Below: the iterations per problem
 //! (`/plots/ALG`, one series per algorithm in its run colour), a histogram of the converged runs'
 //! iterations per algorithm (`/histograms/ALG`, bars with their bin widths), and the summary. With
-//! a swept ψ or several horizons, each (ψ, T) layer is drawn beside the previous one, titled.
+//! a swept third output coordinate (the ball's ψ) or several horizons, each layer is drawn beside the previous one, titled.
 //! Outcome colours are never used for algorithms (run colours: [`run_color`]).
 
 use std::path::Path;
@@ -52,26 +52,24 @@ fn path_colour(o: Outcome) -> Color {
     Color::from_rgb(r / 2, g / 2, b / 2)
 }
 
-const LEGEND: &str = "green: converged, path without a pole crossing · orange: converged through a pole · \
+const LEGEND: &str =
+    "green: converged, path without a crossing of the watched set (the ball's poles) · orange: converged through it · \
 red: failed · dark red: not converged (iteration cap)";
 
 /// The label of one target for one algorithm: the figures of the run.
 fn label(i: usize, p: &ProblemResult, a: usize) -> String {
     let Some(r) = p.runs.get(a) else { return String::new() };
     let j = &r.json;
-    let north = j.crossings.iter().filter(|c| c.kind == 0).count();
+    let labels: Vec<&str> = j.crossings.iter().map(|c| c.label.as_str()).collect();
     let mut s = format!(
-        "#{i} target ({:.3}, {:.3}, {:.3}) T {}: {} after {} it, ‖e‖ {}, {} crossing(s) ({} N, {} S), min|sin q4| {}, path {:.3}, energy {:.3}",
-        p.target[0],
-        p.target[1],
-        p.target[2],
+        "#{i} target {} T {}: {} after {} it, ‖e‖ {}, {} crossing(s) ({}), min margin {}, path {:.3}, energy {:.3}",
+        point(&p.target),
         p.horizon,
         r.outcome.word(),
         j.iterations,
         j.final_error.map_or("–".into(), |e| format!("{e:.2e}")),
         j.crossings.len(),
-        north,
-        j.crossings.len() - north,
+        labels.join(" "),
         j.min_margin.map_or("–".into(), |v| format!("{v:.2e}")),
         j.path_length,
         j.control_energy
@@ -83,14 +81,20 @@ fn label(i: usize, p: &ProblemResult, a: usize) -> String {
     s
 }
 
-/// Distinct (ψ, T) layers in order of first appearance, and each problem's layer.
+/// A target as "(1.000, 1.000, -0.785)".
+fn point(t: &[f64]) -> String {
+    format!("({})", t.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(", "))
+}
+
+/// Distinct layers — the target's coordinates after the first two (the ball's ψ) and T — in
+/// order of first appearance, and each problem's layer.
 fn layers(problems: &[ProblemResult]) -> Vec<usize> {
-    let mut seen: Vec<(f64, f64)> = Vec::new();
+    let mut seen: Vec<(Vec<f64>, f64)> = Vec::new();
     problems
         .iter()
         .map(|p| {
-            let key = (p.target[2], p.horizon);
-            match seen.iter().position(|&k| k == key) {
+            let key = (p.target.get(2..).unwrap_or(&[]).to_vec(), p.horizon);
+            match seen.iter().position(|k| *k == key) {
                 Some(i) => i,
                 None => {
                     seen.push(key);
@@ -287,23 +291,13 @@ fn markdown(results: &SweepResults) -> String {
     if !sm.disagreements.is_empty() {
         let _ = write!(
             s,
-            "\n## Largest disagreements\n\n| # | target (x, y, ψ) | T | {} | {} |\n|---|---|---|---|---|\n",
+            "\n## Largest disagreements\n\n| # | target | T | {} | {} |\n|---|---|---|---|---|\n",
             name(results, 0),
             name(results, 1)
         );
         for d in &sm.disagreements {
             let cell = |k: usize| d.describe(k);
-            let _ = writeln!(
-                s,
-                "| {} | ({:.3}, {:.3}, {:.3}) | {} | {} | {} |",
-                d.problem,
-                d.target[0],
-                d.target[1],
-                d.target[2],
-                d.horizon,
-                cell(0),
-                cell(1)
-            );
+            let _ = writeln!(s, "| {} | {} | {} | {} | {} |", d.problem, point(&d.target), d.horizon, cell(0), cell(1));
         }
     }
     s
@@ -363,7 +357,7 @@ fn log_map(
     log_layer_titles(rec, &k, results, g, layer)
 }
 
-/// With several (ψ, T) layers side by side: a title above each.
+/// With several layers (the ball's ψ, T) side by side: a title above each.
 fn log_layer_titles(
     rec: &RecordingStream,
     k: &str,
@@ -374,7 +368,13 @@ fn log_layer_titles(
     let mut titles: Vec<(usize, String)> = Vec::new();
     for (i, p) in results.problems.iter().enumerate() {
         if !titles.iter().any(|(l, _)| *l == layer[i]) {
-            titles.push((layer[i], format!("ψ = {:.3}, T = {}", p.target[2], p.horizon)));
+            let rest = p.target.get(2..).unwrap_or(&[]);
+            let title = if rest.is_empty() {
+                format!("T = {}", p.horizon)
+            } else {
+                format!("y3.. = {}, T = {}", point(rest), p.horizon)
+            };
+            titles.push((layer[i], title));
         }
     }
     if titles.len() < 2 {
