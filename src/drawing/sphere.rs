@@ -4,7 +4,9 @@
 
 use glam::Vec3;
 
-/// Radius of the ball's solid core, as a fraction of R (the wire sphere shows the ball itself).
+/// Radius of the ball's solid core, as a fraction of R: the ball is drawn as a wire sphere of
+/// radius R (see-through, so that a short path under it stays visible) around a small solid core
+/// with the octant pattern and the red North / blue South caps.
 pub const BALL_CORE: f32 = 0.4;
 
 /// Latitude bands of the UV sphere.

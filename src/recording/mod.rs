@@ -5,17 +5,16 @@
 //!
 //! | path | what | timeline |
 //! |---|---|---|
-//! | `/ALG/path` | the ball's centre path (x, y, R), a 3D line strip | `iteration` (kept iterates); the final one at `t` = 0 |
-//! | `/ALG/ball` | Transform3D: centre and orientation (a `glam::Quat`) at the end of the path | `iteration`; the final run animated on `t` |
-//! | `/ALG/ball/mesh` | the ball's solid core (radius 0.4 R): octant pattern, red North / blue South cap | static |
-//! | `/ALG/ball/wire` | the ball itself, a see-through wire sphere of radius R (red parallels near the North Pole, blue near the South) | static |
-//! | `/ALG/poles` | pole crossings at the path's height z = R: North larger and red, South smaller and blue | as `/ALG/path` |
+//! | `/ALG/path` | the path of the system's path point (the ball's centre (x, y, R), the arm's end effector), a 3D line strip | `iteration` (kept iterates); the final one at `t` = 0 |
+//! | `/ALG/PART` | Transform3D of each of the system's parts ([`crate::drawing::Part`]; the ball's `ball`: centre and orientation, a `glam::Quat`) at the end of the path | `iteration`; the final run animated on `t` |
+//! | `/ALG/PART/SHAPE` | the part's shapes in its own frame (the ball's `mesh`, a solid core of radius 0.4 R with red North / blue South caps, and `wire`, a see-through wire sphere of radius R) | static |
+//! | `/ALG/poles` | crossings of the watched set (the ball's poles) at the path's height: the first kind (North) larger and red, the second (South) smaller and blue | as `/ALG/path` |
 //! | `/ALG/poles/arrows` | North: an arrow up from the marker; South: an arrow down onto it | as `/ALG/path` |
 //! | `/ALG/poles/labels` | one label per cluster of nearby crossings (`N 0.249 · S 1.954`), raised above the path | as `/ALG/path` |
 //! | `/ALG/outcome` | a label above the final ball: `converged in 479`, `cap 2000`, `failed at 4: singular D` | `iteration` = K; `t` = 0 |
 //! | `/ALG/start`, `/ALG/target` | start and target markers (target heading as an arrow) | static |
 //! | `/ALG/ground` | a ground grid around start and target | static |
-//! | `/ALG/curves/{q1,q2,q4,q5}`, `/ALG/controls/{u1,u2}` | Fig. 2 curves of the iteration, 2D line strips ([`panels`]) | as `/ALG/path` |
+//! | `/ALG/curves/qI`, `/ALG/controls/uI` | the system's curve panels (the ball's Fig. 2: q1, q2, q4, q5) and the controls, 2D line strips ([`panels`]) | as `/ALG/path` |
 //! | `/ALG/curves/frame/…`, `/ALG/controls/frame/…` | panel frames, grid lines, tick labels, titles | as `/ALG/path` |
 //! | `/ALG/metrics/{error_norm,log10_error,min_margin,log10_min_margin,sigma_min,log10_sigma_min,log10_condition,step_norm,damping}` | scalars (the condition number only as log10) | `iteration` (every iterate); the final values at `t` = 0 and T |
 //! | `/ALG/metrics/stop` | one marker at the last iterate of a run that failed or hit the cap (log10 ‖e‖) | `iteration` = K |
@@ -74,10 +73,6 @@ pub const LABEL_LIFT: f32 = 0.16;
 pub const NORTH_RADIUS: f32 = 0.03;
 /// Radius of a South Pole marker (m).
 pub const SOUTH_RADIUS: f32 = 0.018;
-/// Radius of the ball's solid core, as a fraction of R: the ball is drawn as a wire sphere of
-/// radius R (see-through, so that a short path under it stays visible) around a small solid core
-/// with the octant pattern and the red North / blue South caps.
-pub const BALL_CORE: f32 = 0.4;
 /// Iterations whose metrics are sent together (as columns, one chunk per metric).
 pub const METRIC_BATCH: usize = 500;
 /// Runs with at most this many iterates get point markers on their metric series.
