@@ -580,9 +580,11 @@ where
         let crossed = !r.crossings.is_empty();
         if crossed && !s.crossed {
             let poles: Vec<&str> = r.crossings.iter().map(|c| c.label.as_str()).collect();
-            events.push(("WARN", format!("iterate {}: the path crosses a pole ({})", r.index, poles.join(", "))));
+            let what = self.system.watch().map_or("the watched set", |w| w.name);
+            events.push(("WARN", format!("iterate {}: the path crosses a {what} ({})", r.index, poles.join(", "))));
         } else if !crossed && s.crossed {
-            events.push(("INFO", format!("iterate {}: the path is pole-free again", r.index)));
+            let what = self.system.watch().map_or("the watched set", |w| w.name);
+            events.push(("INFO", format!("iterate {}: the path is {what}-free again", r.index)));
         }
         // Rejected steps: the first, then each time the count doubles.
         if r.rejected_steps > 0 && (s.rejected == 0 || r.rejected_steps >= 2 * s.rejected) {
