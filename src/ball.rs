@@ -40,6 +40,7 @@ impl Default for RollingBall {
 
 impl RollingBall {
     /// G(q) from (sin q4, cos q4) and (sin q5, cos q5).
+    #[inline(always)]
     fn g_trig(&self, (s4, c4): (f64, f64), (s5, c5): (f64, f64)) -> SMatrix<f64, N, M> {
         let r = self.radius;
         SMatrix::<f64, N, M>::new(
@@ -68,6 +69,54 @@ impl RollingBall {
         a[(4, 3)] = u1 * s4;
         a
     }
+
+    /// Aᵀx with the dense A (for R = 0, where G does not hold the sines).
+    #[cold]
+    fn dense_a_transpose_mul<const K: usize>(
+        &self,
+        q: &SVector<f64, N>,
+        u: &SVector<f64, M>,
+        x: &SMatrix<f64, N, K>,
+    ) -> SMatrix<f64, N, K> {
+        self.a_trig(q[3].sin_cos(), q[4].sin_cos(), u).transpose() * x
+    }
+
+    /// sin q4 from G(q): R sin q4 (sin²q5 + cos²q5) / R² out of G's entries R sin q4 sin q5,
+    /// −R sin q4 cos q5, R cos q5 and R sin q5 — a few ulps from sin q4 in relative terms (the
+    /// two products have the sign of sin q4, so nothing cancels). Needs R ≠ 0.
+    #[inline(always)]
+    fn sin_q4_of_g(&self, g: &SMatrix<f64, N, M>) -> f64 {
+        let r = self.radius;
+        (g[(0, 0)] * g[(1, 1)] - g[(1, 0)] * g[(0, 1)]) * (1.0 / (r * r))
+    }
+}
+
+/// (sin b, cos b) from (sin a, cos a) = `sc` by angle addition, for b within 1/8 of a (an RK4
+/// stage next to its node): with d = b − a, sin b = sin a + (sin a (cos d − 1) + cos a sin d) and
+/// cos b = cos a + (cos a (cos d − 1) − sin a sin d), sin d and cos d − 1 by their Taylor series
+/// to d¹¹ and d¹⁰ (truncation below 2e-19 for |d| ≤ 1/8). The corrections are O(d), so the result
+/// is as accurate as `sc` to an ulp or two in absolute terms; where |sin b| < 1/16, or d is larger,
+/// it is b.sin_cos() itself, so that sin b is accurate to a few ulps in relative terms too (F⁻¹
+/// ∝ 1/sin²q4 next to the pole needs that).
+#[inline(always)]
+fn sin_cos_near((s, c): (f64, f64), a: f64, b: f64) -> (f64, f64) {
+    let d = b - a;
+    if d.abs() <= 0.125 {
+        let x = d * d;
+        let x2 = x * x;
+        // sin d = d + d·x·(−1/3! + x/5! − x²/7! + x³/9! − x⁴/11!), Estrin's scheme.
+        let ps = (-1.0 / 6.0 + x * (1.0 / 120.0))
+            + x2 * ((-1.0 / 5040.0 + x * (1.0 / 362_880.0)) + x2 * (-1.0 / 39_916_800.0));
+        // cos d − 1 = x·(−1/2! + x/4! − x²/6! + x³/8! − x⁴/10!).
+        let pc = (-0.5 + x * (1.0 / 24.0)) + x2 * ((-1.0 / 720.0 + x * (1.0 / 40_320.0)) + x2 * (-1.0 / 3_628_800.0));
+        let sd = d + (d * x) * ps;
+        let cm1 = x * pc;
+        let sb = s + (s * cm1 + c * sd);
+        if sb.abs() >= 0.0625 {
+            return (sb, c + (c * cm1 - s * sd));
+        }
+    }
+    b.sin_cos()
 }
 
 impl ControlSystem<N, M, R> for RollingBall {
@@ -75,6 +124,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         "rolling ball"
     }
 
+    #[inline]
     fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
         self.g_trig(q[3].sin_cos(), q[4].sin_cos())
     }
@@ -82,6 +132,7 @@ impl ControlSystem<N, M, R> for RollingBall {
     /// G holds R sin q4 sin q5, −R sin q4 cos q5, R cos q5, R sin q5 and −cos q4: the sines and
     /// cosines A needs, without calling sin_cos again. Only rows 3 and 4 of Aᵀ are non-zero:
     /// (Aᵀx)_3 = a_03 x_0 + a_13 x_1 + a_43 x_4 and (Aᵀx)_4 = a_04 x_0 + a_14 x_1.
+    #[inline(always)]
     fn a_transpose_mul<const K: usize>(
         &self,
         q: &SVector<f64, N>,
@@ -91,11 +142,11 @@ impl ControlSystem<N, M, R> for RollingBall {
     ) -> SMatrix<f64, N, K> {
         let r = self.radius;
         if r == 0.0 {
-            return self.a(q, u).transpose() * x;
+            return self.dense_a_transpose_mul(q, u, x);
         }
         // G's entries: g00 = R s4 s5, g10 = −R s4 c5, g01 = R c5, g11 = R s5, g40 = −c4.
         let (rs4s5, rs4c5, rc5, rs5, c4) = (g[(0, 0)], -g[(1, 0)], g[(0, 1)], g[(1, 1)], -g[(4, 0)]);
-        let s4 = (rs4s5 * rs5 + rs4c5 * rc5) / (r * r);
+        let s4 = (rs4s5 * rs5 + rs4c5 * rc5) * (1.0 / (r * r));
         let (u1, u2) = (u[0], u[1]);
         let (a03, a13, a43) = (u1 * c4 * rs5, -u1 * c4 * rc5, u1 * s4);
         let (a04, a14) = (u1 * rs4c5 - u2 * rs5, u1 * rs4s5 + u2 * rc5);
@@ -127,6 +178,58 @@ impl ControlSystem<N, M, R> for RollingBall {
         let scale = self.inertia + self.mass * self.radius * self.radius;
         let s4 = q[3].sin();
         SMatrix::<f64, M, M>::new(scale * s4 * s4, 0.0, 0.0, scale)
+    }
+
+    /// Only q4 and q5 enter G, and the stage values of both are close to the node's: the node's
+    /// sines and cosines come from `sin_cos`, the stages' from them by angle addition
+    /// ([`sin_cos_near`]). The stage states are the default's, computed the same way.
+    #[inline(always)]
+    fn rk4_stages(
+        &self,
+        q: &SVector<f64, N>,
+        h: f64,
+        u: &[SVector<f64, M>; 3],
+        stages: &mut [SVector<f64, N>; 4],
+        g: &mut [SMatrix<f64, N, M>; 4],
+    ) {
+        let (t4, t5) = (q[3].sin_cos(), q[4].sin_cos());
+        stages[0] = *q;
+        g[0] = self.g_trig(t4, t5);
+        stages[1] = q + (0.5 * h) * (g[0] * u[0]);
+        g[1] = self.g_trig(sin_cos_near(t4, q[3], stages[1][3]), sin_cos_near(t5, q[4], stages[1][4]));
+        stages[2] = q + (0.5 * h) * (g[1] * u[1]);
+        g[2] = self.g_trig(sin_cos_near(t4, q[3], stages[2][3]), sin_cos_near(t5, q[4], stages[2][4]));
+        stages[3] = q + h * (g[2] * u[1]);
+        g[3] = self.g_trig(sin_cos_near(t4, q[3], stages[3][3]), sin_cos_near(t5, q[4], stages[3][4]));
+    }
+
+    /// (I + mR²)·diag(sin²q4, 1) with sin q4 from G.
+    #[inline(always)]
+    fn inertia_given_g(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> SMatrix<f64, M, M> {
+        if self.radius == 0.0 {
+            return self.inertia(q);
+        }
+        let scale = self.inertia + self.mass * self.radius * self.radius;
+        let s4 = self.sin_q4_of_g(g);
+        SMatrix::<f64, M, M>::new(scale * s4 * s4, 0.0, 0.0, scale)
+    }
+
+    /// diag(1 / ((I + mR²) sin²q4), 1 / (I + mR²)) with sin q4 from G; singular where the
+    /// Cholesky test of the default calls it singular: its factor diag(√c |sin q4|, √c) spans
+    /// more than 1/ε in square, i.e. sin²q4 ≤ ε (or F is not positive definite, or NaN).
+    #[inline(always)]
+    fn inertia_inverse(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> Option<SMatrix<f64, M, M>> {
+        let scale = self.inertia + self.mass * self.radius * self.radius;
+        if self.radius == 0.0 || !(scale > 0.0) {
+            return crate::integration::cholesky_inverse(self.inertia(q));
+        }
+        let s4 = self.sin_q4_of_g(g);
+        let s2 = s4 * s4;
+        // NaN compares false: a NaN sine is singular too.
+        if !(s2 > f64::EPSILON) {
+            return None;
+        }
+        Some(SMatrix::<f64, M, M>::new(1.0 / (scale * s2), 0.0, 0.0, 1.0 / scale))
     }
 
     fn describe_singular_inertia(&self, q: &SVector<f64, N>) -> String {

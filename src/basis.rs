@@ -62,6 +62,7 @@ impl FourierBasis {
     }
 
     /// u(t) = P(t) λ for `M` controls, with φ(t) already in `phi`.
+    #[inline]
     pub fn control_from_phi<const M: usize>(&self, lambda: &DVector<f64>, phi: &[f64]) -> SVector<f64, M> {
         let p = self.per_control();
         let mut u = SVector::<f64, M>::zeros();

@@ -133,7 +133,51 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
         let [x, y] = self.ground_position(q);
         [x, y, 0.0]
     }
+
+    /// The stage states Q_1..Q_4 of one classic RK4 step of q' = G(q)u from `q` with step `h`
+    /// and the stage controls `u` = (u(t), u(t + h/2), u(t + h)), with G(Q_1)..G(Q_4):
+    /// Q_1 = q, Q_2 = q + (h/2)G(Q_1)u(t), Q_3 = q + (h/2)G(Q_2)u(t + h/2),
+    /// Q_4 = q + h G(Q_3)u(t + h/2), written into `stages` and `g`. The integrator's forward
+    /// pass calls it once per step.
+    /// Systems override it to share work between the stages, which lie within O(h) of q (the
+    /// ball takes the stages' sines and cosines from the node's by angle addition); an override
+    /// must give the same states and G to rounding (the adjoint is differentiated through
+    /// whatever G it returns, and the tests compare it with the forward reference, which calls
+    /// [`Self::g`]).
+    #[inline]
+    fn rk4_stages(
+        &self,
+        q: &SVector<f64, N>,
+        h: f64,
+        u: &[SVector<f64, M>; 3],
+        stages: &mut [SVector<f64, N>; 4],
+        g: &mut [SMatrix<f64, N, M>; 4],
+    ) {
+        stages[0] = *q;
+        g[0] = self.g(q);
+        stages[1] = q + (0.5 * h) * (g[0] * u[0]);
+        g[1] = self.g(&stages[1]);
+        stages[2] = q + (0.5 * h) * (g[1] * u[1]);
+        g[2] = self.g(&stages[2]);
+        stages[3] = q + h * (g[2] * u[1]);
+        g[3] = self.g(&stages[3]);
+    }
+
+    /// F(q) when G(q) is already known (the adjoint pass has G at every stage); systems
+    /// override it to take what F needs from G instead of recomputing it. Default: [`Self::inertia`].
+    fn inertia_given_g(&self, q: &SVector<f64, N>, _g: &SMatrix<f64, N, M>) -> SMatrix<f64, M, M> {
+        self.inertia(q)
+    }
+
+    /// F⁻¹(q) when G(q) is already known, or None where F is singular to working precision.
+    /// Default: Cholesky of [`Self::inertia_given_g`], singular when F is not positive definite
+    /// or the factor's diagonal spans more than 1/ε in square. Systems with a closed-form
+    /// inverse (the ball's F is diagonal) override it, with the same notion of singular.
+    fn inertia_inverse(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> Option<SMatrix<f64, M, M>> {
+        crate::integration::cholesky_inverse(self.inertia_given_g(q, g))
+    }
 }
+
 
 /// Central finite-difference Jacobian of a vector function, for tests of the analytic matrices.
 #[cfg(test)]

@@ -96,7 +96,7 @@ pub struct Integrator<const N: usize, const M: usize, const R: usize> {
     pub metric: DMatrix<f64>,
     /// ∇h (only with `Extras::barrier`).
     pub barrier_gradient: DVector<f64>,
-    /// Stage states Q_1..Q_4 of every step.
+    /// Stage states Q_1..Q_4 of every step (of the last forward pass up to where it stopped).
     stages: Vec<[SVector<f64, N>; 4]>,
     /// G(Q_1)..G(Q_4) of every step.
     stage_g: Vec<[SMatrix<f64, N, M>; 4]>,
@@ -105,6 +105,8 @@ pub struct Integrator<const N: usize, const M: usize, const R: usize> {
     /// φ(t_j), j = 0..=N, then φ(t_j + h/2), j = 0..N, each `per_control` long.
     phi_nodes: Vec<f64>,
     phi_mid: Vec<f64>,
+    /// The backward pass's sums per basis function.
+    sums: Vec<BasisSums<M, R>>,
 }
 
 /// What the backward pass accumulates at one time point before it is spread over the basis
@@ -118,12 +120,34 @@ struct TimeCoefficients<const M: usize, const R: usize> {
     inertia: SMatrix<f64, M, M>,
 }
 
-/// The backward pass's running state: the costate Λ, the barrier's costate μ (when `watched` is
-/// the barrier's angle), and the mobility matrix accumulated so far.
+/// The basis sums of one basis function φ_l: Σ_t coef_t φ_l(t) for J, ∫PᵀF⁻¹BᵀΛ and ∇h.
+#[derive(Clone, Copy)]
+struct BasisSums<const M: usize, const R: usize> {
+    j: SMatrix<f64, R, M>,
+    jf: SMatrix<f64, R, M>,
+    barrier: SMatrix<f64, 1, M>,
+}
+
+impl<const M: usize, const R: usize> BasisSums<M, R> {
+    fn zero() -> Self {
+        Self { j: SMatrix::zeros(), jf: SMatrix::zeros(), barrier: SMatrix::zeros() }
+    }
+}
+
+/// What the backward pass reads of one forward step j: its stage states, their G and controls.
+struct StepView<'a, const N: usize, const M: usize> {
+    j: usize,
+    h: f64,
+    qs: &'a [SVector<f64, N>; 4],
+    gs: &'a [SMatrix<f64, N, M>; 4],
+    us: &'a [SVector<f64, M>; 4],
+}
+
+/// The backward pass's running state: the costate Λ, the barrier's costate μ, and the mobility
+/// matrix accumulated so far.
 struct Costate<const N: usize, const R: usize> {
     lam: SMatrix<f64, N, R>,
     mu: SVector<f64, N>,
-    watched: bool,
     d: SMatrix<f64, R, R>,
 }
 
@@ -159,11 +183,12 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             mobility: SMatrix::zeros(),
             metric: DMatrix::zeros(s, s),
             barrier_gradient: DVector::zeros(s),
-            stages: Vec::with_capacity(steps),
-            stage_g: Vec::with_capacity(steps),
+            stages: vec![[SVector::zeros(); 4]; steps],
+            stage_g: vec![[SMatrix::zeros(); 4]; steps],
             mid_controls: Vec::with_capacity(steps),
             phi_nodes,
             phi_mid,
+            sums: vec![BasisSums::zero(); p],
         }
     }
 
@@ -212,31 +237,19 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         self.trajectory.clear();
         self.controls.clear();
         self.rates.clear();
-        self.stages.clear();
-        self.stage_g.clear();
         self.mid_controls.clear();
         let mut q = *q0;
         let mut u0 = basis.control_from_phi::<M>(lambda, self.phi_node(0));
         for j in 0..self.steps {
             let um = basis.control_from_phi::<M>(lambda, self.phi_midpoint(j));
             let u1 = basis.control_from_phi::<M>(lambda, self.phi_node(j + 1));
-            let q1 = q;
-            let g1 = sys.g(&q1);
-            let k1 = g1 * u0;
-            let q2 = q + (0.5 * h) * k1;
-            let g2 = sys.g(&q2);
-            let k2 = g2 * um;
-            let q3 = q + (0.5 * h) * k2;
-            let g3 = sys.g(&q3);
-            let k3 = g3 * um;
-            let q4 = q + h * k3;
-            let g4 = sys.g(&q4);
-            let k4 = g4 * u1;
+            let (qs, gs) = (&mut self.stages[j], &mut self.stage_g[j]);
+            sys.rk4_stages(&q, h, &[u0, um, u1], qs, gs);
+            let k1 = gs[0] * u0;
+            let (k2, k3, k4) = (gs[1] * um, gs[2] * um, gs[3] * u1);
             self.trajectory.push(q);
             self.controls.push(u0);
             self.rates.push(k1);
-            self.stages.push([q1, q2, q3, q4]);
-            self.stage_g.push([g1, g2, g3, g4]);
             self.mid_controls.push(um);
             q += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
             if !q.iter().all(|v| v.is_finite()) {
@@ -261,36 +274,23 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         sys: &S,
         extras: Extras,
     ) -> Result<(), IntegrationError> {
-        let h = self.dt();
         self.jacobian.fill(0.0);
         self.jacobian_f.fill(0.0);
         self.metric.fill(0.0);
         self.barrier_gradient.fill(0.0);
-        let q_end = self.trajectory[self.steps];
-        let mut co = Costate::<N, R> {
-            lam: sys.c(&q_end).transpose(),
-            mu: SVector::zeros(),
-            watched: extras.barrier && sys.watch().is_some(),
-            d: SMatrix::zeros(),
-        };
-        // The coefficients of node j + 1 (its stage-1 share from step j + 1 is already in).
-        let mut node = TimeCoefficients::<M, R>::zero();
-        for j in (0..self.steps).rev() {
-            let (mut mid, mut first) = (TimeCoefficients::zero(), TimeCoefficients::zero());
-            self.backward_step(sys, j, extras, &mut co, [&mut first, &mut mid, &mut node])?;
-            self.spread(&node, j + 1, false, extras);
-            self.spread(&mid, j, true, extras);
-            node = first;
-            if !co.lam.iter().all(|v| v.is_finite()) || !co.mu.iter().all(|v| v.is_finite()) {
-                return Err(IntegrationError::NonFinite { t: j as f64 * h });
-            }
-        }
-        self.spread(&node, 0, false, extras);
-        if extras.dc_projected {
-            // The end point itself must be a sample where F is invertible too.
-            invert_inertia(sys, &q_end, self.basis.horizon)?;
-            self.mobility = (co.d + co.d.transpose()) * 0.5;
-        }
+        let watched = extras.barrier && sys.watch().is_some();
+        // One instance of the pass per combination of extras, so that the step loop carries
+        // only what is asked for.
+        match (extras.dc_projected, extras.dc_restricted, watched) {
+            (false, false, false) => self.backward_with::<S, false, false, false>(sys),
+            (true, false, false) => self.backward_with::<S, true, false, false>(sys),
+            (false, true, false) => self.backward_with::<S, false, true, false>(sys),
+            (true, true, false) => self.backward_with::<S, true, true, false>(sys),
+            (false, false, true) => self.backward_with::<S, false, false, true>(sys),
+            (true, false, true) => self.backward_with::<S, true, false, true>(sys),
+            (false, true, true) => self.backward_with::<S, false, true, true>(sys),
+            (true, true, true) => self.backward_with::<S, true, true, true>(sys),
+        }?;
         if extras.dc_restricted {
             symmetrize_from_upper(&mut self.metric);
         }
@@ -305,108 +305,192 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         Ok(())
     }
 
+    /// The backward pass with D and ∫PᵀF⁻¹BᵀΛ (`DC`), W_F (`WF`) and ∇h (`BAR`, the barrier's
+    /// costate) or without them. The basis sums are gathered per basis function φ_l and written
+    /// into J, ∫PᵀF⁻¹BᵀΛ and ∇h at the end.
+    fn backward_with<S, const DC: bool, const WF: bool, const BAR: bool>(&mut self, sys: &S) -> Result<(), IntegrationError>
+    where
+        S: ControlSystem<N, M, R> + ?Sized,
+    {
+        let h = self.dt();
+        let p = self.basis.per_control();
+        self.sums.clear();
+        self.sums.resize(p, BasisSums::zero());
+        let q_end = self.trajectory[self.steps];
+        let mut co = Costate::<N, R> { lam: sys.c(&q_end).transpose(), mu: SVector::zeros(), d: SMatrix::zeros() };
+        // The coefficients of node j + 1 (its stage-1 share from step j + 1 is already in).
+        let mut node = TimeCoefficients::<M, R>::zero();
+        for j in (0..self.steps).rev() {
+            let (mut first, mut mid) = (TimeCoefficients::zero(), TimeCoefficients::zero());
+            self.backward_step::<S, DC, WF, BAR>(sys, j, &mut co, [&mut first, &mut mid, &mut node])?;
+            let (nodes, mids) = (&self.phi_nodes[(j + 1) * p..(j + 2) * p], &self.phi_mid[j * p..(j + 1) * p]);
+            spread::<M, R, DC, WF, BAR>(&mut self.sums, &mut self.metric, &node, nodes);
+            spread::<M, R, DC, WF, BAR>(&mut self.sums, &mut self.metric, &mid, mids);
+            node = first;
+            if !co.lam.iter().all(|v| v.is_finite()) || (BAR && !co.mu.iter().all(|v| v.is_finite())) {
+                return Err(IntegrationError::NonFinite { t: j as f64 * h });
+            }
+        }
+        spread::<M, R, DC, WF, BAR>(&mut self.sums, &mut self.metric, &node, &self.phi_nodes[..p]);
+        // Column c·p + l of J is Σ_t coef_t[:, c] φ_l(t).
+        for (l, sum) in self.sums.iter().enumerate() {
+            for c in 0..M {
+                for r in 0..R {
+                    self.jacobian[(r, c * p + l)] = sum.j[(r, c)];
+                    if DC {
+                        self.jacobian_f[(r, c * p + l)] = sum.jf[(r, c)];
+                    }
+                }
+                if BAR {
+                    self.barrier_gradient[c * p + l] = sum.barrier[(0, c)];
+                }
+            }
+        }
+        if DC {
+            // The end point itself must be a sample where F is invertible too.
+            if sys.inertia_inverse(&q_end, &sys.g(&q_end)).is_none() {
+                let detail = sys.describe_singular_inertia(&q_end);
+                return Err(IntegrationError::SingularInertia { t: self.basis.horizon, detail });
+            }
+            self.mobility = (co.d + co.d.transpose()) * 0.5;
+        }
+        Ok(())
+    }
+
     /// One step j of the backward pass, last stage first: g_4 = h b_4 Λ',
     /// g_i = h b_i Λ' + h a_{i+1,i} z_{i+1}, z_i = A_iᵀ g_i, Λ = Λ' + Σ z_i (and the same for the
     /// barrier's costate μ with the running cost's source h b_i ∇log m²). Each stage's share
     /// goes to the coefficients of its time point: `targets` = [node j, midpoint, node j + 1].
-    fn backward_step<S: ControlSystem<N, M, R> + ?Sized>(
+    #[inline(always)]
+    fn backward_step<S, const DC: bool, const WF: bool, const BAR: bool>(
         &self,
         sys: &S,
         j: usize,
-        extras: Extras,
         co: &mut Costate<N, R>,
         targets: [&mut TimeCoefficients<M, R>; 3],
-    ) -> Result<(), IntegrationError> {
+    ) -> Result<(), IntegrationError>
+    where
+        S: ControlSystem<N, M, R> + ?Sized,
+    {
         let h = self.dt();
-        let t = j as f64 * h;
         let us = [self.controls[j], self.mid_controls[j], self.mid_controls[j], self.controls[j + 1]];
-        let times = [t, t + 0.5 * h, t + 0.5 * h, t + h];
-        let (lam_next, mu_next) = (co.lam, co.mu);
-        let mut z = SMatrix::<f64, N, R>::zeros();
-        let mut zm = SVector::<f64, N>::zeros();
+        let step = StepView { j, h, qs: &self.stages[j], gs: &self.stage_g[j], us: &us };
+        let next = (co.lam, co.mu);
+        let mut z = (SMatrix::<f64, N, R>::zeros(), SVector::<f64, N>::zeros());
         let [first, mid, node] = targets;
-        for i in (0..4).rev() {
-            let coupling = [0.5, 0.5, 1.0, 0.0][i] * h; // how Q_{i+1} depends on k_i
-            let g = (h * B[i]) * lam_next + coupling * z;
-            let qi = &self.stages[j][i];
-            let b = self.stage_g[j][i];
-            z = sys.a_transpose_mul(qi, &b, &us[i], &g);
-            co.lam += z;
-            let target = match i {
-                0 => &mut *first,
-                3 => &mut *node,
-                _ => &mut *mid,
+        // The four stages, last first, written out so that each one's constants are known.
+        self.backward_stage::<S, DC, WF, BAR>(sys, &step, 3, next, &mut z, co, node)?;
+        self.backward_stage::<S, DC, WF, BAR>(sys, &step, 2, next, &mut z, co, mid)?;
+        self.backward_stage::<S, DC, WF, BAR>(sys, &step, 1, next, &mut z, co, mid)?;
+        self.backward_stage::<S, DC, WF, BAR>(sys, &step, 0, next, &mut z, co, first)
+    }
+
+    /// Stage i of a backward step: g_i = h b_i Λ' + h a_{i+1,i} z_{i+1} from Λ' = `next`, then
+    /// z_i = A_iᵀ g_i into `z` and Λ += z_i (and the same for μ), and the stage's share of the
+    /// coefficients into `target`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn backward_stage<S, const DC: bool, const WF: bool, const BAR: bool>(
+        &self,
+        sys: &S,
+        step: &StepView<'_, N, M>,
+        i: usize,
+        (lam_next, mu_next): (SMatrix<f64, N, R>, SVector<f64, N>),
+        (z, zm): &mut (SMatrix<f64, N, R>, SVector<f64, N>),
+        co: &mut Costate<N, R>,
+        target: &mut TimeCoefficients<M, R>,
+    ) -> Result<(), IntegrationError>
+    where
+        S: ControlSystem<N, M, R> + ?Sized,
+    {
+        let h = step.h;
+        let w = h * B[i];
+        let coupling = [0.5, 0.5, 1.0, 0.0][i] * h; // how Q_{i+1} depends on k_i
+        let (qi, b, ui) = (&step.qs[i], &step.gs[i], &step.us[i]);
+        let g = if i == 3 { w * lam_next } else { w * lam_next + coupling * *z };
+        *z = sys.a_transpose_mul(qi, b, ui, &g);
+        co.lam += *z;
+        let gb = g.transpose() * b;
+        target.j += gb;
+        if BAR {
+            let gm = if i == 3 { w * mu_next } else { w * mu_next + coupling * *zm };
+            *zm = sys.a_transpose_mul(qi, b, ui, &gm);
+            let m = sys.margin(qi);
+            if m == 0.0 {
+                let t = (step.j as f64 + [0.0, 0.5, 0.5, 1.0][i]) * h;
+                return Err(IntegrationError::OnPole { t, what: sys.watch().map_or("set", |w| w.name) });
+            }
+            // ∇ log m² = 2∇m/m.
+            *zm += sys.margin_gradient(qi) * (w * 2.0 / m);
+            co.mu += *zm;
+            target.barrier += gm.transpose() * b;
+        }
+        if DC {
+            let Some(f_inv) = sys.inertia_inverse(qi, b) else {
+                return Err(self.first_singular_inertia(sys, step.j, i));
             };
-            let gb = g.transpose() * b;
-            target.j += gb;
-            if co.watched {
-                let gm = (h * B[i]) * mu_next + coupling * zm;
-                zm = sys.a_transpose_mul(qi, &b, &us[i], &gm);
-                let m = sys.margin(qi);
-                if m == 0.0 {
-                    return Err(IntegrationError::OnPole { t: times[i], what: sys.watch().map_or("set", |w| w.name) });
-                }
-                // ∇ log m² = 2∇m/m.
-                zm += sys.margin_gradient(qi) * (h * B[i] * 2.0 / m);
-                co.mu += zm;
-                target.barrier += gm.transpose() * b;
-            }
-            if extras.dc_projected {
-                let f_inv = match invert_inertia(sys, qi, times[i]) {
-                    Ok(f) => f,
-                    Err(e) => return Err(self.first_singular_inertia(sys).unwrap_or(e)),
-                };
-                let gbf = gb * f_inv;
-                target.jf += gbf;
-                co.d += (gbf * gb.transpose()) / (h * B[i]);
-            }
-            if extras.dc_restricted {
-                target.inertia += sys.inertia(qi) * (h * B[i]);
-            }
+            let gbf = gb * f_inv;
+            target.jf += gbf;
+            co.d += (gbf * gb.transpose()) * (1.0 / w);
+        }
+        if WF {
+            target.inertia += sys.inertia_given_g(qi, b) * w;
         }
         Ok(())
     }
 
     /// The earliest stage of the last forward pass where F is singular, as the error to report
-    /// (the backward pass meets the singular samples latest first).
-    fn first_singular_inertia<S: ControlSystem<N, M, R> + ?Sized>(&self, sys: &S) -> Option<IntegrationError> {
+    /// (the backward pass meets the singular samples latest first); stage `i` of step `j` is one.
+    #[cold]
+    fn first_singular_inertia<S: ControlSystem<N, M, R> + ?Sized>(&self, sys: &S, j: usize, i: usize) -> IntegrationError {
         let h = self.dt();
-        self.stages.iter().enumerate().find_map(|(j, st)| {
-            let times = [0.0, 0.5, 0.5, 1.0].map(|c| (j as f64 + c) * h);
-            (0..4).find_map(|i| invert_inertia(sys, &st[i], times[i]).err())
-        })
-    }
-
-    /// Adds one time point's coefficients times φ(t) into J, ∫PᵀF⁻¹BᵀΛ, ∇h and W_F: column
-    /// c·p + l of J gets coef.j[:, c] φ_l, and so on (u = P λ stacks the controls' blocks).
-    fn spread(&mut self, coef: &TimeCoefficients<M, R>, j: usize, midpoint: bool, extras: Extras) {
-        let p = self.basis.per_control();
-        let phi = if midpoint { &self.phi_mid[j * p..(j + 1) * p] } else { &self.phi_nodes[j * p..(j + 1) * p] };
-        add_outer::<M, R>(self.jacobian.as_mut_slice(), &coef.j, phi);
-        if extras.dc_projected {
-            add_outer::<M, R>(self.jacobian_f.as_mut_slice(), &coef.jf, phi);
-        }
-        if extras.barrier {
-            add_outer::<M, 1>(self.barrier_gradient.as_mut_slice(), &coef.barrier, phi);
-        }
-        if extras.dc_restricted {
-            add_weighted_outer::<M>(&mut self.metric, &coef.inertia, phi, p);
+        let (j, i) = (0..self.steps)
+            .flat_map(|j| (0..4).map(move |i| (j, i)))
+            .find(|&(j, i)| sys.inertia_inverse(&self.stages[j][i], &self.stage_g[j][i]).is_none())
+            .unwrap_or((j, i));
+        let q = &self.stages[j][i];
+        IntegrationError::SingularInertia {
+            t: (j as f64 + [0.0, 0.5, 0.5, 1.0][i]) * h,
+            detail: sys.describe_singular_inertia(q),
         }
     }
 }
 
-/// out += coef ⊗ φ for a column-major R × (M·p) matrix: column c·p + l gets coef[:, c] φ_l.
-fn add_outer<const M: usize, const R: usize>(out: &mut [f64], coef: &SMatrix<f64, R, M>, phi: &[f64]) {
-    let p = phi.len();
-    for c in 0..M {
-        let col = coef.column(c);
-        for (l, &f) in phi.iter().enumerate() {
-            let start = (c * p + l) * R;
-            for (o, &v) in out[start..start + R].iter_mut().zip(col.iter()) {
-                *o += v * f;
-            }
+/// Adds one time point's coefficients times φ(t) into the basis sums (and its weighted F times
+/// φφᵀ into W_F's upper triangle): the sum of basis function l gets coef.j φ_l, and so on.
+#[inline]
+fn spread<const M: usize, const R: usize, const DC: bool, const WF: bool, const BAR: bool>(
+    sums: &mut [BasisSums<M, R>],
+    metric: &mut DMatrix<f64>,
+    coef: &TimeCoefficients<M, R>,
+    phi: &[f64],
+) {
+    for (sum, &f) in sums.iter_mut().zip(phi) {
+        sum.j += coef.j * f;
+        if DC {
+            sum.jf += coef.jf * f;
+        }
+        if BAR {
+            sum.barrier += coef.barrier * f;
         }
     }
+    if WF {
+        add_weighted_outer::<M>(metric, &coef.inertia, phi, phi.len());
+    }
+}
+
+/// F⁻¹ by Cholesky, or None when F is singular to working precision: not positive definite, or
+/// its Cholesky factor's diagonal spans more than 1/ε in square (the default of
+/// [`ControlSystem::inertia_inverse`]).
+pub fn cholesky_inverse<const M: usize>(f: SMatrix<f64, M, M>) -> Option<SMatrix<f64, M, M>> {
+    let chol = Cholesky::new(f)?;
+    let d = chol.l_dirty().diagonal();
+    let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &v| (lo.min(v.abs()), hi.max(v.abs())));
+    // NaN compares as not greater: a NaN factor is singular too.
+    if (lo * lo).partial_cmp(&(f64::EPSILON * hi * hi)) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    Some(chol.inverse())
 }
 
 /// Copies the upper triangle of a square matrix onto its lower one.
@@ -449,8 +533,8 @@ pub(crate) fn add_weighted_outer<const M: usize>(
     }
 }
 
-/// F⁻¹(q) by Cholesky, or an error when F is singular to working precision: not positive
-/// definite, or its Cholesky factor's diagonal spans more than 1/ε in square.
+/// F⁻¹(q) by Cholesky of [`ControlSystem::inertia`], or an error when F is singular to working
+/// precision (see [`cholesky_inverse`]): what the forward reference uses.
 pub fn invert_inertia<S, const N: usize, const M: usize, const R: usize>(
     sys: &S,
     q: &SVector<f64, N>,
@@ -459,16 +543,8 @@ pub fn invert_inertia<S, const N: usize, const M: usize, const R: usize>(
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {
-    let f = sys.inertia(q);
-    let singular = || IntegrationError::SingularInertia { t, detail: sys.describe_singular_inertia(q) };
-    let chol = Cholesky::new(f).ok_or_else(singular)?;
-    let d = chol.l_dirty().diagonal();
-    let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0_f64), |(lo, hi), &v| (lo.min(v.abs()), hi.max(v.abs())));
-    // NaN compares as not greater: a NaN factor is singular too.
-    if (lo * lo).partial_cmp(&(f64::EPSILON * hi * hi)) != Some(std::cmp::Ordering::Greater) {
-        return Err(singular());
-    }
-    Ok(chol.inverse())
+    cholesky_inverse(sys.inertia(q))
+        .ok_or_else(|| IntegrationError::SingularInertia { t, detail: sys.describe_singular_inertia(q) })
 }
 
 #[cfg(test)]
