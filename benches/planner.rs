@@ -1,7 +1,8 @@
 //! Benchmarks (`cargo bench`): one full solve of the paper's problem per inverse, and one
 //! evaluation of the end-point map with its Jacobian at N = 1000, h = 2 — by the adjoint method
 //! (what the planner uses) and by the forward-sensitivity reference side by side, plain and with
-//! each inverse's extra integrals. After criterion's own report, a short table gives each median,
+//! each inverse's extra integrals — and one planner iteration (evaluation and step J#e) both ways
+//! for the pseudoinverse and the projected DC. After criterion's own report, a short table gives each median,
 //! the cost per RK4 step (median / N) and the adjoint's speed-up over the forward method.
 
 use std::hint::black_box;
@@ -13,7 +14,10 @@ use endoplan::ball::RollingBall;
 use endoplan::config::Request;
 use endoplan::integration::forward::ForwardSensitivity;
 use endoplan::integration::{Extras, Integrator};
+use endoplan::inverse::{self, SpdFactor, Weight};
 use endoplan::planner::{self, Algorithm, DcVariant, PinvVariant};
+use endoplan::Damping;
+use nalgebra::DMatrix;
 
 const STEPS: usize = 1000;
 
@@ -75,6 +79,56 @@ fn evaluations(c: &mut Criterion) {
     g.finish();
 }
 
+/// One planner iteration at N = 1000 without the path bookkeeping: the evaluation at λ and the
+/// step J#(λ)e, by the adjoint (what the planner does) and with the forward reference's J
+/// (pinv) or C·S_F (projected DC). The forward reference has no D, so its DC iteration borrows
+/// the adjoint's D, computed once outside the timing: a lower bound on its cost.
+fn iterations(c: &mut Criterion) {
+    let config = match Request::default().validate() {
+        Ok(c) => c,
+        Err(e) => panic!("the paper's problem must be valid: {e}"),
+    };
+    let ball = RollingBall::default();
+    let basis = endoplan::basis::FourierBasis::new(2, 2, 2.0);
+    let gram = match SpdFactor::new(&basis.gram(STEPS), "G0") {
+        Ok(g) => g,
+        Err(e) => panic!("G0 must factorise: {e}"),
+    };
+    let mut adjoint = Integrator::<5, 2, 3>::new(basis, STEPS);
+    let mut forward = ForwardSensitivity::<5, 2, 3>::new(basis, STEPS);
+    let (q0, lambda0, target) = (config.problem.q0, &config.lambda0, config.problem.target);
+    let dc = Extras { dc_projected: true, ..Extras::default() };
+    let (pinv, dc_alg) = (Algorithm::Pinv(PinvVariant::L2), Algorithm::Dc(DcVariant::Projected));
+    if let Err(e) = adjoint.evaluate(&ball, &q0, lambda0, dc) {
+        panic!("λ0 must evaluate: {e}");
+    }
+    let mobility = DMatrix::from_column_slice(3, 3, adjoint.mobility.as_slice());
+    let error = |y: &nalgebra::SVector<f64, 3>| DMatrix::from_column_slice(3, 1, (y - target).as_slice());
+    let mut g = c.benchmark_group("iteration_N1000_h2");
+    g.sample_size(50).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    for (id, extras, alg) in [("pinv", Extras::default(), pinv), ("dc_projected", dc, dc_alg)] {
+        g.bench_function(format!("adjoint_{id}"), |b| {
+            b.iter(|| {
+                let ok = adjoint.evaluate(&ball, &q0, black_box(lambda0), extras).is_ok();
+                let step = planner::right_inverse(alg, &adjoint, &gram).map(|inv| inv.matrix * error(&adjoint.output));
+                black_box((ok, step.map(|s| s[0]).ok()))
+            })
+        });
+        g.bench_function(format!("forward_{id}"), |b| {
+            b.iter(|| {
+                let ok = forward.evaluate(&ball, &q0, black_box(lambda0), extras).is_ok();
+                let inv = match alg {
+                    Algorithm::Dc(_) => inverse::projected_dc_inverse(&gram, &forward.jacobian_f, &mobility, Damping::None),
+                    Algorithm::Pinv(_) => inverse::weighted_right_inverse(&forward.jacobian, &Weight::Matrix(&gram), Damping::None),
+                };
+                let step = inv.map(|inv| inv.matrix * error(&forward.output));
+                black_box((ok, step.map(|s| s[0]).ok()))
+            })
+        });
+    }
+    g.finish();
+}
+
 /// The evaluations measured: plain (J), the projected DC's (∫PᵀF⁻¹BᵀΛ and D; the forward
 /// reference computes C·S_F but not D, so its figure is a lower bound), the restricted DC's (W_F)
 /// and the pole guard's barrier gradient (adjoint only).
@@ -93,10 +147,24 @@ fn stored_median(group: &str, id: &str) -> Option<f64> {
     v["median"]["point_estimate"].as_f64()
 }
 
+/// "  <label> <adjoint> ms  <per step> ns per RK4 step   forward <forward> ms  → adjoint <ratio>× faster".
+fn print_pair(group: &str, id: &str, label: &str) {
+    let adj = stored_median(group, &format!("adjoint_{id}"));
+    let fwd = stored_median(group, &format!("forward_{id}"));
+    if let Some(ns) = adj {
+        print!("  {label:<32} {:>8.3} ms  {:>7.1} ns per RK4 step", ns / 1e6, ns / STEPS as f64);
+        match fwd {
+            Some(f) => println!("   forward {:>8.3} ms  → adjoint {:.2}× faster", f / 1e6, f / ns),
+            None => println!(),
+        }
+    }
+}
+
 fn main() {
     let mut c = Criterion::default().configure_from_args();
     solves(&mut c);
     evaluations(&mut c);
+    iterations(&mut c);
     c.final_summary();
     println!("\nmedians:");
     for id in ["pinv_l2", "dc_projected", "dc_restricted"] {
@@ -105,14 +173,9 @@ fn main() {
         }
     }
     for (id, _) in EXTRAS {
-        let adj = stored_median("evaluate_N1000_h2", &format!("adjoint_{id}"));
-        let fwd = stored_median("evaluate_N1000_h2", &format!("forward_{id}"));
-        if let Some(ns) = adj {
-            print!("  evaluate/adjoint_{id:<14} {:>8.3} ms  {:>7.1} ns per RK4 step", ns / 1e6, ns / STEPS as f64);
-            match fwd {
-                Some(f) => println!("   forward {:>8.3} ms  → adjoint {:.2}× faster", f / 1e6, f / ns),
-                None => println!(),
-            }
-        }
+        print_pair("evaluate_N1000_h2", id, &format!("evaluate/adjoint_{id}"));
+    }
+    for id in ["pinv", "dc_projected"] {
+        print_pair("iteration_N1000_h2", id, &format!("iteration/adjoint_{id}"));
     }
 }

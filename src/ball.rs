@@ -158,6 +158,33 @@ impl ControlSystem<N, M, R> for RollingBall {
         out
     }
 
+    /// The row form of [`Self::a_transpose_mul`]: columns 3 and 4 of XᵀA are the only non-zero
+    /// ones, (XᵀA)_{:,3} = a_03 X_{:,0} + a_13 X_{:,1} + a_43 X_{:,4} and
+    /// (XᵀA)_{:,4} = a_04 X_{:,0} + a_14 X_{:,1}, each a contiguous K-vector.
+    #[inline(always)]
+    fn costate_times_a<const K: usize>(
+        &self,
+        q: &SVector<f64, N>,
+        g: &SMatrix<f64, N, M>,
+        u: &SVector<f64, M>,
+        xt: &SMatrix<f64, K, N>,
+    ) -> SMatrix<f64, K, N> {
+        let r = self.radius;
+        if r == 0.0 {
+            return self.dense_a_transpose_mul(q, u, &xt.transpose()).transpose();
+        }
+        let (rs4s5, rs4c5, rc5, rs5, c4) = (g[(0, 0)], -g[(1, 0)], g[(0, 1)], g[(1, 1)], -g[(4, 0)]);
+        let s4 = (rs4s5 * rs5 + rs4c5 * rc5) * (1.0 / (r * r));
+        let (u1, u2) = (u[0], u[1]);
+        let (a03, a13, a43) = (u1 * c4 * rs5, -u1 * c4 * rc5, u1 * s4);
+        let (a04, a14) = (u1 * rs4c5 - u2 * rs5, u1 * rs4s5 + u2 * rc5);
+        let mut out = SMatrix::<f64, K, N>::zeros();
+        let (x0, x1, x4) = (xt.column(0), xt.column(1), xt.column(4));
+        out.set_column(3, &(x0 * a03 + x1 * a13 + x4 * a43));
+        out.set_column(4, &(x0 * a04 + x1 * a14));
+        out
+    }
+
     fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
         SVector::<f64, R>::new(q[0], q[1], q[4])
     }

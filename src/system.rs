@@ -176,6 +176,20 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
     fn inertia_inverse(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> Option<SMatrix<f64, M, M>> {
         crate::integration::cholesky_inverse(self.inertia_given_g(q, g))
     }
+
+    /// Xᵀ A(q, u) for a costate given by its transpose Xᵀ (K × n), when G(q) is known: the row
+    /// form of [`Self::a_transpose_mul`], in which the adjoint pass keeps its costates (each
+    /// state coordinate's K entries are then contiguous). Default: through `a_transpose_mul`.
+    #[inline]
+    fn costate_times_a<const K: usize>(
+        &self,
+        q: &SVector<f64, N>,
+        g: &SMatrix<f64, N, M>,
+        u: &SVector<f64, M>,
+        xt: &SMatrix<f64, K, N>,
+    ) -> SMatrix<f64, K, N> {
+        self.a_transpose_mul(q, g, u, &xt.transpose()).transpose()
+    }
 }
 
 

@@ -146,8 +146,10 @@ struct StepView<'a, const N: usize, const M: usize> {
 /// The backward pass's running state: the costate Λ, the barrier's costate μ, and the mobility
 /// matrix accumulated so far.
 struct Costate<const N: usize, const R: usize> {
-    lam: SMatrix<f64, N, R>,
-    mu: SVector<f64, N>,
+    /// Λᵀ (r × n): row form, each state coordinate's r entries contiguous.
+    lam: SMatrix<f64, R, N>,
+    /// μᵀ.
+    mu: SMatrix<f64, 1, N>,
     d: SMatrix<f64, R, R>,
 }
 
@@ -317,7 +319,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         self.sums.clear();
         self.sums.resize(p, BasisSums::zero());
         let q_end = self.trajectory[self.steps];
-        let mut co = Costate::<N, R> { lam: sys.c(&q_end).transpose(), mu: SVector::zeros(), d: SMatrix::zeros() };
+        let mut co = Costate::<N, R> { lam: sys.c(&q_end), mu: SMatrix::zeros(), d: SMatrix::zeros() };
         // The coefficients of node j + 1 (its stage-1 share from step j + 1 is already in).
         let mut node = TimeCoefficients::<M, R>::zero();
         for j in (0..self.steps).rev() {
@@ -376,7 +378,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         let us = [self.controls[j], self.mid_controls[j], self.mid_controls[j], self.controls[j + 1]];
         let step = StepView { j, h, qs: &self.stages[j], gs: &self.stage_g[j], us: &us };
         let next = (co.lam, co.mu);
-        let mut z = (SMatrix::<f64, N, R>::zeros(), SVector::<f64, N>::zeros());
+        let mut z = (SMatrix::<f64, R, N>::zeros(), SMatrix::<f64, 1, N>::zeros());
         let [first, mid, node] = targets;
         // The four stages, last first, written out so that each one's constants are known.
         self.backward_stage::<S, DC, WF, BAR>(sys, &step, 3, next, &mut z, co, node)?;
@@ -395,8 +397,8 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         sys: &S,
         step: &StepView<'_, N, M>,
         i: usize,
-        (lam_next, mu_next): (SMatrix<f64, N, R>, SVector<f64, N>),
-        (z, zm): &mut (SMatrix<f64, N, R>, SVector<f64, N>),
+        (lam_next, mu_next): (SMatrix<f64, R, N>, SMatrix<f64, 1, N>),
+        (z, zm): &mut (SMatrix<f64, R, N>, SMatrix<f64, 1, N>),
         co: &mut Costate<N, R>,
         target: &mut TimeCoefficients<M, R>,
     ) -> Result<(), IntegrationError>
@@ -408,22 +410,22 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         let coupling = [0.5, 0.5, 1.0, 0.0][i] * h; // how Q_{i+1} depends on k_i
         let (qi, b, ui) = (&step.qs[i], &step.gs[i], &step.us[i]);
         let g = if i == 3 { w * lam_next } else { w * lam_next + coupling * *z };
-        *z = sys.a_transpose_mul(qi, b, ui, &g);
+        *z = sys.costate_times_a(qi, b, ui, &g);
         co.lam += *z;
-        let gb = g.transpose() * b;
+        let gb = g * b;
         target.j += gb;
         if BAR {
             let gm = if i == 3 { w * mu_next } else { w * mu_next + coupling * *zm };
-            *zm = sys.a_transpose_mul(qi, b, ui, &gm);
+            *zm = sys.costate_times_a(qi, b, ui, &gm);
             let m = sys.margin(qi);
             if m == 0.0 {
                 let t = (step.j as f64 + [0.0, 0.5, 0.5, 1.0][i]) * h;
                 return Err(IntegrationError::OnPole { t, what: sys.watch().map_or("set", |w| w.name) });
             }
             // ∇ log m² = 2∇m/m.
-            *zm += sys.margin_gradient(qi) * (w * 2.0 / m);
+            *zm += sys.margin_gradient(qi).transpose() * (w * 2.0 / m);
             co.mu += *zm;
-            target.barrier += gm.transpose() * b;
+            target.barrier += gm * b;
         }
         if DC {
             let Some(f_inv) = sys.inertia_inverse(qi, b) else {
