@@ -91,12 +91,63 @@ impl RollingBall {
     }
 }
 
+/// (sin x, cos x) without a library call, for |x| < 2¹⁹·π/2 (else `x.sin_cos()`): x = kπ/2 + r
+/// with r by the three-part Cody–Waite reduction of fdlibm (π/2 = p1 + p2 + p2t, p1 and p2 of 33
+/// bits, so k·p1 and k·p2 are exact and r keeps its relative accuracy next to a multiple of
+/// π/2, the ball's poles), then fdlibm's minimax kernels __kernel_sin and __kernel_cos on
+/// |r| ≤ π/4 (errors below 2⁻⁵⁸) and the quadrant k mod 4. Within an ulp or so of `sin_cos`
+/// (unit test); glibc's `sincos` saves and restores the rounding mode on every call, which made
+/// it a fifth of a planner iteration.
+#[inline(always)]
+pub(crate) fn fast_sin_cos(x: f64) -> (f64, f64) {
+    const P1: f64 = 1.570_796_326_734_125_614_17e+00; // first 33 bits of π/2
+    const P2: f64 = 6.077_100_506_303_965_976_60e-11; // next 33 bits
+    const P2T: f64 = 2.022_266_248_795_950_631_54e-21; // π/2 − P1 − P2
+    const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²: adding and subtracting it rounds to an integer
+    if !(x.abs() < 823_549.0) {
+        return x.sin_cos();
+    }
+    let kf = (x * std::f64::consts::FRAC_2_PI + TOINT) - TOINT;
+    let r = ((x - kf * P1) - kf * P2) - kf * P2T;
+    let z = r * r;
+    let w = z * z;
+    // __kernel_sin(r, 0, 0) and __kernel_cos(r, 0).
+    const S: [f64; 6] = [
+        -1.666_666_666_666_663_243_48e-01,
+        8.333_333_333_322_489_461_24e-03,
+        -1.984_126_982_985_794_931_34e-04,
+        2.755_731_370_707_006_767_89e-06,
+        -2.505_076_025_340_686_341_95e-08,
+        1.589_690_995_211_550_102_21e-10,
+    ];
+    const C: [f64; 6] = [
+        4.166_666_666_666_660_190_37e-02,
+        -1.388_888_888_887_410_957_49e-03,
+        2.480_158_728_947_672_941_78e-05,
+        -2.755_731_435_139_066_330_35e-07,
+        2.087_572_321_298_174_827_90e-09,
+        -1.135_964_755_778_819_482_65e-11,
+    ];
+    let rs = S[1] + z * (S[2] + z * S[3]) + z * w * (S[4] + z * S[5]);
+    let sin_r = r + (z * r) * (S[0] + z * rs);
+    let rc = z * (C[0] + z * (C[1] + z * C[2])) + w * w * (C[3] + z * (C[4] + z * C[5]));
+    let hz = 0.5 * z;
+    let one_minus_hz = 1.0 - hz;
+    let cos_r = one_minus_hz + (((1.0 - one_minus_hz) - hz) + z * rc);
+    match (kf as i64) & 3 {
+        0 => (sin_r, cos_r),
+        1 => (cos_r, -sin_r),
+        2 => (-sin_r, -cos_r),
+        _ => (-cos_r, sin_r),
+    }
+}
+
 /// (sin b, cos b) from (sin a, cos a) = `sc` by angle addition, for b within 1/8 of a (an RK4
 /// stage next to its node): with d = b − a, sin b = sin a + (sin a (cos d − 1) + cos a sin d) and
 /// cos b = cos a + (cos a (cos d − 1) − sin a sin d), sin d and cos d − 1 by their Taylor series
 /// to d¹¹ and d¹⁰ (truncation below 2e-19 for |d| ≤ 1/8). The corrections are O(d), so the result
 /// is as accurate as `sc` to an ulp or two in absolute terms; where |sin b| < 1/16, or d is larger,
-/// it is b.sin_cos() itself, so that sin b is accurate to a few ulps in relative terms too (F⁻¹
+/// it is [`fast_sin_cos`]`(b)` itself, so that sin b is accurate to a few ulps in relative terms too (F⁻¹
 /// ∝ 1/sin²q4 next to the pole needs that).
 #[inline(always)]
 fn sin_cos_near((s, c): (f64, f64), a: f64, b: f64) -> (f64, f64) {
@@ -116,7 +167,7 @@ fn sin_cos_near((s, c): (f64, f64), a: f64, b: f64) -> (f64, f64) {
             return (sb, c + (c * cm1 - s * sd));
         }
     }
-    b.sin_cos()
+    fast_sin_cos(b)
 }
 
 impl ControlSystem<N, M, R> for RollingBall {
@@ -208,7 +259,7 @@ impl ControlSystem<N, M, R> for RollingBall {
     }
 
     /// Only q4 and q5 enter G, and the stage values of both are close to the node's: the node's
-    /// sines and cosines come from `sin_cos`, the stages' from them by angle addition
+    /// sines and cosines come from [`fast_sin_cos`], the stages' from them by angle addition
     /// ([`sin_cos_near`]). The stage states are the default's, computed the same way.
     #[inline(always)]
     fn rk4_stages(
@@ -219,7 +270,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         stages: &mut [SVector<f64, N>; 4],
         g: &mut [SMatrix<f64, N, M>; 4],
     ) {
-        let (t4, t5) = (q[3].sin_cos(), q[4].sin_cos());
+        let (t4, t5) = (fast_sin_cos(q[3]), fast_sin_cos(q[4]));
         stages[0] = *q;
         g[0] = self.g_trig(t4, t5);
         stages[1] = q + (0.5 * h) * (g[0] * u[0]);
@@ -373,6 +424,127 @@ mod tests {
         for (q, _) in sample_states() {
             let fd = fd_jacobian(|x| ball.k(x), &q, 1e-6);
             assert!((ball.c(&q) - fd).abs().max() < 1e-9);
+        }
+    }
+
+    /// |a − b| in units of the last place of b (at least the smallest normal's, so that exact
+    /// zeros compare).
+    fn ulps(a: f64, b: f64) -> f64 {
+        let ulp = (b.abs().max(f64::MIN_POSITIVE) * f64::EPSILON).max(f64::MIN_POSITIVE);
+        (a - b).abs() / ulp
+    }
+
+    /// Angles over the reduction's range: a spread, the neighbours of multiples of π/2 (where
+    /// sin or cos is tiny and only an accurate reduction keeps it accurate in relative terms),
+    /// tiny ones, and the range's ends.
+    fn test_angles() -> Vec<f64> {
+        let mut xs: Vec<f64> = (0..20_000).map(|i| (i as f64 - 10_000.0) * 0.0137 + 0.1 * (i as f64).sin()).collect();
+        for k in -40..=40 {
+            let m = k as f64 * std::f64::consts::FRAC_PI_2;
+            for e in [0.0, 1e-15, -1e-12, 1e-9, -1e-6, 1e-3] {
+                xs.push(m + e);
+            }
+        }
+        xs.extend([0.0, -0.0, 1e-300, 3e-8, -2.5e-5, 1e3 + 0.25, -8.2e5, 8.23e5, 1e6, 1e300]);
+        xs
+    }
+
+    #[test]
+    fn fast_sin_cos_is_within_an_ulp_or_two_of_the_library() {
+        let mut worst = (0.0_f64, 0.0);
+        for x in test_angles() {
+            let (s, c) = fast_sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            let e = ulps(s, s0).max(ulps(c, c0));
+            if e > worst.0 {
+                worst = (e, x);
+            }
+        }
+        eprintln!("fast_sin_cos: worst {} ulps at x = {:e}", worst.0, worst.1);
+        assert!(worst.0 <= 2.0, "{} ulps at x = {:e}", worst.0, worst.1);
+        let (s, c) = fast_sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
+    }
+
+    #[test]
+    fn sines_by_angle_addition_are_accurate_absolutely_and_next_to_zero_relatively() {
+        // Nodes a and stage angles b = a + d with |d| up to 1/8 and beyond (the fallback).
+        let mut worst_abs = 0.0_f64;
+        let mut worst_rel = 0.0_f64;
+        for a in test_angles().into_iter().filter(|a| a.abs() < 1e4) {
+            for d in [0.0, 1e-9, -3e-4, 0.01, -0.07, 0.125, -0.124, 0.2, -1.3] {
+                let b = a + d;
+                let (s, c) = sin_cos_near(fast_sin_cos(a), a, b);
+                let (s0, c0) = b.sin_cos();
+                worst_abs = worst_abs.max((s - s0).abs().max((c - c0).abs()));
+                // Where |sin b| is small, it must be accurate relative to itself.
+                if s0.abs() < 0.1 {
+                    worst_rel = worst_rel.max(ulps(s, s0));
+                }
+            }
+        }
+        eprintln!("angle addition: absolute error {worst_abs:e}, relative next to zero {worst_rel} ulps");
+        assert!(worst_abs < 4.0 * f64::EPSILON, "absolute error {worst_abs:e}");
+        assert!(worst_rel <= 8.0, "relative error next to zero: {worst_rel} ulps");
+    }
+
+    #[test]
+    fn rk4_stages_are_the_classic_ones() {
+        // The override against the stages computed from G itself (what the default does), for
+        // steps short and long (angle addition and its fallback) and next to the pole.
+        let ball = RollingBall::default();
+        for (i, (mut q, u)) in sample_states().into_iter().enumerate() {
+            if i % 5 == 0 {
+                q[3] = std::f64::consts::PI + 1e-7 * i as f64; // next to the South Pole
+            }
+            for h in [1e-4, 2e-3, 0.05, 0.4] {
+                let us = [u, u * 0.7 + SVector::from([0.3, -0.2]), u * 1.3];
+                let (mut qs, mut gs) = ([SVector::zeros(); 4], [SMatrix::zeros(); 4]);
+                ball.rk4_stages(&q, h, &us, &mut qs, &mut gs);
+                let want_q = |k: &SMatrix<f64, N, M>, c: f64, v: &SVector<f64, M>| q + c * (k * v);
+                let mut g = ball.g(&q);
+                assert_eq!(qs[0], q);
+                assert!((gs[0] - g).abs().max() < 1e-15);
+                for (k, (c, v)) in [(0.5 * h, us[0]), (0.5 * h, us[1]), (h, us[1])].into_iter().enumerate() {
+                    let qk = want_q(&gs[k], c, &v);
+                    assert_eq!(qs[k + 1], qk, "stage {} from the returned G", k + 2);
+                    let next = want_q(&g, c, &v);
+                    assert!((qs[k + 1] - next).abs().max() < 1e-15, "stage {}: {} vs {}", k + 2, qs[k + 1], next);
+                    g = ball.g(&qs[k + 1]);
+                    assert!((gs[k + 1] - g).abs().max() < 5e-16, "G at stage {}: {} vs {}", k + 2, gs[k + 1], g);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_inertia_inverse_is_the_cholesky_one_and_singular_at_the_same_places() {
+        let ball = RollingBall::default();
+        let mut states: Vec<SVector<f64, N>> = sample_states().into_iter().map(|(q, _)| q).collect();
+        for q4 in [0.0, 1e-9, -1e-8, 1.5e-8, 1e-7, std::f64::consts::PI, std::f64::consts::PI - 1e-4, -3.0] {
+            states.push(SVector::from([0.1, 0.2, 0.3, q4, -0.7]));
+        }
+        for q in states {
+            let g = ball.g(&q);
+            let want = crate::integration::cholesky_inverse(ball.inertia(&q));
+            let got = ball.inertia_inverse(&q, &g);
+            assert_eq!(got.is_some(), want.is_some(), "singular or not at q4 = {:e}", q[3]);
+            if let (Some(a), Some(b)) = (got, want) {
+                assert!(((a - b).abs().max() / b.abs().max()) < 1e-14, "F⁻¹ at q4 = {:e}: {a} vs {b}", q[3]);
+            }
+            let f = ball.inertia(&q);
+            assert!((ball.inertia_given_g(&q, &g) - f).abs().max() <= 1e-15 * f.abs().max());
+        }
+    }
+
+    #[test]
+    fn row_form_costate_product_is_the_transposed_column_form() {
+        let ball = RollingBall::default();
+        for (i, (q, u)) in sample_states().into_iter().enumerate() {
+            let x = SMatrix::<f64, N, 3>::from_fn(|r, c| ((r * 3 + c + i) as f64).cos());
+            let rows = ball.costate_times_a(&q, &ball.g(&q), &u, &x.transpose());
+            let dense = (ball.a(&q, &u).transpose() * x).transpose();
+            assert!((rows - dense).abs().max() < 1e-14, "{rows} vs {dense}");
         }
     }
 
