@@ -236,6 +236,29 @@ impl ControlSystem<N, M, R> for RollingBall {
         out
     }
 
+    /// G's rows 2 and 3 are (1, 0) and (0, 1) and its entry (4, 1) is 0 (see [`Self::g_trig`]):
+    /// (XᵀG)_{:,0} = X_{:,0} g_00 + X_{:,1} g_10 + X_{:,2} + X_{:,4} g_40 and
+    /// (XᵀG)_{:,1} = X_{:,0} g_01 + X_{:,1} g_11 + X_{:,3}, in the dense product's order.
+    #[inline(always)]
+    fn costate_times_g<const K: usize>(&self, g: &SMatrix<f64, N, M>, xt: &SMatrix<f64, K, N>) -> SMatrix<f64, K, M> {
+        let x = |i: usize| xt.column(i).into_owned();
+        let mut out = SMatrix::<f64, K, M>::zeros();
+        out.set_column(0, &(((x(0) * g[(0, 0)] + x(1) * g[(1, 0)]) + x(2)) + x(4) * g[(4, 0)]));
+        out.set_column(1, &((x(0) * g[(0, 1)] + x(1) * g[(1, 1)]) + x(3)));
+        out
+    }
+
+    /// sin q4 and cos q4·e4 from G (G's entry (4, 0) is −cos q4).
+    #[inline(always)]
+    fn margin_given_g(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> (f64, SVector<f64, N>) {
+        if self.radius == 0.0 {
+            return (self.margin(q), self.margin_gradient(q));
+        }
+        let mut grad = SVector::zeros();
+        grad[3] = -g[(4, 0)];
+        (self.sin_q4_of_g(g), grad)
+    }
+
     fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
         SVector::<f64, R>::new(q[0], q[1], q[4])
     }
@@ -545,6 +568,32 @@ mod tests {
             let rows = ball.costate_times_a(&q, &ball.g(&q), &u, &x.transpose());
             let dense = (ball.a(&q, &u).transpose() * x).transpose();
             assert!((rows - dense).abs().max() < 1e-14, "{rows} vs {dense}");
+        }
+    }
+
+    #[test]
+    fn sparse_costate_times_g_is_the_dense_product() {
+        let ball = RollingBall::default();
+        for (i, (q, _)) in sample_states().into_iter().enumerate() {
+            let xt = SMatrix::<f64, 3, N>::from_fn(|r, c| ((r * 5 + c + i) as f64).sin() * 10.0);
+            let g = ball.g(&q);
+            let sparse = ball.costate_times_g(&g, &xt);
+            assert!((sparse - xt * g).abs().max() < 1e-15, "{sparse} vs {}", xt * g);
+        }
+    }
+
+    #[test]
+    fn margin_from_g_is_the_margin() {
+        let ball = RollingBall::default();
+        let mut states: Vec<SVector<f64, N>> = sample_states().into_iter().map(|(q, _)| q).collect();
+        states.push(SVector::from([0.0, 0.0, 0.0, 0.0, 1.0])); // on the North Pole: exactly 0
+        states.push(SVector::from([0.0, 0.0, 0.0, -1e-9, 2.0]));
+        for q in states {
+            let (m, grad) = ball.margin_given_g(&q, &ball.g(&q));
+            let want = ball.margin(&q);
+            assert!(ulps(m, want) <= 4.0, "m at q4 = {:e}: {m:e} vs {want:e}", q[3]);
+            assert_eq!(m == 0.0, want == 0.0);
+            assert!((grad - ball.margin_gradient(&q)).abs().max() <= f64::EPSILON);
         }
     }
 

@@ -451,6 +451,36 @@ where
     )
 }
 
+/// [`samples_with_rates`] for the integrator's last forward pass, with the margin and its
+/// gradient taken from the G it has at every node.
+fn samples_of<S, const N: usize, const M: usize, const R: usize>(sys: &S, it: &Integrator<N, M, R>) -> Option<Vec<PathSample>>
+where
+    S: ControlSystem<N, M, R> + ?Sized,
+{
+    sys.watch()?;
+    let dt = it.dt();
+    Some(
+        it.trajectory
+            .iter()
+            .zip(&it.rates)
+            .enumerate()
+            .map(|(j, (q, dq))| {
+                let [x, y] = sys.ground_position(q);
+                let eps = 1e-6 / dq.amax().max(1.0);
+                let (p, m) = (sys.ground_position(&(q + dq * eps)), sys.ground_position(&(q - dq * eps)));
+                let rate = |i: usize| (p[i] - m[i]) / (2.0 * eps);
+                let (margin, gradient) = sys.margin_given_g(q, it.node_g(j));
+                PathSample {
+                    t: j as f64 * dt,
+                    value: [margin, x, y],
+                    rate: [gradient.dot(dq), rate(0), rate(1)],
+                    kind: sys.crossing_kind(q),
+                }
+            })
+            .collect(),
+    )
+}
+
 /// The short labels of the watch's two kinds of crossing.
 fn labels<S, const N: usize, const M: usize, const R: usize>(sys: &S) -> [&'static str; 2]
 where
@@ -494,7 +524,7 @@ impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
     where
         S: ControlSystem<N, M, R> + ?Sized,
     {
-        let samples = samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates);
+        let samples = samples_of(sys, it);
         Self {
             lambda: lambda.clone(),
             error: it.output - target,

@@ -190,6 +190,22 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
     ) -> SMatrix<f64, K, N> {
         self.a_transpose_mul(q, g, u, &xt.transpose()).transpose()
     }
+
+    /// Xᵀ G(q) for a costate in row form Xᵀ (K × n), G(q) given: the product the adjoint pass
+    /// takes at every stage for J (and ∫PᵀF⁻¹BᵀΛ, ∇h). Systems override it to skip G's constant
+    /// entries (the ball's G has four of ten: zeros and ones). Default: the dense product.
+    #[inline]
+    fn costate_times_g<const K: usize>(&self, g: &SMatrix<f64, N, M>, xt: &SMatrix<f64, K, N>) -> SMatrix<f64, K, M> {
+        xt * g
+    }
+
+    /// The margin m(q) and its gradient ∇m(q) when G(q) is known (the integrator has G at every
+    /// node and stage, and needs both for crossings and the barrier). Systems override it to take
+    /// them from G. Default: [`Self::margin`] and [`Self::margin_gradient`].
+    #[inline]
+    fn margin_given_g(&self, q: &SVector<f64, N>, _g: &SMatrix<f64, N, M>) -> (f64, SVector<f64, N>) {
+        (self.margin(q), self.margin_gradient(q))
+    }
 }
 
 

@@ -107,6 +107,8 @@ pub struct Integrator<const N: usize, const M: usize, const R: usize> {
     phi_mid: Vec<f64>,
     /// The backward pass's sums per basis function.
     sums: Vec<BasisSums<M, R>>,
+    /// G(q(T)).
+    g_end: SMatrix<f64, N, M>,
 }
 
 /// What the backward pass accumulates at one time point before it is spread over the basis
@@ -191,6 +193,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             phi_nodes,
             phi_mid,
             sums: vec![BasisSums::zero(); p],
+            g_end: SMatrix::zeros(),
         }
     }
 
@@ -202,6 +205,15 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
     /// Time of grid sample j.
     pub fn time(&self, j: usize) -> f64 {
         j as f64 * self.dt()
+    }
+
+    /// G(q(t_j)) of the last forward pass, j = 0..=N (j ≤ the step where it stopped).
+    pub fn node_g(&self, j: usize) -> &SMatrix<f64, N, M> {
+        if j == self.steps {
+            &self.g_end
+        } else {
+            &self.stage_g[j][0]
+        }
     }
 
     fn phi_node(&self, j: usize) -> &[f64] {
@@ -254,14 +266,15 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             self.rates.push(k1);
             self.mid_controls.push(um);
             q += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-            if !q.iter().all(|v| v.is_finite()) {
+            if !all_finite(q.as_slice()) {
                 return Err(IntegrationError::NonFinite { t: (j + 1) as f64 * h });
             }
             u0 = u1;
         }
         self.trajectory.push(q);
         self.controls.push(u0);
-        self.rates.push(sys.g(&q) * u0);
+        self.g_end = sys.g(&q);
+        self.rates.push(self.g_end * u0);
         self.output = sys.k(&q);
         if !self.output.iter().all(|v| v.is_finite()) {
             return Err(IntegrationError::NonFinite { t: self.basis.horizon });
@@ -329,7 +342,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             spread::<M, R, DC, WF, BAR>(&mut self.sums, &mut self.metric, &node, nodes);
             spread::<M, R, DC, WF, BAR>(&mut self.sums, &mut self.metric, &mid, mids);
             node = first;
-            if !co.lam.iter().all(|v| v.is_finite()) || (BAR && !co.mu.iter().all(|v| v.is_finite())) {
+            if !all_finite(co.lam.as_slice()) || (BAR && !all_finite(co.mu.as_slice())) {
                 return Err(IntegrationError::NonFinite { t: j as f64 * h });
             }
         }
@@ -350,7 +363,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         }
         if DC {
             // The end point itself must be a sample where F is invertible too.
-            if sys.inertia_inverse(&q_end, &sys.g(&q_end)).is_none() {
+            if sys.inertia_inverse(&q_end, &self.g_end).is_none() {
                 let detail = sys.describe_singular_inertia(&q_end);
                 return Err(IntegrationError::SingularInertia { t: self.basis.horizon, detail });
             }
@@ -412,20 +425,20 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         let g = if i == 3 { w * lam_next } else { w * lam_next + coupling * *z };
         *z = sys.costate_times_a(qi, b, ui, &g);
         co.lam += *z;
-        let gb = g * b;
+        let gb = sys.costate_times_g(b, &g);
         target.j += gb;
         if BAR {
             let gm = if i == 3 { w * mu_next } else { w * mu_next + coupling * *zm };
             *zm = sys.costate_times_a(qi, b, ui, &gm);
-            let m = sys.margin(qi);
+            let (m, grad_m) = sys.margin_given_g(qi, b);
             if m == 0.0 {
                 let t = (step.j as f64 + [0.0, 0.5, 0.5, 1.0][i]) * h;
                 return Err(IntegrationError::OnPole { t, what: sys.watch().map_or("set", |w| w.name) });
             }
             // ∇ log m² = 2∇m/m.
-            *zm += sys.margin_gradient(qi).transpose() * (w * 2.0 / m);
+            *zm += grad_m.transpose() * (w * 2.0 / m);
             co.mu += *zm;
-            target.barrier += gm * b;
+            target.barrier += sys.costate_times_g(b, &gm);
         }
         if DC {
             let Some(f_inv) = sys.inertia_inverse(qi, b) else {
@@ -493,6 +506,12 @@ pub fn cholesky_inverse<const M: usize>(f: SMatrix<f64, M, M>) -> Option<SMatrix
         return None;
     }
     Some(chol.inverse())
+}
+
+/// Whether every entry is finite, without a branch per entry (the step loops check every step).
+#[inline(always)]
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 /// Copies the upper triangle of a square matrix onto its lower one.
