@@ -297,14 +297,14 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         // One instance of the pass per combination of extras, so that the step loop carries
         // only what is asked for.
         match (extras.dc_projected, extras.dc_restricted, watched) {
-            (false, false, false) => self.backward_with::<S, false, false, false>(sys),
-            (true, false, false) => self.backward_with::<S, true, false, false>(sys),
-            (false, true, false) => self.backward_with::<S, false, true, false>(sys),
-            (true, true, false) => self.backward_with::<S, true, true, false>(sys),
-            (false, false, true) => self.backward_with::<S, false, false, true>(sys),
-            (true, false, true) => self.backward_with::<S, true, false, true>(sys),
-            (false, true, true) => self.backward_with::<S, false, true, true>(sys),
-            (true, true, true) => self.backward_with::<S, true, true, true>(sys),
+            (false, false, false) => self.backward_dispatch::<S, false, false, false>(sys),
+            (true, false, false) => self.backward_dispatch::<S, true, false, false>(sys),
+            (false, true, false) => self.backward_dispatch::<S, false, true, false>(sys),
+            (true, true, false) => self.backward_dispatch::<S, true, true, false>(sys),
+            (false, false, true) => self.backward_dispatch::<S, false, false, true>(sys),
+            (true, false, true) => self.backward_dispatch::<S, true, false, true>(sys),
+            (false, true, true) => self.backward_dispatch::<S, false, true, true>(sys),
+            (true, true, true) => self.backward_dispatch::<S, true, true, true>(sys),
         }?;
         if extras.dc_restricted {
             symmetrize_from_upper(&mut self.metric);
@@ -320,9 +320,33 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         Ok(())
     }
 
+    /// [`Self::backward_with`], compiled for AVX2 as well and run so where the CPU has it (the
+    /// same IEEE operations in the same order, so the same results, on wider registers).
+    fn backward_dispatch<S, const DC: bool, const WF: bool, const BAR: bool>(&mut self, sys: &S) -> Result<(), IntegrationError>
+    where
+        S: ControlSystem<N, M, R> + ?Sized,
+    {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked on the line above.
+            return unsafe { self.backward_with_avx2::<S, DC, WF, BAR>(sys) };
+        }
+        self.backward_with::<S, DC, WF, BAR>(sys)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn backward_with_avx2<S, const DC: bool, const WF: bool, const BAR: bool>(&mut self, sys: &S) -> Result<(), IntegrationError>
+    where
+        S: ControlSystem<N, M, R> + ?Sized,
+    {
+        self.backward_with::<S, DC, WF, BAR>(sys)
+    }
+
     /// The backward pass with D and ∫PᵀF⁻¹BᵀΛ (`DC`), W_F (`WF`) and ∇h (`BAR`, the barrier's
     /// costate) or without them. The basis sums are gathered per basis function φ_l and written
     /// into J, ∫PᵀF⁻¹BᵀΛ and ∇h at the end.
+    #[inline(always)]
     fn backward_with<S, const DC: bool, const WF: bool, const BAR: bool>(&mut self, sys: &S) -> Result<(), IntegrationError>
     where
         S: ControlSystem<N, M, R> + ?Sized,

@@ -198,3 +198,27 @@ fn mobility_matrix_is_positive_semidefinite_by_construction() {
     }
     assert!(near > 0, "the sample must include paths near the pole");
 }
+
+#[test]
+fn the_avx2_backward_pass_gives_the_same_bits_as_the_plain_one() {
+    // The dispatch runs the AVX2 build of the pass where the CPU has AVX2; the plain build must
+    // give the same numbers to the last bit (the same IEEE operations in the same order).
+    let ball = RollingBall::default();
+    let basis = FourierBasis::new(2, 2, 2.0);
+    let mut it = Integrator::<5, 2, 3>::new(basis, 300);
+    let mut seed = 31;
+    let all = Extras { dc_projected: true, dc_restricted: true, barrier: true };
+    for _ in 0..4 {
+        let lambda = random_lambda(&mut seed, basis.len()) * 0.5;
+        it.evaluate(&ball, &paper_q0(), &lambda, all).unwrap();
+        let dispatched = (it.jacobian.clone(), it.jacobian_f.clone(), it.mobility, it.metric.clone(), it.barrier_gradient.clone());
+        it.metric.fill(0.0);
+        it.backward_with::<RollingBall, true, true, true>(&ball).unwrap();
+        symmetrize_from_upper(&mut it.metric);
+        assert_eq!(dispatched.0, it.jacobian);
+        assert_eq!(dispatched.1, it.jacobian_f);
+        assert_eq!(dispatched.2, it.mobility);
+        assert_eq!(dispatched.3, it.metric);
+        assert_eq!(dispatched.4, it.barrier_gradient);
+    }
+}
