@@ -118,8 +118,12 @@ fn iterations(c: &mut Criterion) {
             b.iter(|| {
                 let ok = forward.evaluate(&ball, &q0, black_box(lambda0), extras).is_ok();
                 let inv = match alg {
-                    Algorithm::Dc(_) => inverse::projected_dc_inverse(&gram, &forward.jacobian_f, &mobility, Damping::None),
-                    Algorithm::Pinv(_) => inverse::weighted_right_inverse(&forward.jacobian, &Weight::Matrix(&gram), Damping::None),
+                    Algorithm::Dc(_) => {
+                        inverse::projected_dc_inverse(&gram, &forward.jacobian_f, &mobility, Damping::None)
+                    }
+                    Algorithm::Pinv(_) => {
+                        inverse::weighted_right_inverse(&forward.jacobian, &Weight::Matrix(&gram), Damping::None)
+                    }
                 };
                 let step = inv.map(|inv| inv.matrix * error(&forward.output));
                 black_box((ok, step.map(|s| s[0]).ok()))

@@ -453,7 +453,10 @@ where
 
 /// [`samples_with_rates`] for the integrator's last forward pass, with the margin and its
 /// gradient taken from the G it has at every node.
-fn samples_of<S, const N: usize, const M: usize, const R: usize>(sys: &S, it: &Integrator<N, M, R>) -> Option<Vec<PathSample>>
+fn samples_of<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    it: &Integrator<N, M, R>,
+) -> Option<Vec<PathSample>>
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {

@@ -208,7 +208,6 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
     }
 }
 
-
 /// Central finite-difference Jacobian of a vector function, for tests of the analytic matrices.
 #[cfg(test)]
 pub(crate) fn fd_jacobian<const N: usize, const P: usize>(

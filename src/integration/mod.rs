@@ -322,7 +322,10 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
 
     /// [`Self::backward_with`], compiled for AVX2 as well and run so where the CPU has it (the
     /// same IEEE operations in the same order, so the same results, on wider registers).
-    fn backward_dispatch<S, const DC: bool, const WF: bool, const BAR: bool>(&mut self, sys: &S) -> Result<(), IntegrationError>
+    fn backward_dispatch<S, const DC: bool, const WF: bool, const BAR: bool>(
+        &mut self,
+        sys: &S,
+    ) -> Result<(), IntegrationError>
     where
         S: ControlSystem<N, M, R> + ?Sized,
     {
@@ -336,7 +339,10 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn backward_with_avx2<S, const DC: bool, const WF: bool, const BAR: bool>(&mut self, sys: &S) -> Result<(), IntegrationError>
+    fn backward_with_avx2<S, const DC: bool, const WF: bool, const BAR: bool>(
+        &mut self,
+        sys: &S,
+    ) -> Result<(), IntegrationError>
     where
         S: ControlSystem<N, M, R> + ?Sized,
     {
@@ -347,7 +353,10 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
     /// costate) or without them. The basis sums are gathered per basis function φ_l and written
     /// into J, ∫PᵀF⁻¹BᵀΛ and ∇h at the end.
     #[inline(always)]
-    fn backward_with<S, const DC: bool, const WF: bool, const BAR: bool>(&mut self, sys: &S) -> Result<(), IntegrationError>
+    fn backward_with<S, const DC: bool, const WF: bool, const BAR: bool>(
+        &mut self,
+        sys: &S,
+    ) -> Result<(), IntegrationError>
     where
         S: ControlSystem<N, M, R> + ?Sized,
     {
@@ -481,7 +490,12 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
     /// The earliest stage of the last forward pass where F is singular, as the error to report
     /// (the backward pass meets the singular samples latest first); stage `i` of step `j` is one.
     #[cold]
-    fn first_singular_inertia<S: ControlSystem<N, M, R> + ?Sized>(&self, sys: &S, j: usize, i: usize) -> IntegrationError {
+    fn first_singular_inertia<S: ControlSystem<N, M, R> + ?Sized>(
+        &self,
+        sys: &S,
+        j: usize,
+        i: usize,
+    ) -> IntegrationError {
         let h = self.dt();
         let (j, i) = (0..self.steps)
             .flat_map(|j| (0..4).map(move |i| (j, i)))

@@ -211,7 +211,8 @@ fn the_avx2_backward_pass_gives_the_same_bits_as_the_plain_one() {
     for _ in 0..4 {
         let lambda = random_lambda(&mut seed, basis.len()) * 0.5;
         it.evaluate(&ball, &paper_q0(), &lambda, all).unwrap();
-        let dispatched = (it.jacobian.clone(), it.jacobian_f.clone(), it.mobility, it.metric.clone(), it.barrier_gradient.clone());
+        let dispatched =
+            (it.jacobian.clone(), it.jacobian_f.clone(), it.mobility, it.metric.clone(), it.barrier_gradient.clone());
         it.metric.fill(0.0);
         it.backward_with::<RollingBall, true, true, true>(&ball).unwrap();
         symmetrize_from_upper(&mut it.metric);
