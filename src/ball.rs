@@ -100,11 +100,11 @@ impl RollingBall {
 /// it a fifth of a planner iteration.
 #[inline(always)]
 pub(crate) fn fast_sin_cos(x: f64) -> (f64, f64) {
-    const P1: f64 = 1.570_796_326_734_125_614_17e+00; // first 33 bits of π/2
-    const P2: f64 = 6.077_100_506_303_965_976_60e-11; // next 33 bits
-    const P2T: f64 = 2.022_266_248_795_950_631_54e-21; // π/2 − P1 − P2
+    const P1: f64 = 1.5707963267341256; // first 33 bits of π/2
+    const P2: f64 = 6.077100506303966e-11; // next 33 bits
+    const P2T: f64 = 2.0222662487959506e-21; // π/2 − P1 − P2
     const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²: adding and subtracting it rounds to an integer
-    if !(x.abs() < 823_549.0) {
+    if x.is_nan() || x.abs() >= 823_549.0 {
         return x.sin_cos();
     }
     let kf = (x * std::f64::consts::FRAC_2_PI + TOINT) - TOINT;
@@ -113,20 +113,20 @@ pub(crate) fn fast_sin_cos(x: f64) -> (f64, f64) {
     let w = z * z;
     // __kernel_sin(r, 0, 0) and __kernel_cos(r, 0).
     const S: [f64; 6] = [
-        -1.666_666_666_666_663_243_48e-01,
-        8.333_333_333_322_489_461_24e-03,
-        -1.984_126_982_985_794_931_34e-04,
-        2.755_731_370_707_006_767_89e-06,
-        -2.505_076_025_340_686_341_95e-08,
-        1.589_690_995_211_550_102_21e-10,
+        -0.16666666666666632,
+        0.00833333333332249,
+        -0.0001984126982985795,
+        2.7557313707070068e-06,
+        -2.5050760253406863e-08,
+        1.58969099521155e-10,
     ];
     const C: [f64; 6] = [
-        4.166_666_666_666_660_190_37e-02,
-        -1.388_888_888_887_410_957_49e-03,
-        2.480_158_728_947_672_941_78e-05,
-        -2.755_731_435_139_066_330_35e-07,
-        2.087_572_321_298_174_827_90e-09,
-        -1.135_964_755_778_819_482_65e-11,
+        0.0416666666666666,
+        -0.001388888888887411,
+        2.480158728947673e-05,
+        -2.7557314351390663e-07,
+        2.087572321298175e-09,
+        -1.1359647557788195e-11,
     ];
     let rs = S[1] + z * (S[2] + z * S[3]) + z * w * (S[4] + z * S[5]);
     let sin_r = r + (z * r) * (S[0] + z * rs);
@@ -321,13 +321,13 @@ impl ControlSystem<N, M, R> for RollingBall {
     #[inline(always)]
     fn inertia_inverse(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> Option<SMatrix<f64, M, M>> {
         let scale = self.inertia + self.mass * self.radius * self.radius;
-        if self.radius == 0.0 || !(scale > 0.0) {
+        if self.radius == 0.0 || scale.is_nan() || scale <= 0.0 {
             return crate::integration::cholesky_inverse(self.inertia(q));
         }
         let s4 = self.sin_q4_of_g(g);
         let s2 = s4 * s4;
-        // NaN compares false: a NaN sine is singular too.
-        if !(s2 > f64::EPSILON) {
+        // A NaN sine is singular too.
+        if s2.is_nan() || s2 <= f64::EPSILON {
             return None;
         }
         Some(SMatrix::<f64, M, M>::new(1.0 / (scale * s2), 0.0, 0.0, 1.0 / scale))
