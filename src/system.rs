@@ -193,7 +193,7 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
 
     /// Xᵀ G(q) for a costate in row form Xᵀ (K × n), G(q) given: the product the adjoint pass
     /// takes at every stage for J (and ∫PᵀF⁻¹BᵀΛ, ∇h). Systems override it to skip G's constant
-    /// entries (the ball's G has four of ten: zeros and ones). Default: the dense product.
+    /// entries (five of the ball's ten are zeros and ones). Default: the dense product.
     #[inline]
     fn costate_times_g<const K: usize>(&self, g: &SMatrix<f64, N, M>, xt: &SMatrix<f64, K, N>) -> SMatrix<f64, K, M> {
         xt * g
