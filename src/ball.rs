@@ -40,6 +40,7 @@ impl Default for RollingBall {
 
 impl RollingBall {
     /// G(q) from (sin q4, cos q4) and (sin q5, cos q5).
+    #[inline(always)]
     fn g_trig(&self, (s4, c4): (f64, f64), (s5, c5): (f64, f64)) -> SMatrix<f64, N, M> {
         let r = self.radius;
         SMatrix::<f64, N, M>::new(
@@ -68,6 +69,105 @@ impl RollingBall {
         a[(4, 3)] = u1 * s4;
         a
     }
+
+    /// Aᵀx with the dense A (for R = 0, where G does not hold the sines).
+    #[cold]
+    fn dense_a_transpose_mul<const K: usize>(
+        &self,
+        q: &SVector<f64, N>,
+        u: &SVector<f64, M>,
+        x: &SMatrix<f64, N, K>,
+    ) -> SMatrix<f64, N, K> {
+        self.a_trig(q[3].sin_cos(), q[4].sin_cos(), u).transpose() * x
+    }
+
+    /// sin q4 from G(q): R sin q4 (sin²q5 + cos²q5) / R² out of G's entries R sin q4 sin q5,
+    /// −R sin q4 cos q5, R cos q5 and R sin q5 — a few ulps from sin q4 in relative terms (the
+    /// two products have the sign of sin q4, so nothing cancels). Needs R ≠ 0.
+    #[inline(always)]
+    fn sin_q4_of_g(&self, g: &SMatrix<f64, N, M>) -> f64 {
+        let r = self.radius;
+        (g[(0, 0)] * g[(1, 1)] - g[(1, 0)] * g[(0, 1)]) * (1.0 / (r * r))
+    }
+}
+
+/// (sin x, cos x) without a library call, for |x| < 2¹⁹·π/2 (else `x.sin_cos()`): x = kπ/2 + r
+/// with r by the three-part Cody–Waite reduction of fdlibm (π/2 = p1 + p2 + p2t, p1 and p2 of 33
+/// bits, so k·p1 and k·p2 are exact and r keeps its relative accuracy next to a multiple of
+/// π/2, the ball's poles), then fdlibm's minimax kernels __kernel_sin and __kernel_cos on
+/// |r| ≤ π/4 (errors below 2⁻⁵⁸) and the quadrant k mod 4. Within an ulp or so of `sin_cos`
+/// (unit test); glibc's `sincos` saves and restores the rounding mode on every call, which made
+/// it a fifth of a planner iteration.
+#[inline(always)]
+pub(crate) fn fast_sin_cos(x: f64) -> (f64, f64) {
+    const P1: f64 = 1.5707963267341256; // first 33 bits of π/2
+    const P2: f64 = 6.077100506303966e-11; // next 33 bits
+    const P2T: f64 = 2.0222662487959506e-21; // π/2 − P1 − P2
+    const TOINT: f64 = 6_755_399_441_055_744.0; // 1.5·2⁵²: adding and subtracting it rounds to an integer
+    if x.is_nan() || x.abs() >= 823_549.0 {
+        return x.sin_cos();
+    }
+    let kf = (x * std::f64::consts::FRAC_2_PI + TOINT) - TOINT;
+    let r = ((x - kf * P1) - kf * P2) - kf * P2T;
+    let z = r * r;
+    let w = z * z;
+    // __kernel_sin(r, 0, 0) and __kernel_cos(r, 0).
+    const S: [f64; 6] = [
+        -0.16666666666666632,
+        0.00833333333332249,
+        -0.0001984126982985795,
+        2.7557313707070068e-06,
+        -2.5050760253406863e-08,
+        1.58969099521155e-10,
+    ];
+    const C: [f64; 6] = [
+        0.0416666666666666,
+        -0.001388888888887411,
+        2.480158728947673e-05,
+        -2.7557314351390663e-07,
+        2.087572321298175e-09,
+        -1.1359647557788195e-11,
+    ];
+    let rs = S[1] + z * (S[2] + z * S[3]) + z * w * (S[4] + z * S[5]);
+    let sin_r = r + (z * r) * (S[0] + z * rs);
+    let rc = z * (C[0] + z * (C[1] + z * C[2])) + w * w * (C[3] + z * (C[4] + z * C[5]));
+    let hz = 0.5 * z;
+    let one_minus_hz = 1.0 - hz;
+    let cos_r = one_minus_hz + (((1.0 - one_minus_hz) - hz) + z * rc);
+    match (kf as i64) & 3 {
+        0 => (sin_r, cos_r),
+        1 => (cos_r, -sin_r),
+        2 => (-sin_r, -cos_r),
+        _ => (-cos_r, sin_r),
+    }
+}
+
+/// (sin b, cos b) from (sin a, cos a) = `sc` by angle addition, for b within 1/8 of a (an RK4
+/// stage next to its node): with d = b − a, sin b = sin a + (sin a (cos d − 1) + cos a sin d) and
+/// cos b = cos a + (cos a (cos d − 1) − sin a sin d), sin d and cos d − 1 by their Taylor series
+/// to d¹¹ and d¹⁰ (truncation below 2e-19 for |d| ≤ 1/8). The corrections are O(d), so the result
+/// is as accurate as `sc` to an ulp or two in absolute terms; where |sin b| < 1/16, or d is larger,
+/// it is [`fast_sin_cos`]`(b)` itself, so that sin b is accurate to a few ulps in relative terms too (F⁻¹
+/// ∝ 1/sin²q4 next to the pole needs that).
+#[inline(always)]
+fn sin_cos_near((s, c): (f64, f64), a: f64, b: f64) -> (f64, f64) {
+    let d = b - a;
+    if d.abs() <= 0.125 {
+        let x = d * d;
+        let x2 = x * x;
+        // sin d = d + d·x·(−1/3! + x/5! − x²/7! + x³/9! − x⁴/11!), Estrin's scheme.
+        let ps = (-1.0 / 6.0 + x * (1.0 / 120.0))
+            + x2 * ((-1.0 / 5040.0 + x * (1.0 / 362_880.0)) + x2 * (-1.0 / 39_916_800.0));
+        // cos d − 1 = x·(−1/2! + x/4! − x²/6! + x³/8! − x⁴/10!).
+        let pc = (-0.5 + x * (1.0 / 24.0)) + x2 * ((-1.0 / 720.0 + x * (1.0 / 40_320.0)) + x2 * (-1.0 / 3_628_800.0));
+        let sd = d + (d * x) * ps;
+        let cm1 = x * pc;
+        let sb = s + (s * cm1 + c * sd);
+        if sb.abs() >= 0.0625 {
+            return (sb, c + (c * cm1 - s * sd));
+        }
+    }
+    fast_sin_cos(b)
 }
 
 impl ControlSystem<N, M, R> for RollingBall {
@@ -75,6 +175,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         "rolling ball"
     }
 
+    #[inline]
     fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
         self.g_trig(q[3].sin_cos(), q[4].sin_cos())
     }
@@ -82,6 +183,7 @@ impl ControlSystem<N, M, R> for RollingBall {
     /// G holds R sin q4 sin q5, −R sin q4 cos q5, R cos q5, R sin q5 and −cos q4: the sines and
     /// cosines A needs, without calling sin_cos again. Only rows 3 and 4 of Aᵀ are non-zero:
     /// (Aᵀx)_3 = a_03 x_0 + a_13 x_1 + a_43 x_4 and (Aᵀx)_4 = a_04 x_0 + a_14 x_1.
+    #[inline(always)]
     fn a_transpose_mul<const K: usize>(
         &self,
         q: &SVector<f64, N>,
@@ -91,11 +193,11 @@ impl ControlSystem<N, M, R> for RollingBall {
     ) -> SMatrix<f64, N, K> {
         let r = self.radius;
         if r == 0.0 {
-            return self.a(q, u).transpose() * x;
+            return self.dense_a_transpose_mul(q, u, x);
         }
         // G's entries: g00 = R s4 s5, g10 = −R s4 c5, g01 = R c5, g11 = R s5, g40 = −c4.
         let (rs4s5, rs4c5, rc5, rs5, c4) = (g[(0, 0)], -g[(1, 0)], g[(0, 1)], g[(1, 1)], -g[(4, 0)]);
-        let s4 = (rs4s5 * rs5 + rs4c5 * rc5) / (r * r);
+        let s4 = (rs4s5 * rs5 + rs4c5 * rc5) * (1.0 / (r * r));
         let (u1, u2) = (u[0], u[1]);
         let (a03, a13, a43) = (u1 * c4 * rs5, -u1 * c4 * rc5, u1 * s4);
         let (a04, a14) = (u1 * rs4c5 - u2 * rs5, u1 * rs4s5 + u2 * rc5);
@@ -105,6 +207,56 @@ impl ControlSystem<N, M, R> for RollingBall {
             out[(4, k)] = a04 * x[(0, k)] + a14 * x[(1, k)];
         }
         out
+    }
+
+    /// The row form of [`Self::a_transpose_mul`]: columns 3 and 4 of XᵀA are the only non-zero
+    /// ones, (XᵀA)_{:,3} = a_03 X_{:,0} + a_13 X_{:,1} + a_43 X_{:,4} and
+    /// (XᵀA)_{:,4} = a_04 X_{:,0} + a_14 X_{:,1}, each a contiguous K-vector.
+    #[inline(always)]
+    fn costate_times_a<const K: usize>(
+        &self,
+        q: &SVector<f64, N>,
+        g: &SMatrix<f64, N, M>,
+        u: &SVector<f64, M>,
+        xt: &SMatrix<f64, K, N>,
+    ) -> SMatrix<f64, K, N> {
+        let r = self.radius;
+        if r == 0.0 {
+            return self.dense_a_transpose_mul(q, u, &xt.transpose()).transpose();
+        }
+        let (rs4s5, rs4c5, rc5, rs5, c4) = (g[(0, 0)], -g[(1, 0)], g[(0, 1)], g[(1, 1)], -g[(4, 0)]);
+        let s4 = (rs4s5 * rs5 + rs4c5 * rc5) * (1.0 / (r * r));
+        let (u1, u2) = (u[0], u[1]);
+        let (a03, a13, a43) = (u1 * c4 * rs5, -u1 * c4 * rc5, u1 * s4);
+        let (a04, a14) = (u1 * rs4c5 - u2 * rs5, u1 * rs4s5 + u2 * rc5);
+        let mut out = SMatrix::<f64, K, N>::zeros();
+        let (x0, x1, x4) = (xt.column(0), xt.column(1), xt.column(4));
+        out.set_column(3, &(x0 * a03 + x1 * a13 + x4 * a43));
+        out.set_column(4, &(x0 * a04 + x1 * a14));
+        out
+    }
+
+    /// G's rows 2 and 3 are (1, 0) and (0, 1) and its entry (4, 1) is 0 (see [`Self::g_trig`]):
+    /// (XᵀG)_{:,0} = X_{:,0} g_00 + X_{:,1} g_10 + X_{:,2} + X_{:,4} g_40 and
+    /// (XᵀG)_{:,1} = X_{:,0} g_01 + X_{:,1} g_11 + X_{:,3}, in the dense product's order.
+    #[inline(always)]
+    fn costate_times_g<const K: usize>(&self, g: &SMatrix<f64, N, M>, xt: &SMatrix<f64, K, N>) -> SMatrix<f64, K, M> {
+        let x = |i: usize| xt.column(i).into_owned();
+        let mut out = SMatrix::<f64, K, M>::zeros();
+        out.set_column(0, &(((x(0) * g[(0, 0)] + x(1) * g[(1, 0)]) + x(2)) + x(4) * g[(4, 0)]));
+        out.set_column(1, &((x(0) * g[(0, 1)] + x(1) * g[(1, 1)]) + x(3)));
+        out
+    }
+
+    /// sin q4 and cos q4·e4 from G (G's entry (4, 0) is −cos q4).
+    #[inline(always)]
+    fn margin_given_g(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> (f64, SVector<f64, N>) {
+        if self.radius == 0.0 {
+            return (self.margin(q), self.margin_gradient(q));
+        }
+        let mut grad = SVector::zeros();
+        grad[3] = -g[(4, 0)];
+        (self.sin_q4_of_g(g), grad)
     }
 
     fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
@@ -127,6 +279,58 @@ impl ControlSystem<N, M, R> for RollingBall {
         let scale = self.inertia + self.mass * self.radius * self.radius;
         let s4 = q[3].sin();
         SMatrix::<f64, M, M>::new(scale * s4 * s4, 0.0, 0.0, scale)
+    }
+
+    /// Only q4 and q5 enter G, and the stage values of both are close to the node's: the node's
+    /// sines and cosines come from [`fast_sin_cos`], the stages' from them by angle addition
+    /// ([`sin_cos_near`]). The stage states are the default's, computed the same way.
+    #[inline(always)]
+    fn rk4_stages(
+        &self,
+        q: &SVector<f64, N>,
+        h: f64,
+        u: &[SVector<f64, M>; 3],
+        stages: &mut [SVector<f64, N>; 4],
+        g: &mut [SMatrix<f64, N, M>; 4],
+    ) {
+        let (t4, t5) = (fast_sin_cos(q[3]), fast_sin_cos(q[4]));
+        stages[0] = *q;
+        g[0] = self.g_trig(t4, t5);
+        stages[1] = q + (0.5 * h) * (g[0] * u[0]);
+        g[1] = self.g_trig(sin_cos_near(t4, q[3], stages[1][3]), sin_cos_near(t5, q[4], stages[1][4]));
+        stages[2] = q + (0.5 * h) * (g[1] * u[1]);
+        g[2] = self.g_trig(sin_cos_near(t4, q[3], stages[2][3]), sin_cos_near(t5, q[4], stages[2][4]));
+        stages[3] = q + h * (g[2] * u[1]);
+        g[3] = self.g_trig(sin_cos_near(t4, q[3], stages[3][3]), sin_cos_near(t5, q[4], stages[3][4]));
+    }
+
+    /// (I + mR²)·diag(sin²q4, 1) with sin q4 from G.
+    #[inline(always)]
+    fn inertia_given_g(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> SMatrix<f64, M, M> {
+        if self.radius == 0.0 {
+            return self.inertia(q);
+        }
+        let scale = self.inertia + self.mass * self.radius * self.radius;
+        let s4 = self.sin_q4_of_g(g);
+        SMatrix::<f64, M, M>::new(scale * s4 * s4, 0.0, 0.0, scale)
+    }
+
+    /// diag(1 / ((I + mR²) sin²q4), 1 / (I + mR²)) with sin q4 from G; singular where the
+    /// Cholesky test of the default calls it singular: its factor diag(√c |sin q4|, √c) spans
+    /// more than 1/ε in square, i.e. sin²q4 ≤ ε (or F is not positive definite, or NaN).
+    #[inline(always)]
+    fn inertia_inverse(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> Option<SMatrix<f64, M, M>> {
+        let scale = self.inertia + self.mass * self.radius * self.radius;
+        if self.radius == 0.0 || scale.is_nan() || scale <= 0.0 {
+            return crate::integration::cholesky_inverse(self.inertia(q));
+        }
+        let s4 = self.sin_q4_of_g(g);
+        let s2 = s4 * s4;
+        // A NaN sine is singular too.
+        if s2.is_nan() || s2 <= f64::EPSILON {
+            return None;
+        }
+        Some(SMatrix::<f64, M, M>::new(1.0 / (scale * s2), 0.0, 0.0, 1.0 / scale))
     }
 
     fn describe_singular_inertia(&self, q: &SVector<f64, N>) -> String {
@@ -253,6 +457,153 @@ mod tests {
         for (q, _) in sample_states() {
             let fd = fd_jacobian(|x| ball.k(x), &q, 1e-6);
             assert!((ball.c(&q) - fd).abs().max() < 1e-9);
+        }
+    }
+
+    /// |a − b| in units of the last place of b (at least the smallest normal's, so that exact
+    /// zeros compare).
+    fn ulps(a: f64, b: f64) -> f64 {
+        let ulp = (b.abs().max(f64::MIN_POSITIVE) * f64::EPSILON).max(f64::MIN_POSITIVE);
+        (a - b).abs() / ulp
+    }
+
+    /// Angles over the reduction's range: a spread, the neighbours of multiples of π/2 (where
+    /// sin or cos is tiny and only an accurate reduction keeps it accurate in relative terms),
+    /// tiny ones, and the range's ends.
+    fn test_angles() -> Vec<f64> {
+        let mut xs: Vec<f64> = (0..20_000).map(|i| (i as f64 - 10_000.0) * 0.0137 + 0.1 * (i as f64).sin()).collect();
+        for k in -40..=40 {
+            let m = k as f64 * std::f64::consts::FRAC_PI_2;
+            for e in [0.0, 1e-15, -1e-12, 1e-9, -1e-6, 1e-3] {
+                xs.push(m + e);
+            }
+        }
+        xs.extend([0.0, -0.0, 1e-300, 3e-8, -2.5e-5, 1e3 + 0.25, -8.2e5, 8.23e5, 1e6, 1e300]);
+        xs
+    }
+
+    #[test]
+    fn fast_sin_cos_is_within_an_ulp_or_two_of_the_library() {
+        let mut worst = (0.0_f64, 0.0);
+        for x in test_angles() {
+            let (s, c) = fast_sin_cos(x);
+            let (s0, c0) = x.sin_cos();
+            let e = ulps(s, s0).max(ulps(c, c0));
+            if e > worst.0 {
+                worst = (e, x);
+            }
+        }
+        eprintln!("fast_sin_cos: worst {} ulps at x = {:e}", worst.0, worst.1);
+        assert!(worst.0 <= 2.0, "{} ulps at x = {:e}", worst.0, worst.1);
+        let (s, c) = fast_sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
+    }
+
+    #[test]
+    fn sines_by_angle_addition_are_accurate_absolutely_and_next_to_zero_relatively() {
+        // Nodes a and stage angles b = a + d with |d| up to 1/8 and beyond (the fallback).
+        let mut worst_abs = 0.0_f64;
+        let mut worst_rel = 0.0_f64;
+        for a in test_angles().into_iter().filter(|a| a.abs() < 1e4) {
+            for d in [0.0, 1e-9, -3e-4, 0.01, -0.07, 0.125, -0.124, 0.2, -1.3] {
+                let b = a + d;
+                let (s, c) = sin_cos_near(fast_sin_cos(a), a, b);
+                let (s0, c0) = b.sin_cos();
+                worst_abs = worst_abs.max((s - s0).abs().max((c - c0).abs()));
+                // Where |sin b| is small, it must be accurate relative to itself.
+                if s0.abs() < 0.1 {
+                    worst_rel = worst_rel.max(ulps(s, s0));
+                }
+            }
+        }
+        eprintln!("angle addition: absolute error {worst_abs:e}, relative next to zero {worst_rel} ulps");
+        assert!(worst_abs < 4.0 * f64::EPSILON, "absolute error {worst_abs:e}");
+        assert!(worst_rel <= 8.0, "relative error next to zero: {worst_rel} ulps");
+    }
+
+    #[test]
+    fn rk4_stages_are_the_classic_ones() {
+        // The override against the stages computed from G itself (what the default does), for
+        // steps short and long (angle addition and its fallback) and next to the pole.
+        let ball = RollingBall::default();
+        for (i, (mut q, u)) in sample_states().into_iter().enumerate() {
+            if i % 5 == 0 {
+                q[3] = std::f64::consts::PI + 1e-7 * i as f64; // next to the South Pole
+            }
+            for h in [1e-4, 2e-3, 0.05, 0.4] {
+                let us = [u, u * 0.7 + SVector::from([0.3, -0.2]), u * 1.3];
+                let (mut qs, mut gs) = ([SVector::zeros(); 4], [SMatrix::zeros(); 4]);
+                ball.rk4_stages(&q, h, &us, &mut qs, &mut gs);
+                let want_q = |k: &SMatrix<f64, N, M>, c: f64, v: &SVector<f64, M>| q + c * (k * v);
+                let mut g = ball.g(&q);
+                assert_eq!(qs[0], q);
+                assert!((gs[0] - g).abs().max() < 1e-15);
+                for (k, (c, v)) in [(0.5 * h, us[0]), (0.5 * h, us[1]), (h, us[1])].into_iter().enumerate() {
+                    let qk = want_q(&gs[k], c, &v);
+                    assert_eq!(qs[k + 1], qk, "stage {} from the returned G", k + 2);
+                    let next = want_q(&g, c, &v);
+                    assert!((qs[k + 1] - next).abs().max() < 1e-15, "stage {}: {} vs {}", k + 2, qs[k + 1], next);
+                    g = ball.g(&qs[k + 1]);
+                    assert!((gs[k + 1] - g).abs().max() < 5e-16, "G at stage {}: {} vs {}", k + 2, gs[k + 1], g);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_inertia_inverse_is_the_cholesky_one_and_singular_at_the_same_places() {
+        let ball = RollingBall::default();
+        let mut states: Vec<SVector<f64, N>> = sample_states().into_iter().map(|(q, _)| q).collect();
+        for q4 in [0.0, 1e-9, -1e-8, 1.5e-8, 1e-7, std::f64::consts::PI, std::f64::consts::PI - 1e-4, -3.0] {
+            states.push(SVector::from([0.1, 0.2, 0.3, q4, -0.7]));
+        }
+        for q in states {
+            let g = ball.g(&q);
+            let want = crate::integration::cholesky_inverse(ball.inertia(&q));
+            let got = ball.inertia_inverse(&q, &g);
+            assert_eq!(got.is_some(), want.is_some(), "singular or not at q4 = {:e}", q[3]);
+            if let (Some(a), Some(b)) = (got, want) {
+                assert!(((a - b).abs().max() / b.abs().max()) < 1e-14, "F⁻¹ at q4 = {:e}: {a} vs {b}", q[3]);
+            }
+            let f = ball.inertia(&q);
+            assert!((ball.inertia_given_g(&q, &g) - f).abs().max() <= 1e-15 * f.abs().max());
+        }
+    }
+
+    #[test]
+    fn row_form_costate_product_is_the_transposed_column_form() {
+        let ball = RollingBall::default();
+        for (i, (q, u)) in sample_states().into_iter().enumerate() {
+            let x = SMatrix::<f64, N, 3>::from_fn(|r, c| ((r * 3 + c + i) as f64).cos());
+            let rows = ball.costate_times_a(&q, &ball.g(&q), &u, &x.transpose());
+            let dense = (ball.a(&q, &u).transpose() * x).transpose();
+            assert!((rows - dense).abs().max() < 1e-14, "{rows} vs {dense}");
+        }
+    }
+
+    #[test]
+    fn sparse_costate_times_g_is_the_dense_product() {
+        let ball = RollingBall::default();
+        for (i, (q, _)) in sample_states().into_iter().enumerate() {
+            let xt = SMatrix::<f64, 3, N>::from_fn(|r, c| ((r * 5 + c + i) as f64).sin() * 10.0);
+            let g = ball.g(&q);
+            let sparse = ball.costate_times_g(&g, &xt);
+            assert!((sparse - xt * g).abs().max() < 1e-15, "{sparse} vs {}", xt * g);
+        }
+    }
+
+    #[test]
+    fn margin_from_g_is_the_margin() {
+        let ball = RollingBall::default();
+        let mut states: Vec<SVector<f64, N>> = sample_states().into_iter().map(|(q, _)| q).collect();
+        states.push(SVector::from([0.0, 0.0, 0.0, 0.0, 1.0])); // on the North Pole: exactly 0
+        states.push(SVector::from([0.0, 0.0, 0.0, -1e-9, 2.0]));
+        for q in states {
+            let (m, grad) = ball.margin_given_g(&q, &ball.g(&q));
+            let want = ball.margin(&q);
+            assert!(ulps(m, want) <= 4.0, "m at q4 = {:e}: {m:e} vs {want:e}", q[3]);
+            assert_eq!(m == 0.0, want == 0.0);
+            assert!((grad - ball.margin_gradient(&q)).abs().max() <= f64::EPSILON);
         }
     }
 
