@@ -84,7 +84,7 @@ fn evaluations(c: &mut Criterion) {
 /// (pinv) or C·S_F (projected DC). The forward reference has no D, so its DC iteration borrows
 /// the adjoint's D, computed once outside the timing: a lower bound on its cost.
 fn iterations(c: &mut Criterion) {
-    let config = match Request::default().validate() {
+    let config = match Request::default().validate_for(endoplan::RollingBall::default()) {
         Ok(c) => c,
         Err(e) => panic!("the paper's problem must be valid: {e}"),
     };
