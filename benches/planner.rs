@@ -56,7 +56,7 @@ fn evaluations(c: &mut Criterion) {
     let mut adjoint = Integrator::<5, 2, 3>::new(basis, STEPS);
     let mut forward = ForwardSensitivity::<5, 2, 3>::new(basis, STEPS);
     let mut g = c.benchmark_group("evaluate_N1000_h2");
-    g.sample_size(50).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    g.sample_size(50).warm_up_time(Duration::from_secs(2)).measurement_time(Duration::from_secs(3));
     let q0 = config.problem.q0;
     let lambda0 = &config.lambda0;
     for (id, extras) in EXTRAS {
@@ -105,7 +105,7 @@ fn iterations(c: &mut Criterion) {
     let mobility = DMatrix::from_column_slice(3, 3, adjoint.mobility.as_slice());
     let error = |y: &nalgebra::SVector<f64, 3>| DMatrix::from_column_slice(3, 1, (y - target).as_slice());
     let mut g = c.benchmark_group("iteration_N1000_h2");
-    g.sample_size(50).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    g.sample_size(50).warm_up_time(Duration::from_secs(2)).measurement_time(Duration::from_secs(3));
     for (id, extras, alg) in [("pinv", Extras::default(), pinv), ("dc_projected", dc, dc_alg)] {
         g.bench_function(format!("adjoint_{id}"), |b| {
             b.iter(|| {

@@ -413,18 +413,19 @@ where
     S: ControlSystem<N, M, R> + ?Sized,
 {
     let rates: Vec<SVector<f64, N>> = trajectory.iter().zip(controls).map(|(q, u)| sys.g(q) * u).collect();
-    samples_with_rates(sys, dt, trajectory, &rates)
+    samples_with_rates(sys, dt, trajectory, &rates, |_, q| (sys.margin(q), sys.margin_gradient(q)))
 }
 
 /// [`path_samples`] from rates q'(t_j) that the integrator already has: m(q) with its rate
-/// ∇m·q', and the ground position p(q) with its rate, the directional derivative of p along q'
-/// (a central difference: p is a system's closed-form map, and the rate only shapes the Hermite
-/// interpolant between two samples).
+/// ∇m·q' (`margin(j, q)` gives m and ∇m at sample j), and the ground position p(q) with its
+/// rate, the directional derivative of p along q' (a central difference: p is a system's
+/// closed-form map, and the rate only shapes the Hermite interpolant between two samples).
 fn samples_with_rates<S, const N: usize, const M: usize, const R: usize>(
     sys: &S,
     dt: f64,
     trajectory: &[SVector<f64, N>],
     rates: &[SVector<f64, N>],
+    margin: impl Fn(usize, &SVector<f64, N>) -> (f64, SVector<f64, N>),
 ) -> Option<Vec<PathSample>>
 where
     S: ControlSystem<N, M, R> + ?Sized,
@@ -440,10 +441,11 @@ where
                 let eps = 1e-6 / dq.amax().max(1.0);
                 let (p, m) = (sys.ground_position(&(q + dq * eps)), sys.ground_position(&(q - dq * eps)));
                 let rate = |i: usize| (p[i] - m[i]) / (2.0 * eps);
+                let (value, gradient) = margin(j, q);
                 PathSample {
                     t: j as f64 * dt,
-                    value: [sys.margin(q), x, y],
-                    rate: [sys.margin_gradient(q).dot(dq), rate(0), rate(1)],
+                    value: [value, x, y],
+                    rate: [gradient.dot(dq), rate(0), rate(1)],
                     kind: sys.crossing_kind(q),
                 }
             })
@@ -460,28 +462,7 @@ fn samples_of<S, const N: usize, const M: usize, const R: usize>(
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {
-    sys.watch()?;
-    let dt = it.dt();
-    Some(
-        it.trajectory
-            .iter()
-            .zip(&it.rates)
-            .enumerate()
-            .map(|(j, (q, dq))| {
-                let [x, y] = sys.ground_position(q);
-                let eps = 1e-6 / dq.amax().max(1.0);
-                let (p, m) = (sys.ground_position(&(q + dq * eps)), sys.ground_position(&(q - dq * eps)));
-                let rate = |i: usize| (p[i] - m[i]) / (2.0 * eps);
-                let (margin, gradient) = sys.margin_given_g(q, it.node_g(j));
-                PathSample {
-                    t: j as f64 * dt,
-                    value: [margin, x, y],
-                    rate: [gradient.dot(dq), rate(0), rate(1)],
-                    kind: sys.crossing_kind(q),
-                }
-            })
-            .collect(),
-    )
+    samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates, |j, q| sys.margin_given_g(q, it.node_g(j)))
 }
 
 /// The short labels of the watch's two kinds of crossing.
