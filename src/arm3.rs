@@ -625,14 +625,7 @@ mod tests {
         use std::ops::ControlFlow;
 
         fn default_problem(arm: &Arm3) -> Problem<N, R> {
-            let info = arm.info();
-            Problem {
-                q0: SVector::from_column_slice(&info.q0),
-                target: SVector::from_column_slice(&info.target),
-                horizon: info.horizon,
-                harmonics: 2,
-                steps: 500,
-            }
+            crate::system::default_problem(arm, 500)
         }
 
         fn run(algorithm: Algorithm) -> Run<N, M, R> {

@@ -307,14 +307,7 @@ mod tests {
     }
 
     fn default_problem(sys: &CarTrailer) -> Problem<N, R> {
-        let info = sys.info();
-        Problem {
-            q0: SVector::from_column_slice(&info.q0),
-            target: SVector::from_column_slice(&info.target),
-            horizon: info.horizon,
-            harmonics: 2,
-            steps: 500,
-        }
+        crate::system::default_problem(sys, 500)
     }
 
     #[test]
@@ -499,53 +492,5 @@ mod tests {
             "{:?} vs {min_cos}",
             run.min_margin
         );
-    }
-}
-
-#[cfg(test)]
-mod report {
-    use std::ops::ControlFlow;
-
-    use super::*;
-    use crate::basis::FourierBasis;
-    use crate::planner::{solve, Algorithm, DcVariant, PinvVariant, Problem, RunSpec, Settings};
-
-    /// Prints how every run does on the default problem (`cargo test --lib car_trailer::report
-    /// -- --ignored --nocapture`); asserts nothing.
-    #[test]
-    #[ignore]
-    fn default_problem_runs() {
-        let sys = CarTrailer::default();
-        let info = sys.info();
-        let p = Problem {
-            q0: SVector::from_column_slice(&info.q0),
-            target: SVector::from_column_slice(&info.target),
-            horizon: info.horizon,
-            harmonics: 2,
-            steps: 500,
-        };
-        let lambda0 = FourierBasis::new(M, p.harmonics, p.horizon).paper_lambda0();
-        for alg in [
-            Algorithm::Pinv(PinvVariant::L2),
-            Algorithm::Dc(DcVariant::Projected),
-            Algorithm::Dc(DcVariant::Restricted),
-        ] {
-            for guard in [false, true] {
-                let spec = RunSpec {
-                    name: format!("{}{}", alg.run_name(), if guard { "+guard" } else { "" }),
-                    algorithm: alg,
-                    pole_guard: guard,
-                };
-                let run = solve(&sys, &p, &Settings::default(), spec, &lambda0, |_| ControlFlow::Continue(()));
-                let min_cos = run.trajectory.iter().map(|q| q[3].cos()).fold(f64::INFINITY, f64::min);
-                let max_b = run.trajectory.iter().map(|q| q[3].abs()).fold(0.0, f64::max);
-                println!(
-                    "{:<22} {:?} iters {} |e| {:.2e} reason {:?} crossings {} iterates crossing {} min cos β {:.4} (all iterates {:?}) max |β| {:.3} rejected {} energy {:.3} length {:.3}",
-                    run.spec.name, run.status, run.iterations, run.error_norm, run.reason.as_ref().map(|r| r.to_string()),
-                    run.crossings.len(), run.iterates_crossing, min_cos, run.min_margin_all, max_b, run.rejected_steps,
-                    run.control_energy, run.path_length
-                );
-            }
-        }
     }
 }

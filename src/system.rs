@@ -230,6 +230,26 @@ pub trait ControlSystem<const N: usize, const M: usize, const R: usize>: Sync {
     }
 }
 
+/// The system's default problem from its [`SystemInfo`] with h = 2 and `steps` RK4 steps, for
+/// tests of a system's own planning.
+#[cfg(test)]
+pub(crate) fn default_problem<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    steps: usize,
+) -> crate::planner::Problem<N, R>
+where
+    S: ControlSystem<N, M, R>,
+{
+    let info = sys.info();
+    crate::planner::Problem {
+        q0: SVector::from_column_slice(&info.q0),
+        target: SVector::from_column_slice(&info.target),
+        horizon: info.horizon,
+        harmonics: 2,
+        steps,
+    }
+}
+
 /// Central finite-difference Jacobian of a vector function, for tests of the analytic matrices.
 #[cfg(test)]
 pub(crate) fn fd_jacobian<const N: usize, const P: usize>(

@@ -182,14 +182,7 @@ mod tests {
     }
 
     fn default_problem(sys: &Unicycle) -> Problem<N, R> {
-        let info = sys.info();
-        Problem {
-            q0: SVector::from_column_slice(&info.q0),
-            target: SVector::from_column_slice(&info.target),
-            horizon: info.horizon,
-            harmonics: 2,
-            steps: 500,
-        }
+        crate::system::default_problem(sys, 500)
     }
 
     fn lambda0(p: &Problem<N, R>) -> DVector<f64> {
@@ -315,49 +308,5 @@ mod tests {
         assert_eq!((a.len(), b.len()), (31, 31));
         let rel = (&a[30] - &b[30]).norm() / a[30].norm();
         assert!(rel > 1e-2, "relative difference {rel:e} at iterate 30");
-    }
-}
-
-#[cfg(test)]
-mod report {
-    use std::ops::ControlFlow;
-
-    use super::*;
-    use crate::basis::FourierBasis;
-    use crate::planner::{solve, Algorithm, DcVariant, PinvVariant, Problem, Settings};
-
-    /// Prints how every inverse does on the default problem (`cargo test --lib
-    /// unicycle::report -- --ignored --nocapture`); asserts nothing.
-    #[test]
-    #[ignore]
-    fn default_problem_runs() {
-        let sys = Unicycle::default();
-        let info = sys.info();
-        let p = Problem {
-            q0: SVector::from_column_slice(&info.q0),
-            target: SVector::from_column_slice(&info.target),
-            horizon: info.horizon,
-            harmonics: 2,
-            steps: 500,
-        };
-        let lambda0 = FourierBasis::new(M, p.harmonics, p.horizon).paper_lambda0();
-        for alg in [
-            Algorithm::Pinv(PinvVariant::L2),
-            Algorithm::Pinv(PinvVariant::Euclidean),
-            Algorithm::Dc(DcVariant::Projected),
-            Algorithm::Dc(DcVariant::Restricted),
-        ] {
-            let run = solve(&sys, &p, &Settings::default(), alg, &lambda0, |_| ControlFlow::Continue(()));
-            println!(
-                "{:<16} {:?} iters {} |e| {:.2e} reason {:?} energy {:.3} length {:.3}",
-                alg.run_name(),
-                run.status,
-                run.iterations,
-                run.error_norm,
-                run.reason.as_ref().map(|r| r.to_string()),
-                run.control_energy,
-                run.path_length
-            );
-        }
     }
 }
