@@ -415,7 +415,6 @@ impl ControlSystem<N, M, R> for RollingBall {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::system::fd_jacobian;
 
     fn sample_states() -> Vec<(SVector<f64, N>, SVector<f64, M>)> {
         // A deterministic spread of states and controls, away from nothing in particular.
@@ -431,33 +430,8 @@ mod tests {
     }
 
     #[test]
-    fn analytic_a_matches_finite_differences() {
-        let ball = RollingBall::default();
-        for (q, u) in sample_states() {
-            let fd = fd_jacobian(|x| ball.g(x) * u, &q, 1e-6);
-            let a = ball.a(&q, &u);
-            assert!((a - fd).abs().max() < 1e-8, "A mismatch at q={q:?}: {a} vs {fd}");
-        }
-    }
-
-    #[test]
-    fn sparse_a_transpose_product_equals_the_dense_one() {
-        let ball = RollingBall::default();
-        for (i, (q, u)) in sample_states().into_iter().enumerate() {
-            let x = SMatrix::<f64, N, 3>::from_fn(|r, c| ((r * 3 + c + i) as f64).sin());
-            let fast = ball.a_transpose_mul(&q, &ball.g(&q), &u, &x);
-            let dense = ball.a(&q, &u).transpose() * x;
-            assert!((fast - dense).abs().max() < 1e-14, "{fast} vs {dense}");
-        }
-    }
-
-    #[test]
-    fn analytic_c_matches_finite_differences() {
-        let ball = RollingBall::default();
-        for (q, _) in sample_states() {
-            let fd = fd_jacobian(|x| ball.k(x), &q, 1e-6);
-            assert!((ball.c(&q) - fd).abs().max() < 1e-9);
-        }
+    fn analytic_a_c_and_the_costate_product_match_finite_differences() {
+        crate::system::assert_derivatives_match(&RollingBall::default(), &sample_states());
     }
 
     /// |a − b| in units of the last place of b (at least the smallest normal's, so that exact

@@ -196,7 +196,7 @@ impl ControlSystem<N, M, R> for CarTrailer {
     /// so the planner has to undo the forward motion and add a sideways one, which the pair can
     /// only do by swinging the trailer: the L² pseudoinverse converges on it with the trailer
     /// folded to |β| ≈ 1.4 (cos β ≈ 0.17) and no iterate crossing the jackknife (see the tests
-    /// and the ignored report). A harder problem is the lane change backwards, (−1, 0.5, 0):
+    /// and the README). A harder problem is the lane change backwards, (−1, 0.5, 0):
     /// there the pseudoinverse's final path crosses the jackknife.
     fn info(&self) -> SystemInfo {
         SystemInfo {
@@ -311,22 +311,8 @@ mod tests {
     }
 
     #[test]
-    fn analytic_a_matches_finite_differences() {
-        let sys = CarTrailer::default();
-        for (q, u) in sample_states() {
-            let fd = fd_jacobian(|x| sys.g(x) * u, &q, 1e-6);
-            let a = sys.a(&q, &u);
-            assert!((a - fd).abs().max() < 1e-8, "A mismatch at q={q:?}: {a} vs {fd}");
-        }
-    }
-
-    #[test]
-    fn analytic_c_matches_finite_differences() {
-        let sys = CarTrailer::default();
-        for (q, _) in sample_states() {
-            let fd = fd_jacobian(|x| sys.k(x), &q, 1e-6);
-            assert!((sys.c(&q) - fd).abs().max() < 1e-9);
-        }
+    fn analytic_a_c_and_the_costate_product_match_finite_differences() {
+        crate::system::assert_derivatives_match(&CarTrailer::default(), &sample_states());
     }
 
     #[test]

@@ -167,7 +167,6 @@ mod tests {
     use super::*;
     use crate::basis::FourierBasis;
     use crate::planner::{solve, Algorithm, DcVariant, PinvVariant, Problem, Settings, Status};
-    use crate::system::fd_jacobian;
 
     fn sample_states() -> Vec<(SVector<f64, N>, SVector<f64, M>)> {
         (0..20)
@@ -205,33 +204,8 @@ mod tests {
     }
 
     #[test]
-    fn analytic_a_matches_finite_differences() {
-        let sys = Unicycle::default();
-        for (q, u) in sample_states() {
-            let fd = fd_jacobian(|x| sys.g(x) * u, &q, 1e-6);
-            let a = sys.a(&q, &u);
-            assert!((a - fd).abs().max() < 1e-8, "A mismatch at q={q:?}: {a} vs {fd}");
-        }
-    }
-
-    #[test]
-    fn sparse_a_transpose_product_equals_the_dense_one() {
-        let sys = Unicycle::default();
-        for (i, (q, u)) in sample_states().into_iter().enumerate() {
-            let x = SMatrix::<f64, N, 4>::from_fn(|r, c| ((r * 4 + c + i) as f64).sin());
-            let fast = sys.a_transpose_mul(&q, &sys.g(&q), &u, &x);
-            let dense = sys.a(&q, &u).transpose() * x;
-            assert!((fast - dense).abs().max() < 1e-14, "{fast} vs {dense}");
-        }
-    }
-
-    #[test]
-    fn analytic_c_matches_finite_differences() {
-        let sys = Unicycle::default();
-        for (q, _) in sample_states() {
-            let fd = fd_jacobian(|x| sys.k(x), &q, 1e-6);
-            assert!((sys.c(&q) - fd).abs().max() < 1e-9);
-        }
+    fn analytic_a_c_and_the_costate_product_match_finite_differences() {
+        crate::system::assert_derivatives_match(&Unicycle::default(), &sample_states());
     }
 
     /// uᵀFu = 2T = m|(x', y')|² + Jθ'² with q' = G(q)u, the kinetic energy of the body.
