@@ -442,6 +442,21 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     Ok(())
 }
 
+/// The sweep recording's application id (the single run's is "endoplan").
+pub const APPLICATION_ID: &str = "endoplan-sweep";
+
+/// Sends the sweep's layout and everything it shows (maps, plots, histograms, summary) into
+/// `rec`, a stream of application id [`APPLICATION_ID`] (a file, or the explorer's viewer).
+pub fn send(rec: &RecordingStream, results: &SweepResults) -> Result<(), String> {
+    let layer = layers(&results.problems);
+    let n_layers = layer.iter().max().map_or(1, |m| m + 1);
+    let g = MapGeometry::of(&results.problems, n_layers);
+    view_props::send(rec, APPLICATION_ID, &blueprint(results, &g, n_layers))?;
+    rec.set_log_time_enabled(false);
+    rec.set_log_tick_enabled(false);
+    log_all(rec, results).map_err(|e| e.to_string())
+}
+
 /// Writes the recording to `path` atomically ([`AtomicFile`]: a uniquely named temporary file
 /// beside it, which the Rerun file sink writes; once the stream is flushed and closed the file is
 /// synced and renamed). The application id is "endoplan-sweep", not the single run's "endoplan",
@@ -450,16 +465,10 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
 pub fn save(path: &Path, results: &SweepResults) -> Result<(), SweepError> {
     let write_error = |detail: String| SweepError::Write { path: path.display().to_string(), detail };
     let file = AtomicFile::create(path).map_err(|e| write_error(e.to_string()))?;
-    let layer = layers(&results.problems);
-    let n_layers = layer.iter().max().map_or(1, |m| m + 1);
-    let g = MapGeometry::of(&results.problems, n_layers);
-    let rec = rerun::RecordingStreamBuilder::new("endoplan-sweep")
+    let rec = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
         .save(file.temp_path())
         .map_err(|e| write_error(e.to_string()))?;
-    view_props::send(&rec, "endoplan-sweep", &blueprint(results, &g, n_layers)).map_err(write_error)?;
-    rec.set_log_time_enabled(false);
-    rec.set_log_tick_enabled(false);
-    log_all(&rec, results).map_err(|e| write_error(e.to_string()))?;
+    send(&rec, results).map_err(write_error)?;
     rec.flush_blocking().map_err(|e| write_error(e.to_string()))?;
     // The footer is written when the last handle drops.
     drop(rec);

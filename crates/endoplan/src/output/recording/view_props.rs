@@ -57,7 +57,11 @@ fn view_ids(msgs: &[LogMsg]) -> Vec<(String, String)> {
 }
 
 /// Sends `bp` (made active and default) through `stream`, with its extra view properties.
-pub fn send(stream: &RecordingStream, app_id: &'static str, bp: &BlueprintWithProperties) -> Result<(), String> {
+pub fn send(
+    stream: &RecordingStream,
+    app_id: impl Into<rerun::external::re_log_types::ApplicationId>,
+    bp: &BlueprintWithProperties,
+) -> Result<(), String> {
     let err = |e: rerun::RecordingStreamError| e.to_string();
     let (mem, storage) = RecordingStreamBuilder::new(app_id).memory().map_err(err)?;
     bp.blueprint.send(&mem, BlueprintActivation { make_active: true, make_default: true }).map_err(err)?;

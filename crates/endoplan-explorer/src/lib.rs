@@ -1,0 +1,21 @@
+//! endoplan's interactive explorer (issue 18): the official Rerun viewer embedded in an eframe
+//! window, with an egui control panel on the left holding one widget per single-run flag of the
+//! `endoplan` CLI. Plans run on worker threads and stream into the embedded viewer through an
+//! in-process log channel; each plan is a new recording, named by what it is.
+//!
+//! Layers: [`fields`] (the panel's logic: fields → the CLI's validated request, no UI),
+//! [`worker`] (a plan on a thread: the CLI's recorder on a channel sink, the live table,
+//! cancelling), [`app`] (the window: the viewer, the panel, picks, live mode), [`headless`]
+//! (the same app in a kittest harness: `--screenshot-to`, the UI tests).
+#![warn(missing_docs)]
+
+pub mod app;
+pub mod fields;
+pub mod frame_stats;
+pub mod headless;
+pub mod sink;
+pub mod sweep_tab;
+pub mod worker;
+
+pub use app::{ExplorerApp, ExplorerOptions};
+pub use fields::Fields;

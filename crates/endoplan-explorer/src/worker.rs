@@ -1,0 +1,411 @@
+//! A plan on a worker thread: the session of the request, recorded into a new recording that
+//! streams into the embedded viewer, with a live results table and a cancel flag the recorder
+//! turns into `ControlFlow::Break` after the current iteration.
+
+use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use endoplan::output::recording::{blueprint, view_props, RerunRecorder};
+use endoplan_core::config::{Config, RecordEvery, Request};
+use endoplan_core::method::planner::{IterationRecord, Run, RunSpec};
+use endoplan_core::model::{ControlSystem, SpeedHooks};
+use endoplan_core::report::status_word;
+use endoplan_core::session::{self, Recorder};
+use endoplan_core::systems::{self, Visit};
+use rerun::external::re_viewer::external::egui;
+use rerun::external::re_viewer::external::parking_lot::Mutex;
+use rerun::external::re_viewer::external::re_log_channel::LogSender;
+use rerun::external::re_log_types::{ApplicationId, StoreId};
+use rerun::{Color, Mesh3D, RecordingStream, RecordingStreamBuilder};
+
+use crate::sink::ViewerSink;
+
+/// What a plan is: the validated request, what its recording keeps, its name.
+#[derive(Debug, Clone)]
+pub struct PlanSpec {
+    /// The request (valid for its system).
+    pub request: Request,
+    /// `--record-every`.
+    pub record_every: RecordEvery,
+    /// The recording's name.
+    pub name: String,
+    /// Log a pickable ground plane under each run's scene (clicks on the ground give a position).
+    pub pick_plane: bool,
+}
+
+/// The recording's application id: one per system and run set ("endoplan-ball-pinv-dc-guard"),
+/// because the viewer keeps one blueprint per application id and each run set has its own
+/// layout; plans of the same set share it (and the layout changes made to it in the viewer).
+pub fn application_id<S, const N: usize, const M: usize, const R: usize>(
+    config: &Config<S, N, M, R>,
+) -> Result<ApplicationId, String>
+where
+    S: ControlSystem<N, M, R>,
+{
+    let keys: Vec<String> = config.runs.iter().map(RunSpec::key).collect();
+    let id = format!("endoplan-{}-{}", config.system.info().key, keys.join("-"));
+    ApplicationId::try_new(id.clone()).map_err(|e| format!("application id {id}: {e}"))
+}
+
+/// One row of the results table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// The run's name ("pinv", "dc+guard").
+    pub run: String,
+    /// "queued", "running", "converged", "not converged", "failed" or "stopped".
+    pub status: String,
+    /// The iteration (the last one once finished).
+    pub iteration: usize,
+    /// ‖e‖ of that iteration.
+    pub error_norm: f64,
+    /// Crossings of the watched set by its path.
+    pub crossings: usize,
+    /// Smallest margin along its path.
+    pub min_margin: Option<f64>,
+}
+
+/// What the worker shares with the UI thread.
+#[derive(Debug, Default)]
+pub struct Shared {
+    /// The table, one row per run.
+    pub rows: Vec<Row>,
+    /// The recording's store id, once the stream exists.
+    pub store_id: Option<StoreId>,
+    /// Set when the session has returned (the runs are computed; the recording may still be
+    /// on its way to the viewer).
+    pub computed_at: Option<Instant>,
+    /// Set when the worker has sent everything and ended.
+    pub finished_at: Option<Instant>,
+    /// Why the plan could not run.
+    pub error: Option<String>,
+}
+
+/// A running (or finished) plan.
+pub struct Plan {
+    /// The recording's name.
+    pub name: String,
+    /// Raised to stop the plan after the current iteration.
+    pub cancel: Arc<AtomicBool>,
+    /// Rows, store id, end.
+    pub shared: Arc<Mutex<Shared>>,
+    /// When the plan started.
+    pub started: Instant,
+    /// When cancelling was asked for.
+    pub cancelled_at: Option<Instant>,
+    /// The table when cancelling was asked for.
+    pub rows_at_cancel: Option<Vec<Row>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl Plan {
+    /// Starts `request` on a worker thread, recording into `tx` as a recording named `name`;
+    /// `ctx` is asked to repaint after every iteration.
+    pub fn start(spec: PlanSpec, tx: LogSender, ctx: egui::Context) -> Self {
+        let PlanSpec { request, record_every, name, pick_plane } = spec;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let shared = Arc::new(Mutex::new(Shared::default()));
+        let job = Job { name: name.clone(), tx, cancel: cancel.clone(), shared: shared.clone(), ctx, pick_plane, record_every };
+        let started = Instant::now();
+        let thread = std::thread::Builder::new().name("endoplan-plan".into()).spawn(move || {
+            let system = request.system;
+            let shared = job.shared.clone();
+            let ctx = job.ctx.clone();
+            let outcome = systems::with_system(system, JobFor { job, request });
+            let mut s = shared.lock();
+            s.error = outcome.err();
+            s.finished_at = Some(Instant::now());
+            drop(s);
+            ctx.request_repaint();
+        });
+        let thread = match thread {
+            Ok(t) => Some(t),
+            Err(e) => {
+                let mut s = shared.lock();
+                s.error = Some(format!("could not start the worker thread: {e}"));
+                s.finished_at = Some(Instant::now());
+                None
+            }
+        };
+        Self { name, cancel, shared, started, cancelled_at: None, rows_at_cancel: None, thread }
+    }
+
+    /// Asks the worker to stop after its current iteration (never waits).
+    pub fn cancel(&mut self) {
+        let s = self.shared.lock();
+        if self.cancelled_at.is_none() && s.finished_at.is_none() {
+            self.cancelled_at = Some(Instant::now());
+            self.rows_at_cancel = Some(s.rows.clone());
+        }
+        // Raised while the table is locked: the worker is between two table updates.
+        self.cancel.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether the worker has ended.
+    pub fn is_finished(&self) -> bool {
+        self.shared.lock().finished_at.is_some()
+    }
+
+    /// Time from cancelling to the worker's end, once both happened.
+    pub fn cancel_latency(&self) -> Option<Duration> {
+        let end = self.shared.lock().finished_at?;
+        Some(end.saturating_duration_since(self.cancelled_at?))
+    }
+
+    /// Time from cancelling to the end of the computation (the session's return).
+    pub fn cancel_compute_latency(&self) -> Option<Duration> {
+        let end = self.shared.lock().computed_at?;
+        Some(end.saturating_duration_since(self.cancelled_at?))
+    }
+
+    /// Time from start to the worker's end, once it ended.
+    pub fn duration(&self) -> Option<Duration> {
+        Some(self.shared.lock().finished_at?.saturating_duration_since(self.started))
+    }
+
+    /// Joins the thread if it has ended (never blocks on a running one).
+    pub fn reap(&mut self) {
+        if self.is_finished() {
+            if let Some(t) = self.thread.take() {
+                let _ = t.join();
+            }
+        }
+    }
+}
+
+struct Job {
+    name: String,
+    tx: LogSender,
+    cancel: Arc<AtomicBool>,
+    shared: Arc<Mutex<Shared>>,
+    ctx: egui::Context,
+    pick_plane: bool,
+    record_every: RecordEvery,
+}
+
+struct JobFor {
+    job: Job,
+    request: Request,
+}
+
+impl Visit for JobFor {
+    type Output = Result<(), String>;
+    fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
+    where
+        S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
+    {
+        let Self { job, request } = self;
+        let config = request.validate_for(sys).map_err(|e| e.to_string())?;
+        let rec = open_stream(&job.name, job.tx.clone(), &config)?;
+        {
+            let mut s = job.shared.lock();
+            s.store_id = rec.store_info().map(|i| i.store_id);
+            s.rows = config.runs.iter().map(|r| Row::queued(&r.name)).collect();
+        }
+        if job.pick_plane {
+            log_pick_planes(&rec, &config).map_err(|e| e.to_string())?;
+        }
+        let mut recorder = RerunRecorder::new(rec.clone(), &config, job.record_every);
+        let mut live = Live { inner: &mut recorder, job: &job, cancelled: false };
+        let _outcome = session::run(&config, &mut live);
+        job.shared.lock().computed_at = Some(Instant::now());
+        let error = recorder.into_error();
+        // Everything is in the viewer once the channel's flush marker has been processed.
+        let flushed = rec.flush_with_timeout(Duration::from_secs(30));
+        drop(rec);
+        match (error, flushed) {
+            (Some(e), _) => Err(format!("the recording may be incomplete: {e}")),
+            (None, Err(e)) => Err(format!("the viewer did not take the recording: {e}")),
+            (None, Ok(())) => Ok(()),
+        }
+    }
+}
+
+/// A new recording on the viewer's channel, with the CLI's blueprint.
+fn open_stream<S, const N: usize, const M: usize, const R: usize>(
+    name: &str,
+    tx: LogSender,
+    config: &Config<S, N, M, R>,
+) -> Result<RecordingStream, String>
+where
+    S: ControlSystem<N, M, R> + 'static,
+{
+    let app_id = application_id(config)?;
+    let rec = RecordingStreamBuilder::new(app_id.clone())
+        .recording_name(name)
+        .set_sinks(vec![Box::new(ViewerSink::new(tx)) as Box<dyn rerun::sink::LogSink>])
+        .map_err(|e| e.to_string())?;
+    view_props::send(&rec, app_id, &blueprint::default_blueprint(config))?;
+    rec.set_log_time_enabled(false);
+    rec.set_log_tick_enabled(false);
+    Ok(rec)
+}
+
+/// A large flat mesh just under each run's ground grid: clicks on empty ground then hit
+/// geometry, so the viewer reports the clicked 3D position (it reports none for empty space).
+fn log_pick_planes<S, const N: usize, const M: usize, const R: usize>(
+    rec: &RecordingStream,
+    config: &Config<S, N, M, R>,
+) -> Result<(), rerun::RecordingStreamError>
+where
+    S: ControlSystem<N, M, R>,
+{
+    let a = config.system.ground_position(&config.problem.q0);
+    let b = config.system.target_position(&config.problem.target);
+    let (cx, cy) = (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]));
+    let half = (5.0 * (a[0] - b[0]).abs().max((a[1] - b[1]).abs())).max(10.0);
+    let z = -0.002_f32;
+    let corners = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+        .map(|(sx, sy)| [(cx + sx * half) as f32, (cy + sy * half) as f32, z]);
+    let plane = Mesh3D::new(corners)
+        .with_triangle_indices([[0, 1, 2], [0, 2, 3]])
+        .with_albedo_factor(*Color::from_rgb(225, 225, 220));
+    for run in &config.runs {
+        rec.log_static(format!("/{}/pick_plane", run.key()), &plane)?;
+    }
+    Ok(())
+}
+
+impl Row {
+    fn queued(run: &str) -> Self {
+        Self { run: run.to_string(), status: "queued".into(), iteration: 0, error_norm: f64::NAN, crossings: 0, min_margin: None }
+    }
+}
+
+
+/// Forwards to the Rerun recorder, keeps the table live, and stops on the cancel flag.
+struct Live<'a, const N: usize, const M: usize, const R: usize> {
+    inner: &'a mut dyn Recorder<N, M, R>,
+    job: &'a Job,
+    cancelled: bool,
+}
+
+impl<const N: usize, const M: usize, const R: usize> Live<'_, N, M, R> {
+    fn update(&self, index: usize, f: impl FnOnce(&mut Row)) {
+        let mut s = self.job.shared.lock();
+        if let Some(row) = s.rows.get_mut(index) {
+            f(row);
+        }
+        drop(s);
+        self.job.ctx.request_repaint();
+    }
+}
+
+impl<const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for Live<'_, N, M, R> {
+    fn iteration(&mut self, index: usize, run: &RunSpec, record: &IterationRecord<'_, N, M, R>) -> ControlFlow<()> {
+        let flow = self.inner.iteration(index, run, record);
+        self.update(index, |row| {
+            row.status = "running".into();
+            row.iteration = record.index;
+            row.error_norm = record.error_norm;
+            row.crossings = record.crossings.len();
+            row.min_margin = record.min_margin;
+        });
+        if self.job.cancel.load(Ordering::SeqCst) {
+            self.cancelled = true;
+            return ControlFlow::Break(());
+        }
+        flow
+    }
+
+    fn finished(&mut self, index: usize, run: &Run<N, M, R>) {
+        self.inner.finished(index, run);
+        let cancelled = self.cancelled;
+        self.update(index, |row| {
+            row.status = if cancelled { "stopped".into() } else { status_word(run.status).into() };
+            row.iteration = run.iterations;
+            row.error_norm = run.error_norm;
+            row.crossings = run.crossings.len();
+            row.min_margin = run.min_margin;
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fields::Fields;
+    use endoplan_core::session::NoRecording;
+    use rerun::external::re_viewer::external::re_log_channel::{LogReceiver, SmartMessagePayload};
+    use std::sync::atomic::AtomicUsize;
+
+    /// Reads the channel as the viewer would (answering flushes); counts the log messages.
+    fn drain(rx: LogReceiver) -> Arc<AtomicUsize> {
+        let count = Arc::new(AtomicUsize::new(0));
+        let c = count.clone();
+        std::thread::spawn(move || {
+            while let Ok(msg) = rx.recv() {
+                match msg.payload {
+                    SmartMessagePayload::Flush { on_flush_done } => on_flush_done(),
+                    SmartMessagePayload::Msg(_) => {
+                        c.fetch_add(1, Ordering::SeqCst);
+                    }
+                    _ => {}
+                }
+            }
+        });
+        count
+    }
+
+    fn plan_of(fields: &Fields) -> (Plan, Arc<AtomicUsize>) {
+        let c = fields.check().expect("valid fields");
+        let (tx, rx) = crate::sink::channel();
+        let count = drain(rx);
+        let spec = PlanSpec { request: c.request, record_every: c.record_every, name: c.name, pick_plane: true };
+        (Plan::start(spec, tx, egui::Context::default()), count)
+    }
+
+    fn wait(plan: &Plan, mut until: impl FnMut(&Plan) -> bool) {
+        let start = Instant::now();
+        while !until(plan) {
+            assert!(start.elapsed() < Duration::from_secs(300), "the plan did not get there: {:?}", plan.shared.lock());
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+
+    struct Direct(Request);
+
+    impl Visit for Direct {
+        type Output = Vec<(String, &'static str, usize, f64, usize)>;
+        fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
+        where
+            S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
+        {
+            let config = self.0.validate_for(sys).expect("valid");
+            let runs = session::run(&config, &mut NoRecording).runs;
+            runs.iter().map(|r| (r.spec.name.clone(), status_word(r.status), r.iterations, r.error_norm, r.crossings.len())).collect()
+        }
+    }
+
+    #[test]
+    fn a_plan_fills_the_table_with_the_sessions_numbers_and_streams_a_recording() {
+        let fields = Fields::default();
+        let (mut plan, count) = plan_of(&fields);
+        wait(&plan, Plan::is_finished);
+        plan.reap();
+        let s = plan.shared.lock();
+        assert_eq!(s.error, None);
+        assert!(s.store_id.is_some() && count.load(Ordering::SeqCst) > 10, "{} messages", count.load(Ordering::SeqCst));
+        let shown: Vec<_> = s.rows.iter().map(|r| (r.run.clone(), r.status.as_str(), r.iteration, r.error_norm, r.crossings)).collect();
+        let want = systems::with_system(fields.system, Direct(fields.check().expect("valid").request));
+        assert_eq!(shown, want);
+    }
+
+    #[test]
+    fn cancel_stops_the_run_after_the_iteration_in_progress() {
+        let mut fields = Fields::default();
+        fields.target[0] = "3".into();
+        fields.target[1] = "-2".into();
+        let (mut plan, _) = plan_of(&fields);
+        wait(&plan, |p| p.shared.lock().rows.first().is_some_and(|r| r.iteration >= 5));
+        plan.cancel();
+        let seen = plan.rows_at_cancel.clone().expect("the table at the cancel");
+        wait(&plan, Plan::is_finished);
+        let rows = plan.shared.lock().rows.clone();
+        assert_eq!((rows[0].status.as_str(), rows[1].status.as_str()), ("stopped", "stopped"), "{rows:?}");
+        assert!(rows[0].iteration <= seen[0].iteration + 1, "{rows:?} after the flag at {:?}", seen[0]);
+        assert_eq!(rows[1].iteration, 0);
+    }
+}

@@ -1,0 +1,253 @@
+//! UI tests of the explorer in an `egui_kittest` harness on wgpu (software Vulkan works). Run
+//! them one at a time: `cargo test -p endoplan-explorer --profile explorer -- --test-threads=1`.
+
+use std::time::Duration;
+
+use egui_kittest::kittest::{NodeT as _, Queryable as _};
+use egui_kittest::Harness;
+use endoplan_core::config::{Request, RunList};
+use endoplan_core::model::SpeedHooks;
+use endoplan_core::report::{status_word, Document};
+use endoplan_core::session::{self, NoRecording};
+use endoplan_core::systems::{with_system, Visit};
+use endoplan_explorer::app::panel_view::TABLE_HEADER;
+use endoplan_explorer::headless::{harness, step_until};
+use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
+use rerun::external::re_viewer::external::egui::{self, accesskit::Role, Key, Modifiers};
+use rerun::external::re_viewer::MainThreadToken;
+
+const SIZE: egui::Vec2 = egui::vec2(1600.0, 1000.0);
+const TIMEOUT: Duration = Duration::from_secs(600);
+
+fn new_harness(options: ExplorerOptions) -> Harness<'static, ExplorerApp> {
+    let mut h = harness(SIZE, MainThreadToken::i_promise_i_am_only_using_this_for_a_test(), options)
+        .expect("a wgpu adapter (install mesa-vulkan-drivers for software Vulkan)");
+    h.step();
+    h
+}
+
+/// Replaces the text of the field labelled `label` by typing.
+fn type_into(h: &mut Harness<'static, ExplorerApp>, label: &str, text: &str) {
+    h.get_by_label(label).click();
+    h.step();
+    h.key_press_modifiers(Modifiers::COMMAND, Key::A);
+    h.step();
+    h.get_by_label(label).type_text(text);
+    h.step();
+    h.step();
+}
+
+/// The results table as shown: the labels after its header, six per row (a label's text is
+/// its AccessKit value).
+fn table(h: &Harness<'static, ExplorerApp>) -> Vec<Vec<String>> {
+    let labels: Vec<String> = h
+        .query_all_by_role(Role::Label)
+        .filter_map(|n| n.accesskit_node().label().or_else(|| n.accesskit_node().value()))
+        .collect();
+    let Some(start) = labels.windows(6).position(|w| w == TABLE_HEADER) else {
+        eprintln!("no table header among the labels: {labels:?}");
+        return Vec::new();
+    };
+    let runs = h.state().rows().len();
+    labels[start + 6..].chunks(6).take(runs).map(<[String]>::to_vec).collect()
+}
+
+/// The CLI's JSON document of `request` (the `--json` path: the session without recording,
+/// `Outcome::document`, serialized and read back), as the table's six columns.
+struct CliJson(Request);
+
+impl Visit for CliJson {
+    type Output = Vec<Vec<String>>;
+    fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
+    where
+        S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
+    {
+        let config = self.0.validate_for(sys).expect("valid");
+        let text = serde_json::to_string(&session::run(&config, &mut NoRecording).document(&config)).expect("JSON");
+        let doc: Document = serde_json::from_str(&text).expect("the CLI's JSON reads back");
+        doc.runs
+            .iter()
+            .map(|r| {
+                let e = r.final_error.map_or_else(|| "NaN".into(), |e| format!("{e:.3e}"));
+                let m = r.min_margin.map_or_else(|| "–".into(), |m| format!("{m:.1e}"));
+                vec![r.name.clone(), status_word(r.status).into(), r.iterations.to_string(), e, r.crossings.len().to_string(), m]
+            })
+            .collect()
+    }
+}
+
+#[test]
+fn a_typed_target_plans_and_fills_the_table_and_a_bad_field_disables_plan() {
+    let mut h = new_harness(ExplorerOptions::default());
+    type_into(&mut h, "target x", "1.2");
+    type_into(&mut h, "target y", "0.7");
+    assert_eq!(&h.state().fields.target[..2], ["1.2", "0.7"]);
+    assert!(!h.get_by_label("Plan").accesskit_node().is_disabled());
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(h.state().plan.is_some(), "Plan started nothing");
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    h.step();
+    let shown = table(&h);
+    // The same flags as the CLI takes them: --target 1.2,0.7,-0.785… (the ball's default ψ).
+    let psi = Fields::default().target[2].clone();
+    let request = Request { target: Some(vec![1.2, 0.7, psi.parse().expect("a number")]), ..Request::default() };
+    let expected = with_system(request.system, CliJson(request));
+    assert_eq!(shown.len(), expected.len(), "rows: {shown:?}");
+    assert_eq!(shown, expected, "the table against the CLI's JSON of the same flags");
+
+    type_into(&mut h, "target x", "abc");
+    assert!(h.get_by_label("Plan").accesskit_node().is_disabled(), "Plan must be disabled with a bad field");
+    h.get_by_label("--target 'abc' is not a number");
+    type_into(&mut h, "gamma γ", "0");
+    h.get_by_label("--gamma 0 is out of range: expected (0, 1]");
+}
+
+/// A point of the first run's 3D view, in points, at the default 1600×1000 layout with the
+/// default target: above the grid's far-left corner, where only the pick plane (if any) is.
+const OFF_GRID: egui::Pos2 = egui::pos2(465.0, 81.0);
+
+/// Plans the defaults, then hovers and clicks `at` with renders in between (the viewer's GPU
+/// picking needs rendered frames); the clicks reported.
+fn plan_then_click(options: ExplorerOptions, at: egui::Pos2) -> (Harness<'static, ExplorerApp>, usize) {
+    let mut h = new_harness(options);
+    h.state_mut().replan_on_pick = true;
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    let before = h.state().picked.len();
+    for i in 0..12 {
+        h.hover_at(at + egui::vec2((i % 2) as f32, 0.0));
+        h.step();
+        let image = h.render().expect("render");
+        if i == 11 {
+            if let Ok(p) = std::env::var("EXPLORER_HOVER_SHOT") {
+                image.save(p).expect("save");
+            }
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton { pos: at, button: egui::PointerButton::Primary, pressed, modifiers: Modifiers::NONE });
+        h.step();
+        h.render().expect("render");
+    }
+    for _ in 0..3 {
+        h.step();
+    }
+    (h, before)
+}
+
+#[test]
+fn a_click_on_the_ground_plane_gives_its_position_and_replans_there() {
+    let (mut h, before) = plan_then_click(ExplorerOptions::default(), OFF_GRID);
+    let picked = h.state().picked[before..].to_vec();
+    let hit = picked.iter().find(|p| p.position.is_some()).unwrap_or_else(|| panic!("no position in {picked:?}"));
+    assert_eq!(hit.what, "/pinv/pick_plane", "{picked:?}");
+    let [x, y, z] = hit.position.unwrap();
+    assert!(z.abs() < 0.01, "the plane is at z = -0.002, got {z}");
+    assert_eq!(&h.state().fields.target[..2], [format!("{x:.3}"), format!("{y:.3}")]);
+    let name = h.state().plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
+    let typed: f64 = h.state().fields.target[0].parse().expect("a number");
+    assert!(name.contains(&format!("({typed:.2}, ")), "the re-plan targets the click: {name}");
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the re-plan did not finish");
+    eprintln!("clicked {picked:?}; re-planned {name}");
+}
+
+#[test]
+fn a_click_on_empty_ground_without_the_plane_gives_no_position() {
+    let options = ExplorerOptions { pick_plane: false, ..ExplorerOptions::default() };
+    let (h, before) = plan_then_click(options, OFF_GRID);
+    let picked = h.state().picked[before..].to_vec();
+    assert!(!picked.is_empty(), "the click selected nothing");
+    assert!(picked.iter().all(|p| p.position.is_none()), "{picked:?}");
+    assert!(picked[0].what.starts_with("view: pinv"), "{picked:?}");
+    eprintln!("clicked {picked:?}");
+}
+
+/// Steps until the current plan's first row is running past iteration `k`.
+fn until_running(h: &mut Harness<'static, ExplorerApp>, k: usize) {
+    let running = |h: &Harness<'_, ExplorerApp>| h.state().rows().first().is_some_and(|r| r.status == "running" && r.iteration >= k);
+    assert!(step_until(h, TIMEOUT, running), "the plan never ran past iteration {k}");
+}
+
+#[test]
+fn stop_and_a_new_plan_cancel_the_running_plan_within_an_iteration() {
+    // dc to a far target with a high cap runs for many seconds.
+    let request = Request { target: Some(vec![3.0, -2.0, -0.785]), algorithm: "dc,pinv".parse::<RunList>().expect("runs"), ..Request::default() };
+    let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+    let mut h = new_harness(ExplorerOptions { fields, ..ExplorerOptions::default() });
+    h.get_by_label("Plan").click();
+    h.step();
+    until_running(&mut h, 20);
+    let at_stop = h.state().rows()[0].iteration;
+    h.get_by_label("Stop").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "Stop did not end the plan");
+    let rows = h.state().rows();
+    assert_eq!((rows[0].status.as_str(), rows[1].status.as_str()), ("stopped", "stopped"), "{rows:?}");
+    // The worker stops after the iteration it is in when the flag goes up (the UI saw at_stop
+    // one frame earlier); the run after it stops at its first iteration.
+    let plan = h.state().plan.as_ref().expect("a plan");
+    let seen = plan.rows_at_cancel.clone().expect("the table at the cancel");
+    assert!(rows[0].iteration <= seen[0].iteration + 1, "{rows:?} (flag raised at {})", seen[0].iteration);
+    assert_eq!(rows[1].iteration, 0, "{rows:?}");
+    let (compute, worker) = (plan.cancel_compute_latency().expect("a latency"), plan.cancel_latency().expect("a latency"));
+    eprintln!(
+        "Stop seen at iteration {at_stop}, flag raised at {}: {rows:?}; computing ended {compute:?}, the worker {worker:?} after the flag",
+        seen[0].iteration
+    );
+
+    h.get_by_label("Plan").click();
+    h.step();
+    until_running(&mut h, 20);
+    let first = h.state().plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the new plan did not finish");
+    let second = h.state().plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
+    assert!(first.is_some() && first != second, "a new plan is a new recording");
+    assert_eq!(h.state().viewer().active_recording_id(), second.as_ref(), "the viewer shows the newest plan");
+    let first = first.expect("checked");
+    h.state().show_plan(&first);
+    h.step();
+    h.step();
+    assert_eq!(h.state().viewer().active_recording_id(), Some(&first), "the earlier plan is still in the viewer");
+    let notes = h.state().notes.clone();
+    eprintln!("notes: {notes:?}");
+    assert_eq!(notes.iter().filter(|n| n.contains("after the cancel")).count(), 2, "the replaced plan was not cancelled: {notes:?}");
+}
+
+/// Live mode: a change of the target re-plans after the debounce (a change while planning
+/// cancels the stale plan), and the change-to-finished time of each plan is kept.
+#[test]
+fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency() {
+    for runs in ["pinv", "dc"] {
+        let request = Request { algorithm: runs.parse::<RunList>().expect("runs"), ..Request::default() };
+        let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+        let mut h = new_harness(ExplorerOptions { fields, live: true, ..ExplorerOptions::default() });
+        let settled = |h: &Harness<'_, ExplorerApp>| h.state().plan.is_some() && h.state().is_idle_and_ingested();
+        assert!(step_until(&mut h, TIMEOUT, settled), "live mode did not plan the first fields");
+        let mut latencies = Vec::new();
+        for k in 1..=3 {
+            let before = h.state().live_latencies.len();
+            h.state_mut().fields.target[0] = format!("{:.2}", 1.0 + 0.05 * k as f64);
+            let done = |h: &Harness<'_, ExplorerApp>| h.state().live_latencies.len() > before && h.state().is_idle_and_ingested();
+            assert!(step_until(&mut h, TIMEOUT, done), "live mode did not re-plan after change {k}");
+            let name = h.state().plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
+            assert!(name.contains(&format!("target ({:.2}, ", 1.0 + 0.05 * k as f64)), "{name}");
+            latencies.push(*h.state().live_latencies.last().expect("a latency"));
+        }
+        eprintln!("live {runs}: change → finished {:?}", latencies.iter().map(|d| d.as_millis()).collect::<Vec<_>>());
+        if runs == "pinv" {
+            continue;
+        }
+        // A change while a (long, dc) plan runs: the stale plan is cancelled, the new one finishes.
+        h.state_mut().fields.target[0] = "1.5".into();
+        assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_planning()), "no plan after the change");
+        h.state_mut().fields.target[0] = "1.6".into();
+        assert!(step_until(&mut h, TIMEOUT, |h| h.state().plan.as_ref().is_some_and(|p| p.name.contains("(1.60, ")) && h.state().is_idle_and_ingested()), "the last change was not planned");
+        let notes = h.state().notes.clone();
+        assert!(notes.iter().any(|n| n.contains("(1.50, ") && n.contains("after the cancel")), "the stale plan was not cancelled: {notes:?}");
+    }
+}
