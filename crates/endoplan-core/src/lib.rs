@@ -8,7 +8,9 @@
 //! - [`watch`]: the watched set along paths: margin samples and crossings;
 //! - [`method`]: the truncated Fourier basis, RK4 of the end-point map (3.2) and its discrete
 //!   adjoint (the Jacobian 3.3, the mobility matrix 3.10), the right inverses (2.7, 3.9) with
-//!   damping, the Jacobian algorithm (3.4) and the pole guard's null-space barrier;
+//!   damping (and from the square-root form of D), the Jacobian algorithm (3.4) with its
+//!   θ-steppings (the paper's fixed step, or the flow with error control) and the pole guard's
+//!   null-space barrier;
 //! - [`systems`]: the rolling ball of Section 4, the unicycle, the car with one trailer, the
 //!   planar 3R arm of Section 2, and the registry behind `--system`;
 //! - [`config`]: a validated planning request and every default and range;
@@ -32,6 +34,7 @@ pub use method::inverse::Damping;
 pub use method::planner::{
     solve, Algorithm, DcVariant, PinvVariant, Problem, Run, RunSpec, Settings, Status, StopReason,
 };
+pub use method::theta_step::ThetaStep;
 pub use model::ControlSystem;
 pub use systems::ball::RollingBall;
 pub use systems::SystemKey;

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::config::Config;
 use crate::method::planner::{self, IterationRecord, Run, RunSpec, Status};
 use crate::model::{SpeedHooks, Watch};
-use crate::report::{self, Document, ProblemJson, RunJson};
+use crate::report::{self, Document, ProblemJson, SingleRunJson};
 
 /// Receives every iteration of every run, and every finished run, of a system with `N` states,
 /// `M` controls and `R` outputs.
@@ -69,7 +69,10 @@ impl<const N: usize, const M: usize, const R: usize> Outcome<N, M, R> {
     /// The JSON document (`--json`).
     pub fn document<S: SpeedHooks<N, M, R>>(&self, config: &Config<S, N, M, R>) -> Document {
         let watch = config.system.watch();
-        Document { problem: ProblemJson::new(config), runs: self.runs.iter().map(|r| RunJson::new(r, watch)).collect() }
+        Document {
+            problem: ProblemJson::new(config),
+            runs: self.runs.iter().map(|r| SingleRunJson::new(r, watch)).collect(),
+        }
     }
 
     /// The tables for people.

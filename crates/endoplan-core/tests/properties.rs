@@ -8,6 +8,7 @@ use std::ops::ControlFlow;
 use endoplan_core::method::basis::FourierBasis;
 use endoplan_core::method::integration::{Extras, Integrator};
 use endoplan_core::method::planner::{self, Algorithm, DcVariant, PinvVariant, Problem, Settings, Status};
+use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::numerics::spd::SpdFactor;
 use endoplan_core::watch;
 use endoplan_core::RollingBall;
@@ -66,9 +67,10 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
 
     #[test]
-    fn planner_steps_are_finite_or_reported(c in case(), gamma in 0.01f64..1.0) {
+    fn planner_steps_are_finite_or_reported(c in case(), gamma in 0.01f64..1.0, adaptive in prop::option::of(-6.0f64..-1.0)) {
         let alg = ALGORITHMS[c.algorithm];
-        let settings = Settings { gamma, tol: 1e-4, max_iter: 6, ..Settings::default() };
+        let theta_step = adaptive.map_or(ThetaStep::Fixed, |r| ThetaStep::adaptive(10f64.powf(r)));
+        let settings = Settings { gamma, tol: 1e-4, max_iter: 6, theta_step, ..Settings::default() };
         let lambda0 = DVector::from_vec(c.lambda.clone());
         let mut seen = 0;
         let run = planner::solve(&RollingBall::default(), &problem(&c), &settings, alg, &lambda0, |rec| {
@@ -153,11 +155,13 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
 
     /// With the pole guard, once an iterate's path is pole-free no accepted iterate crosses a
-    /// pole, whatever the inverse, target, horizon, grid and step.
+    /// pole, whatever the inverse, target, horizon, grid and step, with the fixed step or the
+    /// adaptive flow (at RTOL from 1e-4 to 0.1).
     #[test]
-    fn the_pole_guard_never_accepts_a_crossing((c, gamma) in guarded_case()) {
+    fn the_pole_guard_never_accepts_a_crossing((c, gamma) in guarded_case(), adaptive in prop::option::of(-4.0f64..-1.0)) {
         let spec = planner::RunSpec { name: "guarded".into(), algorithm: ALGORITHMS[c.algorithm], pole_guard: true };
-        let settings = Settings { gamma, tol: 1e-6, max_iter: 15, ..Settings::default() };
+        let theta_step = adaptive.map_or(ThetaStep::Fixed, |r| ThetaStep::adaptive(10f64.powf(r)));
+        let settings = Settings { gamma, tol: 1e-6, max_iter: 15, theta_step, ..Settings::default() };
         let lambda0 = DVector::from_vec(c.lambda.clone());
         let mut free_from = None;
         let mut violations = Vec::new();

@@ -59,7 +59,13 @@ fn the_papers_target_in_a_sweep_equals_the_single_run() {
     assert_eq!(row["target"], single["problem"]["target"]);
     assert_eq!(row["q0"], single["problem"]["q0"]);
     assert_eq!(row["horizon"], single["problem"]["horizon"]);
-    assert_eq!(strip_timing(&row["runs"]), strip_timing(&single["runs"]));
+    // The sweep's rows hold the run objects; the single run adds the θ-stepping's keys.
+    let rows = strip_timing(&row["runs"]);
+    let mut singles = strip_timing(&single["runs"]);
+    for (r, s) in rows.as_array().unwrap().iter().zip(singles.as_array_mut().unwrap()) {
+        s.as_object_mut().unwrap().retain(|k, _| r.get(k).is_some());
+    }
+    assert_eq!(rows, singles);
     // And the outcome the single run is known for: the pseudoinverse converges.
     assert_eq!(row["runs"][0]["status"], "converged");
 }

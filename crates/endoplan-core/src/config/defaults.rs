@@ -6,6 +6,7 @@ use crate::config::runs::{RunList, RunName, RunWord};
 use crate::method::algorithm::{DcVariant, PinvVariant};
 use crate::method::inverse::Damping;
 use crate::method::planner::Settings;
+use crate::method::theta_step::ThetaStep;
 use crate::systems::SystemKey;
 
 /// The defaults: the paper's problem and algorithm (Section 4: γ = 0.02, tol = 1e-4, h = 2,
@@ -44,6 +45,11 @@ impl Defaults {
     pub const TOL: f64 = 1e-4;
     /// The iteration cap: enough for the paper's DC run to reach its end.
     pub const MAX_ITER: usize = 20_000;
+    /// How θ is stepped: the paper's fixed step γ (`--theta-step fixed`).
+    pub const THETA_STEP: ThetaStep = ThetaStep::Fixed;
+    /// RTOL of `--theta-step adaptive` without `:RTOL`: the loosest at which every run on the
+    /// paper's problem stays resolved enough to meet its goals (pinv to 1e-8 in 96 evaluations).
+    pub const THETA_RTOL: f64 = 1e-2;
     /// Which iterates the recording keeps in full.
     pub const RECORD_EVERY: RecordEvery = RecordEvery::Auto;
     /// The seed of a sweep's random targets.
@@ -62,7 +68,7 @@ impl Defaults {
 }
 
 impl Default for Settings {
-    /// The paper's γ = 0.02, tol = 1e-4, with the default cap, no damping and the default κ.
+    /// The paper's γ = 0.02, tol = 1e-4, with the default cap, no damping, the default κ and the fixed step.
     fn default() -> Self {
         Self {
             gamma: Defaults::GAMMA,
@@ -70,6 +76,7 @@ impl Default for Settings {
             max_iter: Defaults::MAX_ITER,
             damping: Defaults::DAMPING,
             pole_kappa: Defaults::POLE_KAPPA,
+            theta_step: Defaults::THETA_STEP,
         }
     }
 }

@@ -1,6 +1,6 @@
 //! A validated planning request: the problem, the algorithm's settings, which inverses to run,
 //! and λ0. Every value a user can set is typed ([`Request`]: the system, the runs, the damping
-//! parse into the core's types), every default is in one place ([`Defaults`]), and every
+//! and the θ-step parse into the core's types), every default is in one place ([`Defaults`]), and every
 //! value is checked here, with the accepted range in the error ([`ranges`]).
 
 pub mod damping;
@@ -10,6 +10,7 @@ pub mod ranges;
 pub mod record;
 pub mod request;
 pub mod runs;
+pub mod theta_step;
 
 pub use damping::check_damping;
 pub use defaults::Defaults;

@@ -15,6 +15,7 @@ use crate::method::algorithm::{DcVariant, PinvVariant, RunSpec};
 use crate::method::basis::FourierBasis;
 use crate::method::inverse::Damping;
 use crate::method::planner::{Problem, Settings};
+use crate::method::theta_step::{ThetaStep, RTOL_RANGE};
 use crate::model::ControlSystem;
 use crate::systems::SystemKey;
 
@@ -53,6 +54,8 @@ pub struct Request {
     pub max_iter: usize,
     /// λ0, or the paper's (1, 0, …, 0).
     pub lambda0: Option<Vec<f64>>,
+    /// `--theta-step fixed|adaptive[:RTOL]`.
+    pub theta_step: ThetaStep,
 }
 
 impl Default for Request {
@@ -75,6 +78,7 @@ impl Default for Request {
             tol: Defaults::TOL,
             max_iter: Defaults::MAX_ITER,
             lambda0: None,
+            theta_step: Defaults::THETA_STEP,
         }
     }
 }
@@ -127,6 +131,9 @@ impl Request {
         let runs = self.algorithm.resolve(self.pinv, self.dc, self.pole_guard)?;
         check_range("pole-kappa", self.pole_kappa, KAPPA_RANGE.0, KAPPA_RANGE.1, true)?;
         check_damping(self.damping)?;
+        if let Some(rtol) = self.theta_step.rtol() {
+            check_range("theta-step", rtol, RTOL_RANGE.0, RTOL_RANGE.1, false)?;
+        }
         let damping = self.damping;
         Ok(Config {
             system,
@@ -143,6 +150,7 @@ impl Request {
                 max_iter: self.max_iter,
                 damping,
                 pole_kappa: self.pole_kappa,
+                theta_step: self.theta_step,
             },
             runs,
             lambda0,

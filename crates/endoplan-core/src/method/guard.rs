@@ -32,6 +32,24 @@ pub fn null_space_barrier(
     Ok(DVector::from_column_slice(projected.as_slice()))
 }
 
+/// Where the push fades, relative to the run's initial ‖e0‖ (see [`push_fade`]).
+pub const PUSH_FADE: f64 = 1.0;
+
+/// The push's weight ρ = min(1, ‖e‖ / (PUSH_FADE·‖e0‖)) in the guarded flow (3.4)
+/// dλ/dθ = −γ(J#e − κρ(I − J#_W J)W⁻¹∇h): the push vanishes on the solution set as the flow
+/// converges. Without it the push, the projected ascent of h along the solution manifold, never
+/// stops, and every step of it leaves the manifold at second order (halving a push quarters its
+/// effect on e), which the correction removes only at the rate γ: ‖e‖ stalls where the two
+/// balance.
+pub fn push_fade(error_norm: f64, initial_error: f64) -> f64 {
+    let reference = PUSH_FADE * initial_error;
+    if error_norm >= reference || reference.is_nan() || reference <= 0.0 {
+        1.0
+    } else {
+        error_norm / reference
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

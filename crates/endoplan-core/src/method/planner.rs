@@ -4,378 +4,29 @@
 //!
 //! from λ0 until ‖e‖ < tol (converged), the iteration cap (not converged), or an undefined or
 //! non-finite step (failed). Every iteration is handed to an observer (the recording), and the
-//! run keeps its summary and the last path that was evaluated in full.
+//! run keeps its summary and the last path that was evaluated in full. With
+//! `--theta-step adaptive` ([`Settings::theta_step`]) [`solve`] integrates the flow (3.4) with
+//! error control instead ([`crate::method::theta_step`]). A run's types are in
+//! [`crate::method::run`], re-exported here.
 
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
-use nalgebra::{DMatrix, DVector, SVector};
-use thiserror::Error;
+use nalgebra::DVector;
 
 use crate::method::basis::FourierBasis;
 use crate::method::guard;
-use crate::method::integration::{IntegrationError, Integrator};
-use crate::method::inverse::{self, Damping, RightInverse, Weight};
+use crate::method::integration::Integrator;
+use crate::method::run::{finish, iteration_record, step_direction, stop_check, Iterate, Step, Tally};
+use crate::method::theta_step::{adaptive, ThetaStep};
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
-use crate::numerics::spd::{smallest_singular_value, SingularMatrix, SpdFactor};
-use crate::watch::crossing::{self, Crossing, PathSample};
-use crate::watch::samples::samples_with_rates;
+use crate::numerics::spd::SpdFactor;
 
 pub use crate::method::algorithm::{Algorithm, DcVariant, Family, PinvVariant, RunSpec, UnknownChoice, Variant};
-
-/// A motion planning problem: reach y_d = `target` at T = `horizon` from `q0`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Problem<const N: usize, const R: usize> {
-    /// Initial state q0.
-    pub q0: SVector<f64, N>,
-    /// Desired output y_d.
-    pub target: SVector<f64, R>,
-    /// Horizon T.
-    pub horizon: f64,
-    /// Highest harmonic h of the control basis.
-    pub harmonics: usize,
-    /// RK4 steps on [0, T].
-    pub steps: usize,
-}
-
-/// The algorithm's parameters.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Settings {
-    /// Step γ of (3.4).
-    pub gamma: f64,
-    /// Stop when ‖e‖ < tol.
-    pub tol: f64,
-    /// Most updates applied.
-    pub max_iter: usize,
-    /// Damped least squares for every inverse (default: none, the paper's algorithm).
-    pub damping: Damping,
-    /// Gain κ of the pole guard's null-space barrier (used by guarded runs only).
-    pub pole_kappa: f64,
-}
-
-/// How a run ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
-pub enum Status {
-    /// ‖e‖ < tol.
-    Converged,
-    /// The iteration cap was reached first (or the run was interrupted).
-    NotConverged,
-    /// A step was undefined or non-finite; `reason` says which.
-    Failed,
-}
-
-/// Why a run stopped before converging.
-#[derive(Debug, Clone, PartialEq, Error)]
-pub enum StopReason {
-    /// The iteration cap was reached.
-    #[error("iteration cap {max_iter} reached")]
-    IterationCap {
-        /// The cap.
-        max_iter: usize,
-    },
-    /// The observer (Ctrl-C) stopped the run.
-    #[error("interrupted at iteration {k}")]
-    Interrupted {
-        /// The iteration.
-        k: usize,
-    },
-    /// The path or the step stopped being finite.
-    #[error("diverged at iteration {k}: {detail}")]
-    Diverged {
-        /// The iteration.
-        k: usize,
-        /// What became non-finite.
-        detail: String,
-    },
-    /// F(q) is singular at a sample of the path, so the DC inverse is undefined.
-    #[error("DC inverse undefined at iteration {k}: {source}")]
-    InertiaSingular {
-        /// The iteration.
-        k: usize,
-        /// Where and why.
-        source: IntegrationError,
-    },
-    /// The barrier log m² is undefined: the path sits on the watched set.
-    #[error("barrier undefined at iteration {k}: {source}")]
-    BarrierUndefined {
-        /// The iteration.
-        k: usize,
-        /// Where.
-        source: IntegrationError,
-    },
-    /// The matrix a pseudoinverse or the restricted DC inverse inverts is singular.
-    #[error("singular Jacobian at iteration {k}: {source}")]
-    SingularJacobian {
-        /// The iteration.
-        k: usize,
-        /// The matrix and its condition.
-        source: SingularMatrix,
-    },
-    /// The mobility matrix D of the projected DC inverse is singular.
-    #[error("singular mobility matrix at iteration {k}: {source}")]
-    SingularMobility {
-        /// The iteration.
-        k: usize,
-        /// The matrix and its condition.
-        source: SingularMatrix,
-    },
-    /// A metric (G0, W_F) could not be factorised.
-    #[error("singular metric at iteration {k}: {source}")]
-    SingularMetric {
-        /// The iteration.
-        k: usize,
-        /// The matrix and its condition.
-        source: SingularMatrix,
-    },
-    /// Every candidate step down to the floor of γ crossed the watched set (pole guard).
-    #[error("no crossing-free step at iteration {k} (correction and push halved down to γ = {gamma_floor:.1e})")]
-    NoCrossingFreeStep {
-        /// The iteration.
-        k: usize,
-        /// The smallest γ tried.
-        gamma_floor: f64,
-    },
-}
-
-/// What kind of reason stopped a run ([`StopReason::kind`]; `"reason_kind"` in the JSON, in
-/// snake_case).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
-pub enum StopKind {
-    /// [`StopReason::IterationCap`].
-    IterationCap,
-    /// [`StopReason::Interrupted`].
-    Interrupted,
-    /// [`StopReason::Diverged`].
-    Diverged,
-    /// [`StopReason::InertiaSingular`].
-    InertiaSingular,
-    /// [`StopReason::BarrierUndefined`].
-    BarrierUndefined,
-    /// [`StopReason::SingularJacobian`].
-    SingularJacobian,
-    /// [`StopReason::SingularMobility`].
-    SingularMobility,
-    /// [`StopReason::SingularMetric`].
-    SingularMetric,
-    /// [`StopReason::NoCrossingFreeStep`].
-    NoCrossingFreeStep,
-}
-
-impl StopKind {
-    /// The kind's stable snake_case name (as in the JSON).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            StopKind::IterationCap => "iteration_cap",
-            StopKind::Interrupted => "interrupted",
-            StopKind::Diverged => "diverged",
-            StopKind::InertiaSingular => "inertia_singular",
-            StopKind::BarrierUndefined => "barrier_undefined",
-            StopKind::SingularJacobian => "singular_jacobian",
-            StopKind::SingularMobility => "singular_mobility",
-            StopKind::SingularMetric => "singular_metric",
-            StopKind::NoCrossingFreeStep => "no_crossing_free_step",
-        }
-    }
-}
-
-impl std::fmt::Display for StopKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl StopReason {
-    /// The kind of the reason, for scripts (`"reason_kind"` in the JSON).
-    pub fn kind(&self) -> StopKind {
-        match self {
-            StopReason::IterationCap { .. } => StopKind::IterationCap,
-            StopReason::Interrupted { .. } => StopKind::Interrupted,
-            StopReason::Diverged { .. } => StopKind::Diverged,
-            StopReason::InertiaSingular { .. } => StopKind::InertiaSingular,
-            StopReason::BarrierUndefined { .. } => StopKind::BarrierUndefined,
-            StopReason::SingularJacobian { .. } => StopKind::SingularJacobian,
-            StopReason::SingularMobility { .. } => StopKind::SingularMobility,
-            StopReason::SingularMetric { .. } => StopKind::SingularMetric,
-            StopReason::NoCrossingFreeStep { .. } => StopKind::NoCrossingFreeStep,
-        }
-    }
-
-    /// The reason an evaluation of λ_k failed.
-    fn of_evaluation(k: usize, e: IntegrationError) -> Self {
-        match e {
-            IntegrationError::NonFinite { .. } => StopReason::Diverged { k, detail: e.to_string() },
-            IntegrationError::SingularInertia { .. } => StopReason::InertiaSingular { k, source: e },
-            IntegrationError::OnWatchedSet { .. } => StopReason::BarrierUndefined { k, source: e },
-        }
-    }
-}
-
-/// What the observer sees of one θ-iteration k: the state λ_k and everything evaluated there.
-pub struct IterationRecord<'a, const N: usize, const M: usize, const R: usize> {
-    /// k: the number of updates applied before this state.
-    pub index: usize,
-    /// λ_k.
-    pub lambda: &'a DVector<f64>,
-    /// e_k = K(λ_k) − y_d.
-    pub error: SVector<f64, R>,
-    /// ‖e_k‖.
-    pub error_norm: f64,
-    /// Step length of the time grid.
-    pub dt: f64,
-    /// q(t_j) along the path of λ_k.
-    pub trajectory: &'a [SVector<f64, N>],
-    /// u(t_j).
-    pub controls: &'a [SVector<f64, M>],
-    /// Pole crossings of the path.
-    pub crossings: &'a [Crossing],
-    /// Smallest |sin q_a| along the path (None for systems without a watched angle).
-    pub min_margin: Option<f64>,
-    /// Smallest singular value of J(λ_k).
-    pub sigma_min: f64,
-    /// Condition number of the matrix inverted for the step (None when no step is taken).
-    pub condition: Option<f64>,
-    /// ‖λ_{k+1} − λ_k‖ = γ‖J# e_k‖ (None when no step is taken).
-    pub step_norm: Option<f64>,
-    /// The damping μ applied to the step (None when no step is taken; 0 when undamped).
-    pub damping: Option<f64>,
-    /// Candidate steps rejected so far in this run (pole guard).
-    pub rejected_steps: usize,
-}
-
-/// The outcome of one run of the planner.
-#[derive(Debug, Clone)]
-pub struct Run<const N: usize, const M: usize, const R: usize> {
-    /// The run: its name, inverse and guard.
-    pub spec: RunSpec,
-    /// How it ended.
-    pub status: Status,
-    /// Why it failed or stopped early, if it did.
-    pub reason: Option<StopReason>,
-    /// Updates applied.
-    pub iterations: usize,
-    /// The last evaluated λ.
-    pub lambda: DVector<f64>,
-    /// Its error e = K(λ) − y_d.
-    pub error: SVector<f64, R>,
-    /// ‖e‖.
-    pub error_norm: f64,
-    /// Grid step.
-    pub dt: f64,
-    /// Its path q(t_j).
-    pub trajectory: Vec<SVector<f64, N>>,
-    /// Its controls u(t_j).
-    pub controls: Vec<SVector<f64, M>>,
-    /// Its pole crossings.
-    pub crossings: Vec<Crossing>,
-    /// Smallest |sin q_a| along it.
-    pub min_margin: Option<f64>,
-    /// Candidate steps the pole guard rejected.
-    pub rejected_steps: usize,
-    /// How many of the iterates λ_0..λ_K had a path that crossed a pole.
-    pub iterates_crossing: usize,
-    /// The smallest |sin q_a| over every iterate's path.
-    pub min_margin_all: Option<f64>,
-    /// Length of the ground path ∫√(x'² + y'²) dt (polygon through the samples).
-    pub path_length: f64,
-    /// ∫₀ᵀ |u|² dt = λᵀ G0 λ.
-    pub control_energy: f64,
-    /// Time spent planning, without the observer's time.
-    pub wall_time: Duration,
-}
-
-/// [`samples_with_rates`] for the integrator's last forward pass, with the margin and its
-/// gradient taken from the G it has at every node.
-fn samples_of<S, const N: usize, const M: usize, const R: usize>(
-    sys: &S,
-    it: &Integrator<N, M, R>,
-) -> Option<Vec<PathSample>>
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-{
-    samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates, |j, q| sys.margin_given_g(q, it.node_g(j)))
-}
-
-/// Ground path length: the polygon through the ground positions of the samples.
-fn path_length<S, const N: usize, const M: usize, const R: usize>(sys: &S, trajectory: &[SVector<f64, N>]) -> f64
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-{
-    let ground: Vec<[f64; 2]> = trajectory.iter().map(|q| sys.ground_position(q)).collect();
-    ground.windows(2).fold(0.0, |acc, w| acc + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-}
-
-/// One evaluated iterate λ_k: its path and what the run reports of it.
-struct Iterate<const N: usize, const M: usize, const R: usize> {
-    lambda: DVector<f64>,
-    error: SVector<f64, R>,
-    trajectory: Vec<SVector<f64, N>>,
-    controls: Vec<SVector<f64, M>>,
-    crossings: Vec<Crossing>,
-    min_margin: Option<f64>,
-}
-
-impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
-    /// The iterate of the integrator's last forward pass at `lambda`.
-    fn of<S>(sys: &S, it: &Integrator<N, M, R>, lambda: &DVector<f64>, target: &SVector<f64, R>) -> Self
-    where
-        S: SpeedHooks<N, M, R> + ?Sized,
-    {
-        let samples = samples_of(sys, it);
-        Self {
-            lambda: lambda.clone(),
-            error: it.output - target,
-            trajectory: it.trajectory.clone(),
-            controls: it.controls.clone(),
-            crossings: samples.as_deref().map(crossing::find_crossings).unwrap_or_default(),
-            min_margin: samples.as_deref().map(crossing::min_abs_margin),
-        }
-    }
-}
-
-/// A step direction d (the update is λ ← λ − γ d) and how it was obtained.
-struct Step {
-    /// The output correction J#e.
-    correction: DVector<f64>,
-    /// The pole guard's push κ(I − J#_W J)W⁻¹∇h (zero without the guard).
-    push: DVector<f64>,
-    condition: f64,
-    mu: f64,
-}
-
-impl Step {
-    /// d = J#e − κ(I − J#_W J)W⁻¹∇h: the update is λ ← λ − γ d.
-    fn direction(&self) -> DVector<f64> {
-        &self.correction - &self.push
-    }
-}
-
-/// The running tallies of a run over its iterates.
-#[derive(Default)]
-struct Tally {
-    rejected_steps: usize,
-    iterates_crossing: usize,
-    min_margin_all: Option<f64>,
-}
-
-impl Tally {
-    fn add<const N: usize, const M: usize, const R: usize>(&mut self, x: &Iterate<N, M, R>) {
-        if !x.crossings.is_empty() {
-            self.iterates_crossing += 1;
-        }
-        if let Some(m) = x.min_margin {
-            self.min_margin_all = Some(self.min_margin_all.map_or(m, |a| a.min(m)));
-        }
-    }
-}
-
-/// Halvings the pole guard tries of each part of a rejected step (γ·2⁻²⁰ ≈ γ·1e-6): first of
-/// the output correction, then of the barrier's push.
-pub const MAX_HALVINGS: u32 = 20;
+pub use crate::method::run::{
+    right_inverse, IterationRecord, Problem, Run, Settings, Status, StopKind, StopReason, MAX_HALVINGS,
+};
 
 /// Runs the planner (3.4) with `spec`'s inverse from `lambda0`, calling `observer` once per
 /// θ-iteration; the observer may stop the run by returning `ControlFlow::Break`.
@@ -419,6 +70,9 @@ where
     S: SpeedHooks<N, M, R> + ?Sized,
     F: FnMut(&IterationRecord<'_, N, M, R>) -> ControlFlow<()>,
 {
+    if let ThetaStep::Adaptive { rtol, pair } = settings.theta_step {
+        return adaptive::solve(sys, problem, settings, (rtol, pair), spec.into(), lambda0, observer);
+    }
     let start = Instant::now();
     let mut observer_time = Duration::ZERO;
     let spec = spec.into();
@@ -434,10 +88,12 @@ where
             Ok(g) => g,
             Err(source) => break 'run (Status::Failed, Some(StopReason::SingularMetric { k: 0, source })),
         };
+        tally.theta.count_evaluation(true, true);
         if let Err(e) = it.evaluate(sys, &problem.q0, lambda0, spec.extras()) {
             break 'run (Status::Failed, Some(StopReason::of_evaluation(0, e)));
         }
         let mut x = Iterate::of(sys, &it, lambda0, &problem.target);
+        let initial_error = scaled_norm(x.error.as_slice());
         loop {
             let k = iterations;
             tally.add(&x);
@@ -445,7 +101,11 @@ where
             // The step, or how the run ends here.
             let next: Result<Step, (Status, Option<StopReason>)> = match stop_check(error_norm, k, settings) {
                 Some(end) => Err(end),
-                None => step_direction(&spec, settings, &it, &gram, &x.error, k).map_err(|r| (Status::Failed, Some(r))),
+                None => {
+                    let fade = guard::push_fade(error_norm, initial_error);
+                    step_direction(&spec, settings, &it, &gram, &x.error, k, fade)
+                        .map_err(|r| (Status::Failed, Some(r)))
+                }
             };
             let record = iteration_record(k, &x, error_norm, &it, next.as_ref().ok(), settings, tally.rejected_steps);
             let t_obs = Instant::now();
@@ -462,7 +122,7 @@ where
                 current = Some(x);
                 break 'run (Status::NotConverged, Some(StopReason::Interrupted { k }));
             }
-            match advance(sys, problem, settings, &spec, &mut it, &x, &step, k, &mut tally.rejected_steps) {
+            match advance(sys, problem, settings, &spec, &mut it, &x, &step, k, &mut tally) {
                 Ok(next) => {
                     x = next;
                     iterations += 1;
@@ -479,45 +139,6 @@ where
     finish(sys, spec, (status, reason, iterations), current, lambda0, &gram_matrix, it.dt(), tally, wall_time)
 }
 
-/// Converged (‖e‖ < tol) or at the cap, or None to go on.
-fn stop_check(error_norm: f64, k: usize, settings: &Settings) -> Option<(Status, Option<StopReason>)> {
-    if error_norm < settings.tol {
-        Some((Status::Converged, None))
-    } else if k >= settings.max_iter {
-        Some((Status::NotConverged, Some(StopReason::IterationCap { max_iter: settings.max_iter })))
-    } else {
-        None
-    }
-}
-
-/// What the observer sees of iterate k, with the step taken from it if there is one.
-fn iteration_record<'a, const N: usize, const M: usize, const R: usize>(
-    k: usize,
-    x: &'a Iterate<N, M, R>,
-    error_norm: f64,
-    it: &Integrator<N, M, R>,
-    step: Option<&Step>,
-    settings: &Settings,
-    rejected_steps: usize,
-) -> IterationRecord<'a, N, M, R> {
-    IterationRecord {
-        index: k,
-        lambda: &x.lambda,
-        error: x.error,
-        error_norm,
-        dt: it.dt(),
-        trajectory: &x.trajectory,
-        controls: &x.controls,
-        crossings: &x.crossings,
-        min_margin: x.min_margin,
-        sigma_min: smallest_singular_value(&it.jacobian),
-        condition: step.map(|s| s.condition),
-        step_norm: step.map(|s| settings.gamma * scaled_norm(s.direction().as_slice())),
-        damping: step.map(|s| s.mu),
-        rejected_steps,
-    }
-}
-
 /// From λ_k (`x`, evaluated in `it`), takes the step λ_{k+1} = λ_k − γ d and evaluates it.
 /// With the pole guard, a candidate whose path crosses a pole while λ_k's does not is rejected
 /// and a shorter one tried (see [`solve`]). The error says whether the step was applied (a failed evaluation of λ_{k+1})
@@ -532,7 +153,7 @@ fn advance<S, const N: usize, const M: usize, const R: usize>(
     x: &Iterate<N, M, R>,
     step: &Step,
     k: usize,
-    rejected: &mut usize,
+    tally: &mut Tally,
 ) -> Result<Iterate<N, M, R>, (StopReason, bool)>
 where
     S: SpeedHooks<N, M, R> + ?Sized,
@@ -553,158 +174,29 @@ where
             let detail = "the step Δλ is not finite".to_string();
             return Err((StopReason::Diverged { k, detail }, false));
         }
+        tally.theta.count_evaluation(true, false);
         if let Err(e) = it.forward(sys, &problem.q0, &candidate) {
             if attempt + 1 < attempts {
-                // A candidate that blows up is no pole-free step either: try a shorter one.
-                *rejected += 1;
+                // A candidate that blows up is no crossing-free step either: try a shorter one.
+                tally.rejected_steps += 1;
+                tally.theta.undefined_rejections += 1;
                 continue;
             }
             return Err((StopReason::of_evaluation(k + 1, e), true));
         }
         let next = Iterate::of(sys, it, &candidate, &problem.target);
         if guard && !next.crossings.is_empty() {
-            *rejected += 1;
+            tally.rejected_steps += 1;
+            tally.theta.crossing_rejections += 1;
             continue;
         }
+        tally.theta.count_evaluation(false, true);
+        // Δθ of this update: the share of the full step's correction it took (the push keeps γ).
+        tally.theta.accept(gc / settings.gamma);
         return match it.backward(sys, spec.extras()) {
             Ok(()) => Ok(next),
             Err(e) => Err((StopReason::of_evaluation(k + 1, e), true)),
         };
     }
     Err((StopReason::NoCrossingFreeStep { k, gamma_floor: settings.gamma * 0.5f64.powi(MAX_HALVINGS as i32) }, false))
-}
-
-/// d = J#(λ) e for `spec`'s inverse from the integrator's last evaluation, minus the pole
-/// guard's null-space barrier κ(I − J#_W J)W⁻¹∇h when the guard is on.
-fn step_direction<const N: usize, const M: usize, const R: usize>(
-    spec: &RunSpec,
-    settings: &Settings,
-    it: &Integrator<N, M, R>,
-    gram: &SpdFactor,
-    error: &SVector<f64, R>,
-    k: usize,
-) -> Result<Step, StopReason> {
-    let singular = |source: SingularMatrix| match spec.algorithm {
-        Algorithm::Dc(DcVariant::Projected) => StopReason::SingularMobility { k, source },
-        _ => StopReason::SingularJacobian { k, source },
-    };
-    let metric = match spec.extras().dc_restricted {
-        true => Some(
-            SpdFactor::new(&it.metric, "the DC metric ∫PᵀFP")
-                .map_err(|source| StopReason::SingularMetric { k, source })?,
-        ),
-        false => None,
-    };
-    let inv = right_inverse_with(spec.algorithm, it, gram, metric.as_ref(), settings.damping).map_err(singular)?;
-    let e = DMatrix::from_column_slice(R, 1, error.as_slice());
-    let correction = DVector::from_column_slice((&inv.matrix * e).as_slice());
-    let push = if spec.pole_guard {
-        let w = null_space_metric(spec.algorithm, gram, metric.as_ref());
-        settings.pole_kappa
-            * guard::null_space_barrier(&it.jacobian, &w, &it.barrier_gradient, settings.damping).map_err(singular)?
-    } else {
-        DVector::zeros(correction.len())
-    };
-    if !correction.iter().chain(push.iter()).all(|v| v.is_finite()) {
-        return Err(StopReason::Diverged { k, detail: "the step Δλ is not finite".into() });
-    }
-    Ok(Step { correction, push, condition: inv.condition, mu: inv.mu })
-}
-
-/// The metric W of the guard's null-space projector I − J#_W J: G0 for the L² pseudoinverse, I
-/// for the Euclidean one, W_F = ∫PᵀFP for both DC inverses (for the projected DC, whose J# is
-/// not an exact right inverse of the λ-Jacobian, the restricted DC's projector keeps the barrier
-/// out of the output to first order).
-fn null_space_metric<'a>(algorithm: Algorithm, gram: &'a SpdFactor, metric: Option<&'a SpdFactor>) -> Weight<'a> {
-    match (algorithm, metric) {
-        (Algorithm::Pinv(PinvVariant::Euclidean), _) => Weight::Identity,
-        (Algorithm::Dc(_), Some(w)) => Weight::Matrix(w),
-        _ => Weight::Matrix(gram),
-    }
-}
-
-/// The summary of a run that stopped with `status` and `reason` at `current` (None when not even
-/// λ0 could be evaluated).
-#[allow(clippy::too_many_arguments)]
-fn finish<S, const N: usize, const M: usize, const R: usize>(
-    sys: &S,
-    spec: RunSpec,
-    (status, reason, iterations): (Status, Option<StopReason>, usize),
-    current: Option<Iterate<N, M, R>>,
-    lambda0: &DVector<f64>,
-    gram: &DMatrix<f64>,
-    dt: f64,
-    tally: Tally,
-    wall_time: Duration,
-) -> Run<N, M, R>
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-{
-    let x = current.unwrap_or_else(|| Iterate {
-        lambda: lambda0.clone(),
-        error: SVector::from_element(f64::NAN),
-        trajectory: Vec::new(),
-        controls: Vec::new(),
-        crossings: Vec::new(),
-        min_margin: None,
-    });
-    let path_length = path_length(sys, &x.trajectory);
-    let control_energy = (x.lambda.transpose() * gram * &x.lambda)[(0, 0)];
-    Run {
-        spec,
-        status,
-        reason,
-        iterations,
-        error_norm: scaled_norm(x.error.as_slice()),
-        error: x.error,
-        lambda: x.lambda,
-        dt,
-        trajectory: x.trajectory,
-        controls: x.controls,
-        crossings: x.crossings,
-        min_margin: x.min_margin,
-        rejected_steps: tally.rejected_steps,
-        iterates_crossing: tally.iterates_crossing,
-        min_margin_all: tally.min_margin_all,
-        path_length,
-        control_energy,
-        wall_time,
-    }
-}
-
-/// J#(λ) for `algorithm` from the integrator's last evaluation, undamped.
-pub fn right_inverse<const N: usize, const M: usize, const R: usize>(
-    algorithm: Algorithm,
-    it: &Integrator<N, M, R>,
-    gram: &SpdFactor,
-) -> Result<RightInverse, SingularMatrix> {
-    let metric = match algorithm {
-        Algorithm::Dc(DcVariant::Restricted) => Some(SpdFactor::new(&it.metric, "the DC metric ∫PᵀFP")?),
-        _ => None,
-    };
-    right_inverse_with(algorithm, it, gram, metric.as_ref(), Damping::None)
-}
-
-/// J#(λ) for `algorithm` with `damping`; `metric` is W_F, factorised (needed by the restricted
-/// DC inverse).
-fn right_inverse_with<const N: usize, const M: usize, const R: usize>(
-    algorithm: Algorithm,
-    it: &Integrator<N, M, R>,
-    gram: &SpdFactor,
-    metric: Option<&SpdFactor>,
-    damping: Damping,
-) -> Result<RightInverse, SingularMatrix> {
-    match (algorithm, metric) {
-        (Algorithm::Pinv(PinvVariant::Euclidean), _) => {
-            inverse::weighted_right_inverse(&it.jacobian, &Weight::Identity, damping)
-        }
-        (Algorithm::Dc(DcVariant::Restricted), Some(w)) => {
-            inverse::weighted_right_inverse(&it.jacobian, &Weight::Matrix(w), damping)
-        }
-        (Algorithm::Dc(DcVariant::Projected), _) => {
-            let d = DMatrix::from_column_slice(R, R, it.mobility.as_slice());
-            inverse::projected_dc_inverse(gram, &it.jacobian_f, &d, damping)
-        }
-        _ => inverse::weighted_right_inverse(&it.jacobian, &Weight::Matrix(gram), damping),
-    }
 }

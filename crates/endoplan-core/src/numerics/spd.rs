@@ -127,6 +127,46 @@ pub fn cholesky_inverse<const M: usize>(f: SMatrix<f64, M, M>) -> Option<SMatrix
     Some(chol.inverse())
 }
 
+/// An upper bound on the condition number of the equilibrated S D S (S = diag(D)^-½, unit
+/// diagonal) of a symmetric D, from the pivots p_i of its LDLᵀ factorisation: λ_min ≥ Π p_i /
+/// λ_max^(r−1) and λ_max ≤ r, so cond ≤ r^r / Π p_i. Infinite when D is not positive definite
+/// (a diagonal entry or pivot not positive, or not finite).
+pub fn equilibrated_condition_bound<const R: usize>(d: &SMatrix<f64, R, R>) -> f64 {
+    let mut m = *d;
+    for i in 0..R {
+        let s = m[(i, i)];
+        if !(s > 0.0 && s.is_finite()) {
+            return f64::INFINITY;
+        }
+    }
+    let scale: Vec<f64> = (0..R).map(|i| 1.0 / m[(i, i)].sqrt()).collect();
+    for i in 0..R {
+        for j in 0..R {
+            m[(i, j)] *= scale[i] * scale[j];
+        }
+    }
+    let mut product = 1.0;
+    for k in 0..R {
+        let p = m[(k, k)];
+        if p.is_nan() || p <= 0.0 {
+            return f64::INFINITY;
+        }
+        product *= p;
+        for i in k + 1..R {
+            let f = m[(i, k)] / p;
+            for j in k + 1..R {
+                m[(i, j)] -= f * m[(k, j)];
+            }
+        }
+    }
+    let bound = (R as f64).powi(R as i32) / product;
+    if bound.is_nan() {
+        f64::INFINITY
+    } else {
+        bound
+    }
+}
+
 /// Smallest singular value of a matrix (0 for an empty one).
 pub fn smallest_singular_value(m: &DMatrix<f64>) -> f64 {
     m.clone().singular_values().iter().copied().fold(f64::INFINITY, f64::min).min(f64::MAX)

@@ -3,6 +3,7 @@
 
 use crate::config::Config;
 use crate::method::planner::{Family, Run, Status, StopKind, StopReason, Variant};
+use crate::method::theta_step::{Pair, ThetaStats};
 use crate::model::{ControlSystem, CrossingKind, Watch};
 use crate::watch::Crossing;
 
@@ -118,7 +119,83 @@ pub struct Document {
     /// The parameters.
     pub problem: ProblemJson,
     /// One entry per algorithm run.
-    pub runs: Vec<RunJson>,
+    pub runs: Vec<SingleRunJson>,
+}
+
+/// One run of the single run's document: the run object, and the θ-stepping's keys.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct SingleRunJson {
+    /// The run object (the sweep's rows hold the same).
+    #[cfg_attr(feature = "serde", serde(flatten))]
+    pub run: RunJson,
+    /// `theta_step`, `accepted_steps`, `k_evaluations`, … (see [`ThetaJson`]).
+    #[cfg_attr(feature = "serde", serde(flatten))]
+    pub theta: ThetaJson,
+}
+
+/// The θ-stepping's keys of a run in the single run's JSON document, beside the run's own.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct ThetaJson {
+    /// `--theta-step`'s mode: "fixed" or "adaptive".
+    pub theta_step: &'static str,
+    /// The adaptive mode's pair: "heun-euler", "heun" or "bogacki-shampine" (null for fixed).
+    pub pair: Option<&'static str>,
+    /// RTOL of an adaptive mode (null for fixed).
+    pub rtol: Option<f64>,
+    /// Accepted steps (= iterations).
+    pub accepted_steps: usize,
+    /// Candidates rejected by the error test.
+    pub error_rejections: usize,
+    /// Candidates rejected because their path crossed the watched set.
+    pub crossing_rejections: usize,
+    /// Candidates rejected because the step was undefined there.
+    pub undefined_rejections: usize,
+    /// Evaluations of K (forward passes), λ0's included.
+    pub k_evaluations: usize,
+    /// Evaluations of J (backward passes), λ0's included.
+    pub j_evaluations: usize,
+    /// θ reached.
+    pub theta_reached: f64,
+    /// The smallest accepted Δθ (null without an accepted step).
+    pub smallest_delta_theta: Option<f64>,
+    /// θ at the start of that step.
+    pub smallest_delta_theta_at: Option<f64>,
+    /// Its index among the accepted steps (0-based: the step from λ_k to λ_{k+1}).
+    pub smallest_delta_theta_step: Option<usize>,
+    /// Δθ of every accepted step.
+    pub delta_theta: Vec<f64>,
+}
+
+impl ThetaJson {
+    /// The keys of `stats`.
+    pub fn new(stats: &ThetaStats) -> Self {
+        let smallest = stats.smallest_step();
+        Self {
+            theta_step: stats.mode.name(),
+            pair: stats.mode.pair().map(Pair::name),
+            rtol: stats.mode.rtol(),
+            accepted_steps: stats.accepted,
+            error_rejections: stats.error_rejections,
+            crossing_rejections: stats.crossing_rejections,
+            undefined_rejections: stats.undefined_rejections,
+            k_evaluations: stats.k_evaluations,
+            j_evaluations: stats.j_evaluations,
+            theta_reached: stats.theta,
+            smallest_delta_theta: smallest.map(|s| s.1),
+            smallest_delta_theta_at: smallest.map(|s| s.2),
+            smallest_delta_theta_step: smallest.map(|s| s.0),
+            delta_theta: stats.delta_theta.clone(),
+        }
+    }
+}
+
+impl SingleRunJson {
+    /// The JSON form of `run` of a system watching `watch`, with its θ-stepping's keys.
+    pub fn new<const N: usize, const M: usize, const R: usize>(run: &Run<N, M, R>, watch: Option<Watch>) -> Self {
+        Self { run: RunJson::new(run, watch), theta: ThetaJson::new(&run.theta) }
+    }
 }
 
 fn finite(v: f64) -> Option<f64> {

@@ -3,6 +3,7 @@
 use std::fmt::Write as _;
 
 use crate::method::planner::{Run, Status};
+use crate::method::theta_step::{ThetaStats, ThetaStep};
 use crate::model::Watch;
 
 /// The status word of a run.
@@ -57,9 +58,34 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
             }
         }
         row(&mut s, "rejected steps", run.rejected_steps.to_string());
+        for (label, value) in theta_rows(&run.theta) {
+            row(&mut s, label, value);
+        }
         row(&mut s, "path length", format!("{:.4}", run.path_length));
         row(&mut s, "control energy", format!("{:.4}   (∫|u|² dt)", run.control_energy));
         row(&mut s, "wall time", format!("{:.3} s", run.wall_time.as_secs_f64()));
     }
     s
+}
+
+/// The rows of an adaptive run's θ-stepping (none for the fixed step, whose table is the
+/// paper's): the mode, θ reached, accepted and rejected steps, evaluations, the smallest Δθ.
+pub fn theta_rows(stats: &ThetaStats) -> Vec<(&'static str, String)> {
+    let ThetaStep::Adaptive { rtol, pair } = stats.mode else { return Vec::new() };
+    let mut rows = vec![
+        ("θ-step", format!("adaptive, {} (RTOL {rtol:e})", pair.name())),
+        ("θ reached", format!("{:.4}", stats.theta)),
+        (
+            "steps",
+            format!(
+                "{} accepted; rejected: {} error, {} crossing, {} undefined",
+                stats.accepted, stats.error_rejections, stats.crossing_rejections, stats.undefined_rejections
+            ),
+        ),
+        ("evaluations", format!("{} of K, {} of J", stats.k_evaluations, stats.j_evaluations)),
+    ];
+    if let Some((i, dt, at)) = stats.smallest_step() {
+        rows.push(("smallest Δθ", format!("{dt:.3e} (step {i}, at θ = {at:.4})")));
+    }
+    rows
 }

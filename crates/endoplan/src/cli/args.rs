@@ -10,6 +10,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use endoplan_core::config::{self, Defaults, RecordEvery, Request, RunList};
 use endoplan_core::method::inverse::Damping;
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
+use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::systems::SystemKey;
 
 /// A value parser for a core type with a fixed set of words: clap lists `names` in the help, and
@@ -136,6 +137,11 @@ pub struct PlanArgs {
     /// Initial λ0, s = m(2h+1) numbers (default: the paper's (1, 0, …, 0)).
     #[arg(long, value_name = "L1,...,Ls", value_parser = parse_list, allow_hyphen_values = true)]
     pub lambda0: Option<Numbers>,
+    /// How θ is stepped: fixed (the paper's λ ← λ − γJ#e) or adaptive[:RTOL] (the flow
+    /// dλ/dθ = −γJ#e integrated with error control on λ, RTOL in [1e-13, 1], default 1e-2;
+    /// steps γΔθ ≤ 1); adaptive-euler|adaptive-heun|adaptive-bs3[:RTOL] force the pair.
+    #[arg(long, value_name = "fixed|adaptive[:RTOL]", default_value_t = Defaults::THETA_STEP)]
+    pub theta_step: ThetaStep,
 }
 
 impl PlanArgs {
@@ -158,6 +164,7 @@ impl PlanArgs {
             tol: self.tol,
             max_iter: self.max_iter,
             lambda0: self.lambda0.as_ref().map(|l| l.0.clone()),
+            theta_step: self.theta_step,
         }
     }
 }

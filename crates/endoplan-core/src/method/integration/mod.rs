@@ -22,12 +22,14 @@
 //! passes allocate nothing.
 
 pub mod forward;
+pub mod sqrt_mobility;
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use thiserror::Error;
 
 use crate::method::basis::FourierBasis;
 use crate::model::{ControlSystem, SpeedHooks};
+use crate::numerics::spd::equilibrated_condition_bound;
 
 /// Why an evaluation of the end-point map failed.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -67,6 +69,17 @@ pub struct Extras {
     pub barrier: bool,
 }
 
+/// Condition number of the equilibrated D past which its square root is computed as well (the
+/// equilibrated Cholesky factorisation refuses past [`crate::numerics::spd::MAX_CONDITION`]).
+pub const ROOT_CONDITION: f64 = 1e12;
+
+/// Whether D's equilibrated condition number may pass [`ROOT_CONDITION`] (by the bound
+/// [`equilibrated_condition_bound`]), so that its square-root form is computed as well
+/// ([`sqrt_mobility`]). True also when D is not positive definite.
+pub fn mobility_may_need_root<const R: usize>(d: &SMatrix<f64, R, R>) -> bool {
+    equilibrated_condition_bound(d) > ROOT_CONDITION
+}
+
 /// RK4 weights b_i.
 const B: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
 
@@ -92,6 +105,9 @@ pub struct Integrator<const N: usize, const M: usize, const R: usize> {
     pub jacobian_f: DMatrix<f64>,
     /// The mobility matrix D (3.10) (only with `Extras::dc_projected`).
     pub mobility: SMatrix<f64, R, R>,
+    /// R with D = RᵀR from the square-root form of D, where D is too ill-conditioned for the
+    /// equilibrated Cholesky factorisation to be trusted (see [`sqrt_mobility`]); else None.
+    pub mobility_root: Option<DMatrix<f64>>,
     /// W_F = ∫ Pᵀ F P dt, s × s (only with `Extras::dc_restricted`).
     pub metric: DMatrix<f64>,
     /// ∇h (only with `Extras::barrier`).
@@ -185,6 +201,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             jacobian: DMatrix::zeros(R, s),
             jacobian_f: DMatrix::zeros(R, s),
             mobility: SMatrix::zeros(),
+            mobility_root: None,
             metric: DMatrix::zeros(s, s),
             barrier_gradient: DVector::zeros(s),
             stages: vec![[SVector::zeros(); 4]; steps],
@@ -293,6 +310,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         self.jacobian_f.fill(0.0);
         self.metric.fill(0.0);
         self.barrier_gradient.fill(0.0);
+        self.mobility_root = None;
         let watched = extras.barrier && sys.watch().is_some();
         // One instance of the pass per combination of extras, so that the step loop carries
         // only what is asked for.
@@ -401,6 +419,10 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
                 return Err(IntegrationError::SingularInertia { t: self.basis.horizon, detail });
             }
             self.mobility = (co.d + co.d.transpose()) * 0.5;
+            if mobility_may_need_root(&self.mobility) {
+                // Only a fallback: where it cannot be formed, the Cholesky path reports as before.
+                self.mobility_root = self.compute_mobility_root(sys).ok();
+            }
         }
         Ok(())
     }
