@@ -392,7 +392,7 @@ impl eframe::App for ExplorerApp {
         }
         let planning = self.is_planning();
         self.poll();
-        egui::Panel::left("endoplan_panel").default_size(380.0).resizable(false).show(ui, |ui| {
+        egui::Panel::left("endoplan_panel").default_size(360.0).resizable(false).show(ui, |ui| {
             crate::app::panel_ui(self, ui);
         });
         self.stats.own.push(t0.elapsed().as_secs_f64() * 1e3);
@@ -418,5 +418,5 @@ impl eframe::App for ExplorerApp {
     }
 }
 
-mod panel_view;
+pub mod panel_view;
 pub use panel_view::panel_ui;

@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use endoplan_core::config::{self, ConfigError, Defaults, RecordEvery, Request, RunList, RunName, RunWord};
 use endoplan_core::method::inverse::Damping;
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
+use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::model::SpeedHooks;
 use endoplan_core::sweep::spec::parse_box;
 use endoplan_core::systems::{registry, with_system, SystemKey, Visit};
@@ -44,6 +45,8 @@ pub enum Field {
     Lambda0,
     /// `--record-every`.
     RecordEvery,
+    /// `--theta-step`.
+    ThetaStep,
 }
 
 impl Field {
@@ -61,6 +64,7 @@ impl Field {
             "damping" => Field::Damping,
             "pole-kappa" => Field::Kappa,
             "lambda0" => Field::Lambda0,
+            "theta-step" => Field::ThetaStep,
             _ => Field::Runs,
         }
     }
@@ -112,6 +116,8 @@ pub struct Fields {
     pub lambda0: String,
     /// `--record-every`.
     pub record_every: String,
+    /// `--theta-step fixed|adaptive[:RTOL]`.
+    pub theta_step: String,
 }
 
 /// What is wrong with the fields: one message per bad field, in the CLI's words.
@@ -167,6 +173,7 @@ impl Fields {
             kappa: format!("{}", request.pole_kappa),
             lambda0: request.lambda0.as_deref().map(list).unwrap_or_default(),
             record_every: record_every.to_string(),
+            theta_step: request.theta_step.to_string(),
         }
     }
 
@@ -234,6 +241,7 @@ impl Fields {
         let max_iter = e.count(Field::MaxIter, "max-iter", &self.max_iter, 0, config::MAX_ITER_MAX);
         let damping = e.parsed::<Damping>(Field::Damping, "damping", &self.damping);
         let kappa = e.number(Field::Kappa, "pole-kappa", &self.kappa);
+        let theta_step = e.parsed::<ThetaStep>(Field::ThetaStep, "theta-step", &self.theta_step);
         let lambda0 = if self.lambda0.trim().is_empty() { Some(None) } else { e.numbers(Field::Lambda0, "lambda0", &self.lambda0).map(Some) };
         let target: Option<Vec<f64>> = target.into_iter().collect();
         Some(Request {
@@ -253,6 +261,7 @@ impl Fields {
             tol: tol?,
             max_iter: max_iter?,
             lambda0: lambda0?,
+            theta_step: theta_step?,
         })
     }
 
@@ -272,6 +281,7 @@ impl Fields {
         differs("guard all", String::new(), r.pole_guard == d.pole_guard);
         differs("κ", format!("{}", r.pole_kappa), r.pole_kappa == d.pole_kappa);
         differs("damping", r.damping.to_string(), r.damping == d.damping);
+        differs("θ-step", r.theta_step.to_string(), r.theta_step == d.theta_step);
         differs("pinv", r.pinv.to_string(), r.pinv == d.pinv);
         differs("dc", r.dc.to_string(), r.dc == d.dc);
         differs("q0", list(r.q0.as_deref().unwrap_or_default()), r.q0.as_deref() == Some(&info.q0[..]));
@@ -366,13 +376,17 @@ mod tests {
         assert_eq!(e.get(&Field::Target(0)).map(String::as_str), Some("--target 'abc' is not a number"));
         assert_eq!(e.len(), 1);
         let f = Fields { gamma: "0".into(), ..Fields::default() };
-        assert_eq!(f.check().unwrap_err().get(&Field::Gamma).map(String::as_str), Some("--gamma 0 is out of range: expected (0, 1]"));
+        assert_eq!(f.check().unwrap_err().get(&Field::Gamma).map(String::as_str), Some("--gamma 0 is out of range: expected a number in (0, 1]"));
         let f = Fields { steps: "3".into(), ..Fields::default() };
         assert!(f.check().unwrap_err()[&Field::Steps].contains("--steps"));
         let f = Fields { damping: "sometimes".into(), ..Fields::default() };
         assert!(f.check().unwrap_err()[&Field::Damping].starts_with("--damping 'sometimes': "));
         let f = Fields { record_every: "0".into(), ..Fields::default() };
         assert!(f.check().unwrap_err().contains_key(&Field::RecordEvery));
+        let f = Fields { theta_step: "sometimes".into(), ..Fields::default() };
+        assert!(f.check().unwrap_err()[&Field::ThetaStep].starts_with("--theta-step 'sometimes': "));
+        let f = Fields { theta_step: "adaptive".into(), ..Fields::default() };
+        assert!(f.check().unwrap().name.contains(" · θ-step adaptive"), "{}", f.check().unwrap().name);
         let f = Fields { q0: "0,0".into(), ..Fields::default() };
         assert!(f.check().unwrap_err()[&Field::Q0].contains("needs 5"));
     }

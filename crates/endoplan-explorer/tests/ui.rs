@@ -7,7 +7,6 @@ use egui_kittest::kittest::{NodeT as _, Queryable as _};
 use egui_kittest::Harness;
 use endoplan_core::config::{Request, RunList};
 use endoplan_core::model::SpeedHooks;
-use endoplan_core::report::{status_word, Document};
 use endoplan_core::session::{self, NoRecording};
 use endoplan_core::systems::{with_system, Visit};
 use endoplan_explorer::app::panel_view::TABLE_HEADER;
@@ -53,7 +52,7 @@ fn table(h: &Harness<'static, ExplorerApp>) -> Vec<Vec<String>> {
 }
 
 /// The CLI's JSON document of `request` (the `--json` path: the session without recording,
-/// `Outcome::document`, serialized and read back), as the table's six columns.
+/// `Outcome::document`, serialized), as the table's six columns.
 struct CliJson(Request);
 
 impl Visit for CliJson {
@@ -63,14 +62,20 @@ impl Visit for CliJson {
         S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
     {
         let config = self.0.validate_for(sys).expect("valid");
-        let text = serde_json::to_string(&session::run(&config, &mut NoRecording).document(&config)).expect("JSON");
-        let doc: Document = serde_json::from_str(&text).expect("the CLI's JSON reads back");
-        doc.runs
-            .iter()
+        let doc = serde_json::to_value(session::run(&config, &mut NoRecording).document(&config)).expect("JSON");
+        let runs = doc["runs"].as_array().expect("runs").clone();
+        let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().replace('_', " ");
+        let float = |v: &serde_json::Value, f: &dyn Fn(f64) -> String, none: &str| v.as_f64().map_or(none.to_string(), f);
+        runs.iter()
             .map(|r| {
-                let e = r.final_error.map_or_else(|| "NaN".into(), |e| format!("{e:.3e}"));
-                let m = r.min_margin.map_or_else(|| "–".into(), |m| format!("{m:.1e}"));
-                vec![r.name.clone(), status_word(r.status).into(), r.iterations.to_string(), e, r.crossings.len().to_string(), m]
+                vec![
+                    text(&r["name"]),
+                    text(&r["status"]),
+                    r["iterations"].to_string(),
+                    float(&r["final_error"], &|e| format!("{e:.3e}"), "NaN"),
+                    r["crossings"].as_array().map_or(0, Vec::len).to_string(),
+                    float(&r["min_margin"], &|m| format!("{m:.1e}"), "–"),
+                ]
             })
             .collect()
     }
@@ -99,8 +104,11 @@ fn a_typed_target_plans_and_fills_the_table_and_a_bad_field_disables_plan() {
     type_into(&mut h, "target x", "abc");
     assert!(h.get_by_label("Plan").accesskit_node().is_disabled(), "Plan must be disabled with a bad field");
     h.get_by_label("--target 'abc' is not a number");
+    type_into(&mut h, "target x", "1.2");
+    assert!(!h.get_by_label("Plan").accesskit_node().is_disabled(), "Plan enabled again once the field is good");
     type_into(&mut h, "gamma γ", "0");
-    h.get_by_label("--gamma 0 is out of range: expected (0, 1]");
+    assert!(h.get_by_label("Plan").accesskit_node().is_disabled(), "Plan must be disabled with γ out of range");
+    h.get_by_label("--gamma 0 is out of range: expected a number in (0, 1]");
 }
 
 /// A point of the first run's 3D view, in points, at the default 1600×1000 layout with the
@@ -228,6 +236,8 @@ fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency()
         let mut h = new_harness(ExplorerOptions { fields, live: true, ..ExplorerOptions::default() });
         let settled = |h: &Harness<'_, ExplorerApp>| h.state().plan.is_some() && h.state().is_idle_and_ingested();
         assert!(step_until(&mut h, TIMEOUT, settled), "live mode did not plan the first fields");
+        // The frame after the end notes the first plan's latency.
+        assert!(step_until(&mut h, TIMEOUT, |h| !h.state().live_latencies.is_empty()), "no latency of the first plan");
         let mut latencies = Vec::new();
         for k in 1..=3 {
             let before = h.state().live_latencies.len();

@@ -22,14 +22,36 @@ fn error_label(ui: &mut egui::Ui, errors: &FieldErrors, field: Field) {
 /// One labelled text field (the label names it for screen readers and tests), red when bad.
 fn field(ui: &mut egui::Ui, label: &str, value: &mut String, errors: &FieldErrors, which: Field) {
     ui.horizontal(|ui| {
-        let l = ui.add_sized([110.0, 18.0], egui::Label::new(label));
-        let mut edit = egui::TextEdit::singleline(value).desired_width(190.0);
-        if errors.contains_key(&which) {
-            edit = edit.text_color(ui.visuals().error_fg_color);
-        }
-        ui.add(edit).labelled_by(l.id);
+        let l = ui.add_sized([92.0, 18.0], egui::Label::new(label));
+        text_edit(ui, l.id, value, errors.contains_key(&which), 230.0);
     });
     error_label(ui, errors, which);
+}
+
+/// A text edit named by the label `label_id`, red when `bad`.
+fn text_edit(ui: &mut egui::Ui, label_id: egui::Id, value: &mut String, bad: bool, width: f32) {
+    let mut edit = egui::TextEdit::singleline(value).desired_width(width);
+    if bad {
+        edit = edit.text_color(ui.visuals().error_fg_color);
+    }
+    ui.add(edit).labelled_by(label_id);
+}
+
+/// Pairs of short labelled fields side by side (label, field, label, field per row).
+fn field_pairs(ui: &mut egui::Ui, id: &str, fields: Vec<(&str, &mut String, Field)>, errors: &FieldErrors) {
+    let which: Vec<Field> = fields.iter().map(|f| f.2).collect();
+    egui::Grid::new(id).num_columns(4).spacing([6.0, 4.0]).show(ui, |ui| {
+        for (i, (label, value, f)) in fields.into_iter().enumerate() {
+            let l = ui.label(label);
+            text_edit(ui, l.id, value, errors.contains_key(&f), 88.0);
+            if i % 2 == 1 {
+                ui.end_row();
+            }
+        }
+    });
+    for f in which {
+        error_label(ui, errors, f);
+    }
 }
 
 /// A combo box of `choices` (shown by `name`) for `value`.
@@ -55,7 +77,7 @@ pub fn panel_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
     }
     let check = app.fields.check();
     let errors = check.as_ref().err().cloned().unwrap_or_default();
-    egui::ScrollArea::vertical().max_height(ui.available_height() * 0.55).show(ui, |ui| {
+    egui::ScrollArea::vertical().max_height(ui.available_height() * 0.66).show(ui, |ui| {
         problem_ui(&mut app.fields, ui, &errors);
         ui.separator();
         runs_ui(&mut app.fields, ui, &errors);
@@ -90,14 +112,19 @@ fn problem_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
     let names = registry::info(f.system).output;
     for i in 0..f.target.len() {
         let label = format!("target {}", names.get(i).copied().unwrap_or("?"));
-        field(ui, &label, &mut f.target[i], errors, Field::Target(i));
-        if let Ok(mut v) = f.target[i].trim().parse::<f64>() {
-            let (lo, hi) = f.target_range(i);
-            let slider = egui::Slider::new(&mut v, lo..=hi).clamping(egui::SliderClamping::Never).show_value(false);
-            if ui.add(slider).on_hover_text(format!("{label} in the sweep box [{lo}, {hi}]")).changed() {
-                f.target[i] = format!("{v:.3}");
+        ui.horizontal(|ui| {
+            let l = ui.add_sized([92.0, 18.0], egui::Label::new(&label));
+            text_edit(ui, l.id, &mut f.target[i], errors.contains_key(&Field::Target(i)), 70.0);
+            if let Ok(mut v) = f.target[i].trim().parse::<f64>() {
+                let (lo, hi) = f.target_range(i);
+                let slider = egui::Slider::new(&mut v, lo..=hi).clamping(egui::SliderClamping::Never).show_value(false);
+                let hint = format!("{label} in the sweep box [{lo:.2}, {hi:.2}]");
+                if ui.add_sized([150.0, 18.0], slider).on_hover_text(hint).changed() {
+                    f.target[i] = format!("{v:.3}");
+                }
             }
-        }
+        });
+        error_label(ui, errors, Field::Target(i));
     }
     field(ui, "q0", &mut f.q0, errors, Field::Q0);
     field(ui, "horizon T", &mut f.horizon, errors, Field::Horizon);
@@ -121,13 +148,17 @@ fn runs_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
 
 /// The algorithm's settings.
 fn settings_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
-    field(ui, "harmonics h", &mut f.harmonics, errors, Field::Harmonics);
-    field(ui, "steps N", &mut f.steps, errors, Field::Steps);
-    field(ui, "gamma γ", &mut f.gamma, errors, Field::Gamma);
-    field(ui, "tol", &mut f.tol, errors, Field::Tol);
-    field(ui, "max-iter", &mut f.max_iter, errors, Field::MaxIter);
+    let pairs = vec![
+        ("harmonics h", &mut f.harmonics, Field::Harmonics),
+        ("steps N", &mut f.steps, Field::Steps),
+        ("gamma γ", &mut f.gamma, Field::Gamma),
+        ("tol", &mut f.tol, Field::Tol),
+        ("max-iter", &mut f.max_iter, Field::MaxIter),
+        ("kappa κ", &mut f.kappa, Field::Kappa),
+    ];
+    field_pairs(ui, "settings", pairs, errors);
     field(ui, "damping", &mut f.damping, errors, Field::Damping);
-    field(ui, "kappa κ", &mut f.kappa, errors, Field::Kappa);
+    field(ui, "theta-step", &mut f.theta_step, errors, Field::ThetaStep);
     field(ui, "lambda0", &mut f.lambda0, errors, Field::Lambda0);
     field(ui, "record-every", &mut f.record_every, errors, Field::RecordEvery);
 }
