@@ -180,6 +180,11 @@ impl ExplorerApp {
         self.plan.as_ref().is_some_and(|p| !p.is_finished())
     }
 
+    /// The store id of the last sweep's recording, once it exists.
+    pub fn sweep_store_id(&self) -> Option<StoreId> {
+        self.sweep.as_ref().and_then(|s| s.shared.lock().store_id.clone())
+    }
+
     /// Whether a sweep is running.
     pub fn is_sweeping(&self) -> bool {
         self.sweep.as_ref().is_some_and(|s| !s.is_finished())
@@ -215,6 +220,11 @@ impl ExplorerApp {
     /// Shows an earlier plan's recording in the viewer.
     pub fn show_plan(&self, store_id: &StoreId) {
         self.commands.send_system(SystemCommand::SetRoute(Route::LocalRecording { recording_id: store_id.clone() }));
+    }
+
+    /// Queues a click as the viewer reports one (handled on the next frame, like a real click).
+    pub fn push_pick(&self, pick: Pick) {
+        self.picks.borrow_mut().push(pick);
     }
 
     /// Opens the viewer's save dialog for the recording `store_id` (an .rrd file).

@@ -13,6 +13,7 @@ use endoplan_core::sweep::ProblemSet;
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::parking_lot::Mutex;
 use rerun::external::re_viewer::external::re_log_channel::LogSender;
+use rerun::external::re_log_types::StoreId;
 use rerun::RecordingStreamBuilder;
 
 use crate::sink::ViewerSink;
@@ -62,7 +63,7 @@ impl SweepFields {
             grid: text(&self.grid),
             random,
             seed: 0,
-            random_box: text(&self.random_box),
+            random_box: random.and_then(|_| text(&self.random_box)),
             horizons: None,
         };
         Ok(SweepRequest { problems, quiet: true, ..SweepRequest::default() })
@@ -78,6 +79,8 @@ pub struct SweepShared {
     pub error: Option<String>,
     /// When the worker ended.
     pub finished_at: Option<Instant>,
+    /// The sweep recording's store id, once it exists.
+    pub store_id: Option<StoreId>,
 }
 
 /// A running (or finished) sweep.
@@ -100,7 +103,7 @@ impl Sweep {
         let shared = Arc::new(Mutex::new(SweepShared::default()));
         let (c, s, n) = (cancel.clone(), shared.clone(), name.clone());
         let thread = std::thread::Builder::new().name("endoplan-sweep".into()).spawn(move || {
-            let outcome = solve_and_send(&request, &n, tx, &c);
+            let outcome = solve_and_send(&request, &n, tx, &c, &s);
             let mut g = s.lock();
             match outcome {
                 Ok(results) => g.results = Some(results),
@@ -137,12 +140,19 @@ impl Sweep {
 }
 
 /// Solves the sweep and sends its recording into the viewer.
-fn solve_and_send(request: &SweepRequest, name: &str, tx: LogSender, cancel: &AtomicBool) -> Result<SweepResults, String> {
+fn solve_and_send(
+    request: &SweepRequest,
+    name: &str,
+    tx: LogSender,
+    cancel: &AtomicBool,
+    shared: &Mutex<SweepShared>,
+) -> Result<SweepResults, String> {
     let (results, _) = request.run(Some(cancel)).map_err(|e| e.to_string())?;
     let rec = RecordingStreamBuilder::new(rrd::APPLICATION_ID)
         .recording_name(name)
         .set_sinks(vec![Box::new(ViewerSink::new(tx)) as Box<dyn rerun::sink::LogSink>])
         .map_err(|e| e.to_string())?;
+    shared.lock().store_id = rec.store_info().map(|i| i.store_id);
     rrd::send(&rec, &results)?;
     rec.flush_with_timeout(std::time::Duration::from_secs(30)).map_err(|e| e.to_string())?;
     Ok(results)

@@ -11,6 +11,7 @@ use endoplan_core::session::{self, NoRecording};
 use endoplan_core::systems::{with_system, Visit};
 use endoplan_explorer::app::panel_view::TABLE_HEADER;
 use endoplan_explorer::headless::{harness, step_until};
+use endoplan_explorer::app::{Pick, Tab};
 use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui::{self, accesskit::Role, Key, Modifiers};
 use rerun::external::re_viewer::MainThreadToken;
@@ -230,8 +231,9 @@ fn stop_and_a_new_plan_cancel_the_running_plan_within_an_iteration() {
 /// cancels the stale plan), and the change-to-finished time of each plan is kept.
 #[test]
 fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency() {
-    for runs in ["pinv", "dc"] {
-        let request = Request { algorithm: runs.parse::<RunList>().expect("runs"), ..Request::default() };
+    for (runs, theta) in [("pinv", "fixed"), ("dc", "fixed"), ("dc", "adaptive")] {
+        let theta_step = theta.parse().expect("a θ-step");
+        let request = Request { algorithm: runs.parse::<RunList>().expect("runs"), theta_step, ..Request::default() };
         let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
         let mut h = new_harness(ExplorerOptions { fields, live: true, ..ExplorerOptions::default() });
         let settled = |h: &Harness<'_, ExplorerApp>| h.state().plan.is_some() && h.state().is_idle_and_ingested();
@@ -248,8 +250,8 @@ fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency()
             assert!(name.contains(&format!("target ({:.2}, ", 1.0 + 0.05 * k as f64)), "{name}");
             latencies.push(*h.state().live_latencies.last().expect("a latency"));
         }
-        eprintln!("live {runs}: change → finished {:?}", latencies.iter().map(|d| d.as_millis()).collect::<Vec<_>>());
-        if runs == "pinv" {
+        eprintln!("live {runs}, θ-step {theta}: change → finished {:?} ms", latencies.iter().map(|d| d.as_millis()).collect::<Vec<_>>());
+        if (runs, theta) != ("dc", "fixed") {
             continue;
         }
         // A change while a (long, dc) plan runs: the stale plan is cancelled, the new one finishes.
@@ -260,4 +262,48 @@ fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency()
         let notes = h.state().notes.clone();
         assert!(notes.iter().any(|n| n.contains("(1.50, ") && n.contains("after the cancel")), "the stale plan was not cancelled: {notes:?}");
     }
+}
+
+/// The sweep tab: a 3 × 3 grid of the plan's problem solves, its recording reaches the viewer,
+/// and a click on a target marker of a map opens that problem as a single plan.
+#[test]
+fn the_sweep_tab_runs_a_grid_and_a_click_on_a_target_opens_it_as_a_plan() {
+    let mut h = new_harness(ExplorerOptions::default());
+    h.get_by_label("sweep").click();
+    h.step();
+    assert_eq!(h.state().tab, Tab::Sweep);
+    type_into(&mut h, "grid", "0.5:1.5:3,0.5:1.5:3");
+    h.get_by_label("Run sweep").click();
+    h.step();
+    let done = |h: &Harness<'_, ExplorerApp>| h.state().sweep.as_ref().is_some_and(|s| s.is_finished()) && h.state().is_idle_and_ingested();
+    assert!(step_until(&mut h, TIMEOUT, done), "the sweep did not finish");
+    let sweep = h.state().sweep.as_ref().expect("a sweep");
+    let (results, error) = {
+        let shared = sweep.shared.lock();
+        (shared.results.clone(), shared.error.clone())
+    };
+    let results = results.unwrap_or_else(|| panic!("no results: {error:?}"));
+    assert_eq!(results.problems.len(), 9);
+    let target = results.problems[4].target.clone();
+    assert_eq!(&target[..2], [1.0, 1.0]);
+    h.state().push_pick(Pick { what: "/pinv/targets".into(), position: Some([1.004, 0.997, 0.01]) });
+    h.step();
+    assert_eq!(h.state().tab, Tab::Plan, "the click opens the single plan");
+    let name = h.state().plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
+    assert!(name.starts_with("ball · target (1.00, 1.00, -0.79)"), "{name}");
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    if let Ok(p) = std::env::var("EXPLORER_SWEEP_SHOT") {
+        h.state_mut().tab = Tab::Sweep;
+        h.state().show_plan(&sweep_store(&h));
+        for _ in 0..6 {
+            h.step();
+            h.render().expect("render");
+        }
+        h.render().expect("render").save(p).expect("save");
+    }
+}
+
+/// The store id of the sweep's recording (the viewer's recordings of application "endoplan-sweep").
+fn sweep_store(h: &Harness<'static, ExplorerApp>) -> rerun::external::re_log_types::StoreId {
+    h.state().sweep_store_id().expect("the sweep's recording")
 }

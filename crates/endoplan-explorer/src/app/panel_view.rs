@@ -271,7 +271,8 @@ fn sweep_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
         }
         (Some(r), None) => {
             ui.label(format!("{} problems in {:.1} s", r.problems.len(), r.elapsed.as_secs_f64()));
-            egui::ScrollArea::both().show(ui, |ui| ui.monospace(r.table()));
+            let table = egui::RichText::new(r.table()).monospace().size(9.0);
+            egui::ScrollArea::both().show(ui, |ui| ui.add(egui::Label::new(table).extend()));
         }
         (None, None) => {
             ui.label(format!("solving… {:.1} s", s.started.elapsed().as_secs_f64()));
