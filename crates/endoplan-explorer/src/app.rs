@@ -8,7 +8,9 @@ use std::time::{Duration, Instant};
 
 use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::re_log_channel::LogSender;
-use rerun::external::re_viewer::external::re_ui::{RecordingCommand, RecordingCommandKind, RecordingCommandSender as _};
+use rerun::external::re_viewer::external::re_ui::{
+    RecordingCommand, RecordingCommandKind, RecordingCommandSender as _,
+};
 use rerun::external::re_viewer::external::re_viewer_context::{RecordingOrTable, Route};
 use rerun::external::re_viewer::external::{eframe, egui};
 use rerun::external::re_viewer::{
@@ -17,8 +19,8 @@ use rerun::external::re_viewer::{
 };
 use rerun::external::tokio;
 
-use crate::frame_stats::FrameStats;
 use crate::fields::{Checked, FieldErrors, Fields};
+use crate::frame_stats::FrameStats;
 use crate::sweep_tab::{Sweep, SweepFields};
 use crate::worker::{Plan, PlanSpec, Row};
 
@@ -41,7 +43,14 @@ pub struct ExplorerOptions {
 
 impl Default for ExplorerOptions {
     fn default() -> Self {
-        Self { fields: Fields::default(), pick_plane: true, max_plans: 20, quit_after_plan: false, frame_log: false, live: false }
+        Self {
+            fields: Fields::default(),
+            pick_plane: true,
+            max_plans: 20,
+            quit_after_plan: false,
+            frame_log: false,
+            live: false,
+        }
     }
 }
 
@@ -113,7 +122,11 @@ pub const DEBOUNCE: Duration = Duration::from_millis(150);
 
 impl ExplorerApp {
     /// Creates the explorer in `cc` (after `re_viewer::customize_eframe_and_setup_renderer`).
-    pub fn new(cc: &eframe::CreationContext<'_>, token: MainThreadToken, options: ExplorerOptions) -> std::io::Result<Self> {
+    pub fn new(
+        cc: &eframe::CreationContext<'_>,
+        token: MainThreadToken,
+        options: ExplorerOptions,
+    ) -> std::io::Result<Self> {
         let runtime = tokio::runtime::Runtime::new()?;
         let picks = Rc::new(RefCell::new(Vec::new()));
         let startup = StartupOptions {
@@ -229,7 +242,8 @@ impl ExplorerApp {
 
     /// Opens the viewer's save dialog for the recording `store_id` (an .rrd file).
     pub fn save_plan(&self, store_id: StoreId) {
-        self.commands.send_recording_command(RecordingCommand { recording_id: store_id, kind: RecordingCommandKind::Save });
+        self.commands
+            .send_recording_command(RecordingCommand { recording_id: store_id, kind: RecordingCommandKind::Save });
     }
 
     /// Cancels the running plan (it stops after its current iteration; never waits).

@@ -242,7 +242,11 @@ impl Fields {
         let damping = e.parsed::<Damping>(Field::Damping, "damping", &self.damping);
         let kappa = e.number(Field::Kappa, "pole-kappa", &self.kappa);
         let theta_step = e.parsed::<ThetaStep>(Field::ThetaStep, "theta-step", &self.theta_step);
-        let lambda0 = if self.lambda0.trim().is_empty() { Some(None) } else { e.numbers(Field::Lambda0, "lambda0", &self.lambda0).map(Some) };
+        let lambda0 = if self.lambda0.trim().is_empty() {
+            Some(None)
+        } else {
+            e.numbers(Field::Lambda0, "lambda0", &self.lambda0).map(Some)
+        };
         let target: Option<Vec<f64>> = target.into_iter().collect();
         Some(Request {
             algorithm: self.run_list(),
@@ -269,7 +273,12 @@ impl Fields {
     /// from the CLI's defaults ("ball · target (1.00, 1.00, -0.79) · pinv, dc+guard · γ 0.05").
     pub fn recording_name(&self, r: &Request) -> String {
         let coords: Vec<String> = r.target.iter().flatten().map(|v| format!("{v:.2}")).collect();
-        let runs: Vec<String> = r.algorithm.0.iter().map(|w| format!("{}{}", w.name.as_str(), if w.guard { "+guard" } else { "" })).collect();
+        let runs: Vec<String> = r
+            .algorithm
+            .0
+            .iter()
+            .map(|w| format!("{}{}", w.name.as_str(), if w.guard { "+guard" } else { "" }))
+            .collect();
         let mut name = format!("{} · target ({}) · {}", r.system, coords.join(", "), runs.join(", "));
         let d = Request::default();
         let info = registry::info(r.system);
@@ -299,7 +308,9 @@ impl Fields {
 /// The flag a configuration error names.
 fn flag_of(e: &ConfigError) -> &'static str {
     match e {
-        ConfigError::OutOfRange { flag, .. } | ConfigError::BadValue { flag, .. } | ConfigError::WrongLength { flag, .. } => flag,
+        ConfigError::OutOfRange { flag, .. }
+        | ConfigError::BadValue { flag, .. }
+        | ConfigError::WrongLength { flag, .. } => flag,
     }
 }
 
@@ -363,7 +374,15 @@ mod tests {
     #[test]
     fn defaults_are_the_papers_problem() {
         let c = Fields::default().check().unwrap();
-        assert_eq!(c.request, Request { target: c.request.target.clone(), q0: c.request.q0.clone(), horizon: Some(2.0), ..Request::default() });
+        assert_eq!(
+            c.request,
+            Request {
+                target: c.request.target.clone(),
+                q0: c.request.q0.clone(),
+                horizon: Some(2.0),
+                ..Request::default()
+            }
+        );
         assert_eq!(c.name, "ball · target (1.00, 1.00, -0.79) · pinv, dc");
         assert_eq!(c.record_every, RecordEvery::Auto);
     }
@@ -376,7 +395,10 @@ mod tests {
         assert_eq!(e.get(&Field::Target(0)).map(String::as_str), Some("--target 'abc' is not a number"));
         assert_eq!(e.len(), 1);
         let f = Fields { gamma: "0".into(), ..Fields::default() };
-        assert_eq!(f.check().unwrap_err().get(&Field::Gamma).map(String::as_str), Some("--gamma 0 is out of range: expected a number in (0, 1]"));
+        assert_eq!(
+            f.check().unwrap_err().get(&Field::Gamma).map(String::as_str),
+            Some("--gamma 0 is out of range: expected a number in (0, 1]")
+        );
         let f = Fields { steps: "3".into(), ..Fields::default() };
         assert!(f.check().unwrap_err()[&Field::Steps].contains("--steps"));
         let f = Fields { damping: "sometimes".into(), ..Fields::default() };

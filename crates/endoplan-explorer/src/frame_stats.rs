@@ -59,7 +59,11 @@ pub fn summary(v: &[f64]) -> Option<Summary> {
 
 impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} frames: median {:.1} ms, p95 {:.1} ms, max {:.1} ms", self.frames, self.median, self.p95, self.max)
+        write!(
+            f,
+            "{} frames: median {:.1} ms, p95 {:.1} ms, max {:.1} ms",
+            self.frames, self.median, self.p95, self.max
+        )
     }
 }
 

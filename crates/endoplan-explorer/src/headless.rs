@@ -35,18 +35,15 @@ pub fn harness(
     let wgpu_setup = re_viewer::native::eframe_options(None).wgpu_options.wgpu_setup;
     let mut failure = None;
     let failure_ref = &mut failure;
-    let harness = Harness::<ExplorerApp>::builder()
-        .with_size(size)
-        .wgpu_setup(wgpu_setup)
-        .build_eframe(move |cc| {
-            if let Err(e) = re_viewer::customize_eframe_and_setup_renderer(cc) {
-                *failure_ref = Some(e.to_string());
-            }
-            match ExplorerApp::new(cc, token, options) {
-                Ok(app) => app,
-                Err(e) => panic!("the explorer's async runtime: {e}"),
-            }
-        });
+    let harness = Harness::<ExplorerApp>::builder().with_size(size).wgpu_setup(wgpu_setup).build_eframe(move |cc| {
+        if let Err(e) = re_viewer::customize_eframe_and_setup_renderer(cc) {
+            *failure_ref = Some(e.to_string());
+        }
+        match ExplorerApp::new(cc, token, options) {
+            Ok(app) => app,
+            Err(e) => panic!("the explorer's async runtime: {e}"),
+        }
+    });
     match failure {
         Some(e) => Err(HeadlessError::Start(e)),
         None => Ok(harness),
@@ -54,7 +51,11 @@ pub fn harness(
 }
 
 /// Steps (10 ms apart) until `done` holds or `timeout` passes; whether it held.
-pub fn step_until(h: &mut Harness<'_, ExplorerApp>, timeout: Duration, mut done: impl FnMut(&Harness<'_, ExplorerApp>) -> bool) -> bool {
+pub fn step_until(
+    h: &mut Harness<'_, ExplorerApp>,
+    timeout: Duration,
+    mut done: impl FnMut(&Harness<'_, ExplorerApp>) -> bool,
+) -> bool {
     let start = Instant::now();
     loop {
         h.step();
@@ -86,7 +87,12 @@ pub struct ShotReport {
 }
 
 /// Presses Plan, steps until the runs are done and in the viewer, renders one frame to `path`.
-pub fn screenshot(path: &Path, size: egui::Vec2, options: ExplorerOptions, timeout: Duration) -> Result<ShotReport, HeadlessError> {
+pub fn screenshot(
+    path: &Path,
+    size: egui::Vec2,
+    options: ExplorerOptions,
+    timeout: Duration,
+) -> Result<ShotReport, HeadlessError> {
     let token = MainThreadToken::i_promise_i_am_on_the_main_thread();
     let mut h = harness(size, token, options)?;
     h.step();

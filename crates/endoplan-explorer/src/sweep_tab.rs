@@ -10,10 +10,10 @@ use std::time::Instant;
 use endoplan::sweep::{rrd, SweepRequest, SweepResults};
 use endoplan_core::config::Request;
 use endoplan_core::sweep::ProblemSet;
+use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::parking_lot::Mutex;
 use rerun::external::re_viewer::external::re_log_channel::LogSender;
-use rerun::external::re_log_types::StoreId;
 use rerun::RecordingStreamBuilder;
 
 use crate::sink::ViewerSink;
@@ -35,7 +35,11 @@ pub struct SweepFields {
 impl Default for SweepFields {
     /// A 6 × 6 grid over the sweep's default box.
     fn default() -> Self {
-        Self { grid: "0.2:2:6,0.2:2:6".into(), random: String::new(), random_box: endoplan_core::config::Defaults::BOX.into() }
+        Self {
+            grid: "0.2:2:6,0.2:2:6".into(),
+            random: String::new(),
+            random_box: endoplan_core::config::Defaults::BOX.into(),
+        }
     }
 }
 
@@ -44,9 +48,9 @@ impl SweepFields {
     pub fn request(&self, base: &Request) -> Result<SweepRequest, String> {
         let text = |s: &str| Some(s.trim().to_string()).filter(|s| !s.is_empty());
         let random = match text(&self.random) {
-            Some(n) => Some(
-                endoplan_core::config::parse_count("random", &n, 1, MAX_PROBLEMS).map_err(|e| e.to_string())?,
-            ),
+            Some(n) => {
+                Some(endoplan_core::config::parse_count("random", &n, 1, MAX_PROBLEMS).map_err(|e| e.to_string())?)
+            }
             None => None,
         };
         let names = endoplan_core::systems::registry::info(base.system).output;
@@ -56,7 +60,9 @@ impl SweepFields {
         };
         let count = grid + random.unwrap_or(0);
         if count == 0 || count > MAX_PROBLEMS {
-            return Err(format!("{count} problems: the explorer's sweep takes 1 to {MAX_PROBLEMS} (a grid and/or random targets)"));
+            return Err(format!(
+                "{count} problems: the explorer's sweep takes 1 to {MAX_PROBLEMS} (a grid and/or random targets)"
+            ));
         }
         let problems = ProblemSet {
             base: base.clone(),
@@ -133,7 +139,8 @@ impl Sweep {
         let s = self.shared.lock();
         let problems = &s.results.as_ref()?.problems;
         let d = |t: &[f64]| (t[0] - x).hypot(t[1] - y);
-        let best = problems.iter().filter(|p| p.target.len() >= 2).min_by(|a, b| d(&a.target).total_cmp(&d(&b.target)))?;
+        let best =
+            problems.iter().filter(|p| p.target.len() >= 2).min_by(|a, b| d(&a.target).total_cmp(&d(&b.target)))?;
         let spacing = 2.0 / (problems.len() as f64).sqrt().max(1.0);
         (d(&best.target) < 0.5 * spacing.max(0.05)).then(|| best.target.clone())
     }

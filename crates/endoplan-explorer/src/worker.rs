@@ -15,10 +15,10 @@ use endoplan_core::model::{ControlSystem, SpeedHooks};
 use endoplan_core::report::status_word;
 use endoplan_core::session::{self, Recorder};
 use endoplan_core::systems::{self, Visit};
+use rerun::external::re_log_types::{ApplicationId, StoreId};
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::parking_lot::Mutex;
 use rerun::external::re_viewer::external::re_log_channel::LogSender;
-use rerun::external::re_log_types::{ApplicationId, StoreId};
 use rerun::{Color, Mesh3D, RecordingStream, RecordingStreamBuilder};
 
 use crate::sink::ViewerSink;
@@ -107,7 +107,15 @@ impl Plan {
         let PlanSpec { request, record_every, name, pick_plane } = spec;
         let cancel = Arc::new(AtomicBool::new(false));
         let shared = Arc::new(Mutex::new(Shared::default()));
-        let job = Job { name: name.clone(), tx, cancel: cancel.clone(), shared: shared.clone(), ctx, pick_plane, record_every };
+        let job = Job {
+            name: name.clone(),
+            tx,
+            cancel: cancel.clone(),
+            shared: shared.clone(),
+            ctx,
+            pick_plane,
+            record_every,
+        };
         let started = Instant::now();
         let thread = std::thread::Builder::new().name("endoplan-plan".into()).spawn(move || {
             let system = request.system;
@@ -270,10 +278,16 @@ where
 
 impl Row {
     fn queued(run: &str) -> Self {
-        Self { run: run.to_string(), status: "queued".into(), iteration: 0, error_norm: f64::NAN, crossings: 0, min_margin: None }
+        Self {
+            run: run.to_string(),
+            status: "queued".into(),
+            iteration: 0,
+            error_norm: f64::NAN,
+            crossings: 0,
+            min_margin: None,
+        }
     }
 }
-
 
 /// Forwards to the Rerun recorder, keeps the table live, and stops on the cancel flag.
 struct Live<'a, const N: usize, const M: usize, const R: usize> {
@@ -375,7 +389,9 @@ mod tests {
         {
             let config = self.0.validate_for(sys).expect("valid");
             let runs = session::run(&config, &mut NoRecording).runs;
-            runs.iter().map(|r| (r.spec.name.clone(), status_word(r.status), r.iterations, r.error_norm, r.crossings.len())).collect()
+            runs.iter()
+                .map(|r| (r.spec.name.clone(), status_word(r.status), r.iterations, r.error_norm, r.crossings.len()))
+                .collect()
         }
     }
 
@@ -388,7 +404,8 @@ mod tests {
         let s = plan.shared.lock();
         assert_eq!(s.error, None);
         assert!(s.store_id.is_some() && count.load(Ordering::SeqCst) > 10, "{} messages", count.load(Ordering::SeqCst));
-        let shown: Vec<_> = s.rows.iter().map(|r| (r.run.clone(), r.status.as_str(), r.iteration, r.error_norm, r.crossings)).collect();
+        let shown: Vec<_> =
+            s.rows.iter().map(|r| (r.run.clone(), r.status.as_str(), r.iteration, r.error_norm, r.crossings)).collect();
         let want = systems::with_system(fields.system, Direct(fields.check().expect("valid").request));
         assert_eq!(shown, want);
     }

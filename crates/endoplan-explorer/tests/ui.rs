@@ -10,8 +10,8 @@ use endoplan_core::model::SpeedHooks;
 use endoplan_core::session::{self, NoRecording};
 use endoplan_core::systems::{with_system, Visit};
 use endoplan_explorer::app::panel_view::TABLE_HEADER;
-use endoplan_explorer::headless::{harness, step_until};
 use endoplan_explorer::app::{Pick, Tab};
+use endoplan_explorer::headless::{harness, step_until};
 use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui::{self, accesskit::Role, Key, Modifiers};
 use rerun::external::re_viewer::MainThreadToken;
@@ -66,7 +66,8 @@ impl Visit for CliJson {
         let doc = serde_json::to_value(session::run(&config, &mut NoRecording).document(&config)).expect("JSON");
         let runs = doc["runs"].as_array().expect("runs").clone();
         let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().replace('_', " ");
-        let float = |v: &serde_json::Value, f: &dyn Fn(f64) -> String, none: &str| v.as_f64().map_or(none.to_string(), f);
+        let float =
+            |v: &serde_json::Value, f: &dyn Fn(f64) -> String, none: &str| v.as_f64().map_or(none.to_string(), f);
         runs.iter()
             .map(|r| {
                 vec![
@@ -137,7 +138,12 @@ fn plan_then_click(options: ExplorerOptions, at: egui::Pos2) -> (Harness<'static
         std::thread::sleep(Duration::from_millis(20));
     }
     for pressed in [true, false] {
-        h.event(egui::Event::PointerButton { pos: at, button: egui::PointerButton::Primary, pressed, modifiers: Modifiers::NONE });
+        h.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Modifiers::NONE,
+        });
         h.step();
         h.render().expect("render");
     }
@@ -176,14 +182,20 @@ fn a_click_on_empty_ground_without_the_plane_gives_no_position() {
 
 /// Steps until the current plan's first row is running past iteration `k`.
 fn until_running(h: &mut Harness<'static, ExplorerApp>, k: usize) {
-    let running = |h: &Harness<'_, ExplorerApp>| h.state().rows().first().is_some_and(|r| r.status == "running" && r.iteration >= k);
+    let running = |h: &Harness<'_, ExplorerApp>| {
+        h.state().rows().first().is_some_and(|r| r.status == "running" && r.iteration >= k)
+    };
     assert!(step_until(h, TIMEOUT, running), "the plan never ran past iteration {k}");
 }
 
 #[test]
 fn stop_and_a_new_plan_cancel_the_running_plan_within_an_iteration() {
     // dc to a far target with a high cap runs for many seconds.
-    let request = Request { target: Some(vec![3.0, -2.0, -0.785]), algorithm: "dc,pinv".parse::<RunList>().expect("runs"), ..Request::default() };
+    let request = Request {
+        target: Some(vec![3.0, -2.0, -0.785]),
+        algorithm: "dc,pinv".parse::<RunList>().expect("runs"),
+        ..Request::default()
+    };
     let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
     let mut h = new_harness(ExplorerOptions { fields, ..ExplorerOptions::default() });
     h.get_by_label("Plan").click();
@@ -201,7 +213,8 @@ fn stop_and_a_new_plan_cancel_the_running_plan_within_an_iteration() {
     let seen = plan.rows_at_cancel.clone().expect("the table at the cancel");
     assert!(rows[0].iteration <= seen[0].iteration + 1, "{rows:?} (flag raised at {})", seen[0].iteration);
     assert_eq!(rows[1].iteration, 0, "{rows:?}");
-    let (compute, worker) = (plan.cancel_compute_latency().expect("a latency"), plan.cancel_latency().expect("a latency"));
+    let (compute, worker) =
+        (plan.cancel_compute_latency().expect("a latency"), plan.cancel_latency().expect("a latency"));
     eprintln!(
         "Stop seen at iteration {at_stop}, flag raised at {}: {rows:?}; computing ended {compute:?}, the worker {worker:?} after the flag",
         seen[0].iteration
@@ -224,7 +237,11 @@ fn stop_and_a_new_plan_cancel_the_running_plan_within_an_iteration() {
     assert_eq!(h.state().viewer().active_recording_id(), Some(&first), "the earlier plan is still in the viewer");
     let notes = h.state().notes.clone();
     eprintln!("notes: {notes:?}");
-    assert_eq!(notes.iter().filter(|n| n.contains("after the cancel")).count(), 2, "the replaced plan was not cancelled: {notes:?}");
+    assert_eq!(
+        notes.iter().filter(|n| n.contains("after the cancel")).count(),
+        2,
+        "the replaced plan was not cancelled: {notes:?}"
+    );
 }
 
 /// Live mode: a change of the target re-plans after the debounce (a change while planning
@@ -244,13 +261,18 @@ fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency()
         for k in 1..=3 {
             let before = h.state().live_latencies.len();
             h.state_mut().fields.target[0] = format!("{:.2}", 1.0 + 0.05 * k as f64);
-            let done = |h: &Harness<'_, ExplorerApp>| h.state().live_latencies.len() > before && h.state().is_idle_and_ingested();
+            let done = |h: &Harness<'_, ExplorerApp>| {
+                h.state().live_latencies.len() > before && h.state().is_idle_and_ingested()
+            };
             assert!(step_until(&mut h, TIMEOUT, done), "live mode did not re-plan after change {k}");
             let name = h.state().plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
             assert!(name.contains(&format!("target ({:.2}, ", 1.0 + 0.05 * k as f64)), "{name}");
             latencies.push(*h.state().live_latencies.last().expect("a latency"));
         }
-        eprintln!("live {runs}, θ-step {theta}: change → finished {:?} ms", latencies.iter().map(|d| d.as_millis()).collect::<Vec<_>>());
+        eprintln!(
+            "live {runs}, θ-step {theta}: change → finished {:?} ms",
+            latencies.iter().map(|d| d.as_millis()).collect::<Vec<_>>()
+        );
         if (runs, theta) != ("dc", "fixed") {
             continue;
         }
@@ -258,9 +280,16 @@ fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency()
         h.state_mut().fields.target[0] = "1.5".into();
         assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_planning()), "no plan after the change");
         h.state_mut().fields.target[0] = "1.6".into();
-        assert!(step_until(&mut h, TIMEOUT, |h| h.state().plan.as_ref().is_some_and(|p| p.name.contains("(1.60, ")) && h.state().is_idle_and_ingested()), "the last change was not planned");
+        assert!(
+            step_until(&mut h, TIMEOUT, |h| h.state().plan.as_ref().is_some_and(|p| p.name.contains("(1.60, "))
+                && h.state().is_idle_and_ingested()),
+            "the last change was not planned"
+        );
         let notes = h.state().notes.clone();
-        assert!(notes.iter().any(|n| n.contains("(1.50, ") && n.contains("after the cancel")), "the stale plan was not cancelled: {notes:?}");
+        assert!(
+            notes.iter().any(|n| n.contains("(1.50, ") && n.contains("after the cancel")),
+            "the stale plan was not cancelled: {notes:?}"
+        );
     }
 }
 
@@ -275,7 +304,9 @@ fn the_sweep_tab_runs_a_grid_and_a_click_on_a_target_opens_it_as_a_plan() {
     type_into(&mut h, "grid", "0.5:1.5:3,0.5:1.5:3");
     h.get_by_label("Run sweep").click();
     h.step();
-    let done = |h: &Harness<'_, ExplorerApp>| h.state().sweep.as_ref().is_some_and(|s| s.is_finished()) && h.state().is_idle_and_ingested();
+    let done = |h: &Harness<'_, ExplorerApp>| {
+        h.state().sweep.as_ref().is_some_and(|s| s.is_finished()) && h.state().is_idle_and_ingested()
+    };
     assert!(step_until(&mut h, TIMEOUT, done), "the sweep did not finish");
     let sweep = h.state().sweep.as_ref().expect("a sweep");
     let (results, error) = {
@@ -306,4 +337,32 @@ fn the_sweep_tab_runs_a_grid_and_a_click_on_a_target_opens_it_as_a_plan() {
 /// The store id of the sweep's recording (the viewer's recordings of application "endoplan-sweep").
 fn sweep_store(h: &Harness<'static, ExplorerApp>) -> rerun::external::re_log_types::StoreId {
     h.state().sweep_store_id().expect("the sweep's recording")
+}
+
+/// At most `max_plans` plans stay in the viewer: the oldest is closed, with a note.
+#[test]
+fn beyond_max_plans_the_oldest_plan_is_closed_with_a_note() {
+    let request = Request { max_iter: 3, ..Request::default() };
+    let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+    let mut h = new_harness(ExplorerOptions { fields, max_plans: 2, ..ExplorerOptions::default() });
+    let mut stores = Vec::new();
+    for k in 0..3 {
+        h.state_mut().fields.target[0] = format!("{}", 1.0 + 0.1 * f64::from(k));
+        h.get_by_label("Plan").click();
+        h.step();
+        assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "plan {k} did not finish");
+        h.step();
+        stores.push(h.state().plan.as_ref().and_then(|p| p.shared.lock().store_id.clone()).expect("a recording"));
+    }
+    for _ in 0..3 {
+        h.step();
+    }
+    let notes = h.state().notes.clone();
+    let dropped: Vec<&String> = notes.iter().filter(|n| n.starts_with("dropped the oldest plan")).collect();
+    assert_eq!(dropped.len(), 1, "{notes:?}");
+    assert!(dropped[0].contains(&stores[0].recording_id().to_string()), "{notes:?}");
+    h.state().show_plan(&stores[1]);
+    h.step();
+    h.step();
+    assert_eq!(h.state().viewer().active_recording_id(), Some(&stores[1]), "the second plan is still there");
 }

@@ -55,7 +55,13 @@ fn field_pairs(ui: &mut egui::Ui, id: &str, fields: Vec<(&str, &mut String, Fiel
 }
 
 /// A combo box of `choices` (shown by `name`) for `value`.
-fn choice<T: PartialEq + Copy>(ui: &mut egui::Ui, label: &str, value: &mut T, choices: &[T], name: impl Fn(T) -> String) {
+fn choice<T: PartialEq + Copy>(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut T,
+    choices: &[T],
+    name: impl Fn(T) -> String,
+) {
     egui::ComboBox::from_label(label).selected_text(name(*value)).show_ui(ui, |ui| {
         for &c in choices {
             ui.selectable_value(value, c, name(c));
@@ -136,7 +142,9 @@ fn runs_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
     for i in 0..RUN_SLOTS {
         ui.horizontal(|ui| {
             let slot = &mut f.runs[i];
-            choice(ui, &format!("run {}", i + 1), &mut slot.name, &names, |n| n.map_or("—", RunName::as_str).to_string());
+            choice(ui, &format!("run {}", i + 1), &mut slot.name, &names, |n| {
+                n.map_or("—", RunName::as_str).to_string()
+            });
             ui.add_enabled(slot.name.is_some(), egui::Checkbox::new(&mut slot.guard, "+guard"));
         });
     }
