@@ -197,12 +197,18 @@ impl Fields {
     }
 
     /// The slider range of target coordinate `i`: the system's sweep box (the default
-    /// `--box` of `endoplan sweep`) for the coordinates it covers, else ±π around the default.
+    /// `--box` of `endoplan sweep`) for the coordinates it covers (widened to hold the system's
+    /// default target), else ±π around the default.
     pub fn target_range(&self, i: usize) -> (f64, f64) {
         let info = registry::info(self.system);
         let boxed = parse_box(Defaults::BOX, info.output).ok().and_then(|b| b.intervals.get(i).map(|v| (v.lo, v.hi)));
         let centre = info.target.get(i).copied().unwrap_or(0.0);
-        boxed.unwrap_or((centre - std::f64::consts::PI, centre + std::f64::consts::PI))
+        match boxed {
+            // A default outside the box (the arm's x = -0.6) widens it to hold the default.
+            Some((lo, hi)) if centre < lo || centre > hi => (lo.min(centre - 0.5), hi.max(centre + 0.5)),
+            Some(range) => range,
+            None => (centre - std::f64::consts::PI, centre + std::f64::consts::PI),
+        }
     }
 
     /// Checks every field; the request and its recording name, or one message per bad field.
@@ -436,5 +442,7 @@ mod tests {
         let c = arm.check().unwrap();
         assert!(c.name.starts_with("arm3 · target ("), "{}", c.name);
         assert_eq!(Fields::default().target_range(0), (0.0, 2.0));
+        let (lo, hi) = arm.target_range(0);
+        assert!((lo + 1.1).abs() < 1e-12 && hi == 2.0, "the arm's default x = -0.6 lies outside the box: {lo}..{hi}");
     }
 }
