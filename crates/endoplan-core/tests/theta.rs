@@ -6,7 +6,9 @@
 use std::ops::ControlFlow;
 
 use endoplan_core::config::Defaults;
-use endoplan_core::method::planner::{self, Algorithm, DcVariant, PinvVariant, Problem, RunSpec, Settings, Status};
+use endoplan_core::method::planner::{
+    self, Algorithm, DcVariant, PinvVariant, Problem, RunSpec, Settings, Status, StopKind,
+};
 use endoplan_core::method::theta_step::{Pair, ThetaStep};
 use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo};
 use endoplan_core::RollingBall;
@@ -238,4 +240,70 @@ fn theta_step_values_are_parsed_written_back_and_bad_ones_refused() {
         }
     }
     assert_eq!(parse(&Defaults::THETA_STEP.to_string()), Ok(Defaults::THETA_STEP));
+}
+
+/// q' = u, y = q² on the line, aiming at the unreachable y_d = −1: e = q(T)² + 1 never vanishes,
+/// and the flow dq(T)/dη ∝ −(q² + 1)/(2q) runs into q(T) = 0 in finite η (from q = 1 at
+/// η ≈ ln 2 ∕ (T∫φ²)), where J = 2q(T)·∂q(T)/∂λ vanishes and d = J#e blows up on either side.
+#[derive(Debug, Clone, Copy)]
+struct Square;
+
+impl ControlSystem<1, 1, 1> for Square {
+    fn g(&self, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+        SMatrix::identity()
+    }
+    fn k(&self, q: &SVector<f64, 1>) -> SVector<f64, 1> {
+        SVector::from([q[0] * q[0]])
+    }
+    fn a(&self, _: &SVector<f64, 1>, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+        SMatrix::zeros()
+    }
+    fn c(&self, q: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+        SMatrix::from_element(2.0 * q[0])
+    }
+    fn inertia(&self, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+        SMatrix::identity()
+    }
+    fn ground_position(&self, q: &SVector<f64, 1>) -> [f64; 2] {
+        [q[0], 0.0]
+    }
+    fn info(&self) -> SystemInfo {
+        SystemInfo {
+            key: "square",
+            name: "y = q²",
+            state: &["q"],
+            controls: &["u"],
+            output: &["y"],
+            panels: &[],
+            heading: None,
+            q0: vec![1.0],
+            target: vec![-1.0],
+            horizon: 1.0,
+            watched: "nothing",
+            source: "a test",
+        }
+    }
+}
+
+impl SpeedHooks<1, 1, 1> for Square {}
+
+#[test]
+fn a_flow_that_runs_into_a_singularity_stops_on_a_step_underflow() {
+    // The error test fails at every step size once the stages straddle q(T) = 0 (d changes
+    // sign and grows like 1/q): the run must end as a step underflow, not as a divergence, with
+    // its last accepted q(T) at the singular point.
+    let problem =
+        Problem { q0: SVector::from([1.0]), target: SVector::from([-1.0]), horizon: 1.0, harmonics: 0, steps: 10 };
+    let spec = RunSpec::from(Algorithm::Pinv(PinvVariant::Euclidean));
+    let lambda0 = DVector::from_element(1, 0.0);
+    for pair in Pair::ALL {
+        let settings =
+            Settings { tol: 1e-8, theta_step: ThetaStep::Adaptive { rtol: 1e-6, pair }, ..Settings::default() };
+        let run = planner::solve(&Square, &problem, &settings, spec.clone(), &lambda0, |_| ControlFlow::Continue(()));
+        assert_eq!(run.status, Status::Failed, "{pair:?}: {:?}", run.reason);
+        assert_eq!(run.reason.as_ref().map(|r| r.kind()), Some(StopKind::StepUnderflow), "{pair:?}: {:?}", run.reason);
+        let q_end = run.trajectory.last().map_or(f64::NAN, |q| q[0]);
+        assert!(q_end.abs() < 1e-3, "{pair:?}: the flow stopped at q(T) = {q_end:e}, not at its singular point 0");
+        assert!(run.theta.error_rejections > 0, "{pair:?}");
+    }
 }

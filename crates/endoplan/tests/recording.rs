@@ -576,3 +576,37 @@ fn tensor_values(t: &rerun::datatypes::TensorData) -> Vec<f64> {
         other => panic!("unexpected tensor buffer {other:?}"),
     }
 }
+
+/// Per `iteration` value, the scalar logged at `entity`.
+fn scalars_by_iteration(chunks: &[Chunk], entity: &str) -> BTreeMap<i64, f64> {
+    let mut out = BTreeMap::new();
+    for c in chunks.iter().filter(|c| c.entity_path().to_string() == entity) {
+        let Some(times) = c.timelines().get(&"iteration".into()) else { continue };
+        let values = c.iter_component::<rerun::components::Scalar>(rerun::Scalars::descriptor_scalars().component);
+        for (t, v) in times.times_raw().iter().zip(values) {
+            if let Some(v) = v.first() {
+                out.insert(*t, v.0 .0);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_accepted_steps_delta_theta_is_a_metric_series() {
+    // The adaptive run's Δθ at iteration k is the JSON's k-th Δθ (the step leaving λ_k), one per
+    // accepted step; its log10 alongside.
+    let dir = tempfile::tempdir().unwrap();
+    let (path, json) = record(dir.path(), "adaptive.rrd", &["--algorithm", "pinv", "--theta-step", "adaptive"]);
+    let run = run_json(&json, "pinv");
+    let want: Vec<f64> = run["delta_theta"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(want.len() as u64, run["accepted_steps"].as_u64().unwrap());
+    let chunks = read_chunks(&path);
+    let got = scalars_by_iteration(&chunks, "/pinv/metrics/delta_theta");
+    assert_eq!(got.keys().copied().collect::<Vec<_>>(), (0..want.len() as i64).collect::<Vec<_>>());
+    assert_eq!(got.values().copied().collect::<Vec<_>>(), want);
+    let logs = scalars_by_iteration(&chunks, "/pinv/metrics/log10_delta_theta");
+    for (k, d) in &got {
+        assert!((logs[k] - d.log10()).abs() < 1e-12, "iteration {k}");
+    }
+}

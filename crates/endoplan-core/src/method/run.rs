@@ -129,6 +129,15 @@ pub enum StopReason {
         /// The matrix and its condition.
         source: SingularMatrix,
     },
+    /// The adaptive θ-step fell below its floor ([`crate::method::theta_step::MIN_STEP`] in
+    /// η = γθ) with the error test still failing (`--theta-step adaptive`).
+    #[error("θ-step underflow at iteration {k}: Δθ fell below {delta_theta:.1e} with the error test failing")]
+    StepUnderflow {
+        /// The iteration.
+        k: usize,
+        /// The last Δθ tried.
+        delta_theta: f64,
+    },
     /// Every candidate step down to the floor of γ crossed the watched set (pole guard).
     #[error("no crossing-free step at iteration {k} (correction and push halved down to γ = {gamma_floor:.1e})")]
     NoCrossingFreeStep {
@@ -163,6 +172,8 @@ pub enum StopKind {
     SingularMetric,
     /// [`StopReason::NoCrossingFreeStep`].
     NoCrossingFreeStep,
+    /// [`StopReason::StepUnderflow`].
+    StepUnderflow,
 }
 
 impl StopKind {
@@ -178,6 +189,7 @@ impl StopKind {
             StopKind::SingularMobility => "singular_mobility",
             StopKind::SingularMetric => "singular_metric",
             StopKind::NoCrossingFreeStep => "no_crossing_free_step",
+            StopKind::StepUnderflow => "step_underflow",
         }
     }
 }
@@ -201,6 +213,7 @@ impl StopReason {
             StopReason::SingularMobility { .. } => StopKind::SingularMobility,
             StopReason::SingularMetric { .. } => StopKind::SingularMetric,
             StopReason::NoCrossingFreeStep { .. } => StopKind::NoCrossingFreeStep,
+            StopReason::StepUnderflow { .. } => StopKind::StepUnderflow,
         }
     }
 

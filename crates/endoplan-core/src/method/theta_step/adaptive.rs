@@ -197,9 +197,8 @@ where
     loop {
         let h = ctl.h;
         if h < MIN_STEP {
-            let detail =
-                format!("the θ-step fell below Δθ = {:.1e} with the error test failing", h / flow.settings.gamma);
-            return Err(last.unwrap_or(StopReason::Diverged { k, detail }));
+            let delta_theta = h / flow.settings.gamma;
+            return Err(last.unwrap_or(StopReason::StepUnderflow { k, delta_theta }));
         }
         let attempt = attempt(flow, gram, x, d, (h, ctl.sigma), guard, k);
         let theta = &mut flow.tally.theta;

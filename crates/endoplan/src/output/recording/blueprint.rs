@@ -116,6 +116,7 @@ where
         metric(runs, &["log10_sigma_min"], "log10 σ_min(J)"),
         metric(runs, &["log10_condition"], "log10 cond"),
         metric(runs, &["step_norm"], "‖Δλ‖"),
+        metric(runs, &["log10_delta_theta"], "log10 Δθ"),
         metric(runs, &["damping"], "damping μ"),
         metric(runs, &["error_norm"], "‖e‖"),
     ]));

@@ -17,6 +17,7 @@
 //! | `/ALG/curves/qI`, `/ALG/controls/uI` | the system's curve panels (the ball's Fig. 2: q1, q2, q4, q5) and the controls, 2D line strips ([`panels`]) | as `/ALG/path` |
 //! | `/ALG/curves/frame/…`, `/ALG/controls/frame/…` | panel frames, grid lines, tick labels, titles | as `/ALG/path` |
 //! | `/ALG/metrics/{error_norm,log10_error,min_margin,log10_min_margin,sigma_min,log10_sigma_min,log10_condition,step_norm,damping}` | scalars (the condition number only as log10) | `iteration` (every iterate); the final values at `t` = 0 and T |
+//! | `/ALG/metrics/{delta_theta,log10_delta_theta}` | Δθ of the accepted step from λ_k to λ_{k+1} (`--theta-step`; fixed: 1, or the share of the correction a guard-shortened step took), logged when the run ends | `iteration` = k = 0..K−1 |
 //! | `/ALG/metrics/stop` | one marker at the last iterate of a run that failed or hit the cap (log10 ‖e‖) | `iteration` = K |
 //! | `/ALG/status` | how the run ended (TextLog) | `iteration` = K |
 //! | `/ALG/events` | the thinning, the first iterate whose path crosses the watched set, rejected steps (TextLog) | `iteration` |
@@ -125,6 +126,7 @@ pub fn outcome_text(status: Status, reason: Option<&StopReason>, iterations: usi
         Some(StopReason::SingularMobility { k, .. }) => failed(k, "singular D"),
         Some(StopReason::SingularMetric { k, .. }) => failed(k, "singular metric"),
         Some(StopReason::NoCrossingFreeStep { k, .. }) => failed(k, "no crossing-free step"),
+        Some(StopReason::StepUnderflow { k, .. }) => failed(k, "θ-step underflow"),
     }
 }
 
@@ -265,7 +267,7 @@ pub struct RerunRecorder<S, const N: usize, const M: usize, const R: usize> {
 }
 
 /// The metric series: entity name and what it shows.
-const METRICS: [(&str, &str); 10] = [
+const METRICS: [(&str, &str); 12] = [
     ("error_norm", "‖e‖"),
     ("log10_error", "log10 ‖e‖"),
     ("min_margin", "min {margin}"),
@@ -275,6 +277,8 @@ const METRICS: [(&str, &str); 10] = [
     ("log10_condition", "log10 cond"),
     ("step_norm", "‖Δλ‖"),
     ("damping", "μ"),
+    ("delta_theta", "Δθ"),
+    ("log10_delta_theta", "log10 Δθ"),
     ("stop", "stop"),
 ];
 
@@ -597,6 +601,16 @@ where
         }
     }
 
+    /// Every accepted step's Δθ (step k leaves λ_k), known once the run has ended, as the
+    /// metric series `delta_theta` and `log10_delta_theta` on `iteration`.
+    fn log_delta_theta(&mut self, run: usize, delta_theta: &[f64]) {
+        for (k, &d) in delta_theta.iter().enumerate() {
+            self.log_scalar(run, k, "delta_theta", Some(d));
+            self.log_scalar(run, k, "log10_delta_theta", Some(d).filter(|d| *d > 0.0).map(f64::log10));
+        }
+        self.send_metrics(run);
+    }
+
     /// Text events: the first iterate whose path crosses the watched set (again after one free of it),
     /// and rejected steps.
     fn log_events(&mut self, run: usize, r: &IterationRecord<'_, N, M, R>) {
@@ -728,6 +742,7 @@ where
     fn finished(&mut self, run: usize, result: &Run<N, M, R>) {
         let key = self.key(run);
         self.send_metrics(run);
+        self.log_delta_theta(run, &result.theta.delta_theta);
         let state = self.state.get_mut(run).map(std::mem::take).unwrap_or_default();
         if let Some(p) = &state.pending {
             self.log_full(run, &p.view());
