@@ -205,6 +205,16 @@ fn merge_refuses_files_that_are_not_every_shard_of_one_sweep() {
     // Another sweep (a different tolerance): same shard layout, different fingerprint.
     let other = sweep(d, "other-2.json", &["--tol", "2e-4", "--shard", "2/3"]);
     assert_refused(d, &[p[0].clone(), other, p[2].clone()], "other-2.json", "fingerprint");
+    // A shard of the same sweep solved with another θ-step: named before the fingerprint.
+    let adaptive = sweep(d, "adaptive-2.json", &["--theta-step", "adaptive", "--shard", "2/3"]);
+    assert_refused(
+        d,
+        &[p[0].clone(), adaptive, p[2].clone()],
+        "adaptive-2.json",
+        "--theta-step adaptive:0.01 differs from ",
+    );
+    let err = String::from_utf8_lossy(&merge(&[p[0].clone(), d.join("adaptive-2.json")], &[], d).stderr).into_owned();
+    assert!(err.contains("part-1.json's fixed: shards of different θ-steps do not merge"), "{err}");
     // The same shard twice.
     let copy = write("copy-of-2.json", &text);
     assert_refused(
@@ -239,16 +249,19 @@ fn merge_refuses_files_that_are_not_every_shard_of_one_sweep() {
     v["problems"][0]["runs"][0]["iterations"] = Value::from("many");
     let wrong = write("wrong-type.json", &serde_json::to_vec(&v).unwrap());
     assert_refused(d, &[p[0].clone(), wrong, p[2].clone()], "wrong-type.json", "corrupt");
-    // A document of an older layout (format_version 1 spoke of poles in the summary's keys).
-    let mut v: Value = serde_json::from_slice(&text).unwrap();
-    v["format_version"] = Value::from(1);
-    let old = write("old-version.json", &serde_json::to_vec(&v).unwrap());
-    assert_refused(
-        d,
-        &[p[0].clone(), old, p[2].clone()],
-        "merge: ",
-        "old-version.json: format version 1 is not 2, the one this endoplan reads",
-    );
+    // Documents of older layouts (format_version 1 spoke of poles in the summary's keys, 2 had
+    // no θ-step).
+    for version in [1, 2] {
+        let mut v: Value = serde_json::from_slice(&text).unwrap();
+        v["format_version"] = Value::from(version);
+        let old = write("old-version.json", &serde_json::to_vec(&v).unwrap());
+        assert_refused(
+            d,
+            &[p[0].clone(), old, p[2].clone()],
+            "merge: ",
+            &format!("old-version.json: format version {version} is not 3, the one this endoplan reads"),
+        );
+    }
     // An interrupted shard (Ctrl-C keeps the finished problems only).
     let mut v: Value = serde_json::from_slice(&text).unwrap();
     v["interrupted"] = Value::Bool(true);

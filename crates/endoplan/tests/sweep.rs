@@ -243,3 +243,55 @@ fn ctrl_c_keeps_the_finished_problems_and_exits_130() {
         assert_eq!(p["runs"][0]["status"], "converged", "{}", p["target"]);
     }
 }
+
+/// The p-th percentile by nearest rank: the smallest value with at least p % at or below it.
+fn nearest_rank(mut v: Vec<f64>, p: f64) -> Option<f64> {
+    v.sort_by(f64::total_cmp);
+    let rank = ((p / 100.0) * v.len() as f64).ceil() as usize;
+    (!v.is_empty()).then(|| v[rank.clamp(1, v.len()) - 1])
+}
+
+#[test]
+fn an_adaptive_sweep_reports_its_theta_step_margins_and_rejections_as_its_rows_say() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("s.csv");
+    let set = ["--grid", "0.6:1.4:3,0.6:1.4:2", "--algorithm", "pinv+guard,dc+guard", "--steps", "200"];
+    let extra = ["--theta-step", "adaptive", "--max-iter", "400", "--csv", csv.to_str().unwrap()];
+    let doc = sweep_json(dir.path(), "s.json", &[&set[..], &extra[..]].concat());
+    assert_eq!(doc["format_version"], 3);
+    assert_eq!(doc["sweep"]["theta_step"], "adaptive:0.01");
+    let problems = doc["problems"].as_array().unwrap();
+    for (a, s) in doc["summary"]["algorithms"].as_array().unwrap().iter().enumerate() {
+        let runs: Vec<&Value> = problems.iter().map(|p| &p["runs"][a]).collect();
+        let margins: Vec<f64> = runs.iter().filter_map(|r| r["min_margin_all"].as_f64()).collect();
+        assert_eq!(margins.len(), runs.len(), "the ball has a watched set: every run has a margin");
+        let rejected: Vec<f64> = runs.iter().map(|r| r["rejected_steps"].as_f64().unwrap()).collect();
+        assert_eq!(s["median_min_margin_all"].as_f64(), median(margins.clone()));
+        assert_eq!(s["p10_min_margin_all"].as_f64(), nearest_rank(margins, 10.0));
+        assert_eq!(s["median_rejected_steps"].as_f64(), median(rejected));
+        for r in &runs {
+            let n = |k: &str| r[k].as_u64().unwrap_or_else(|| panic!("{k}: {}", r[k]));
+            assert_eq!(r["theta_step"], "adaptive");
+            assert_eq!(n("accepted_steps"), n("iterations"));
+            assert_eq!(
+                n("error_rejections") + n("crossing_rejections") + n("undefined_rejections"),
+                n("rejected_steps")
+            );
+            assert!(n("k_evaluations") > n("accepted_steps") && n("j_evaluations") <= n("k_evaluations"));
+            assert!(r["theta_reached"].as_f64().unwrap() > 0.0);
+        }
+    }
+    // The CSV holds the same θ keys as the rows, in row order.
+    let mut reader = csv::Reader::from_path(&csv).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    let keys =
+        ["theta_step", "accepted_steps", "error_rejections", "crossing_rejections", "k_evaluations", "theta_reached"];
+    let rows: Vec<&Value> = problems.iter().flat_map(|p| p["runs"].as_array().unwrap()).collect();
+    for (record, row) in reader.records().map(Result::unwrap).zip(&rows) {
+        for key in keys {
+            let column = header.iter().position(|h| h == key).unwrap_or_else(|| panic!("no CSV column {key}"));
+            let want = row[key].as_str().map_or_else(|| row[key].to_string(), String::from);
+            assert_eq!(record[column], want, "{key}");
+        }
+    }
+}

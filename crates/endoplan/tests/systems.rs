@@ -151,7 +151,7 @@ fn every_system_sweeps_over_its_outputs() {
         let firsts: Vec<[f64; 2]> = targets.iter().map(|t| [t[0], t[1]]).collect();
         assert_eq!(firsts, [[0.5, 0.5], [0.5, 1.0], [1.0, 0.5], [1.0, 1.0]], "{key}: the grid is over y1, y2");
         let header = std::fs::read_to_string(&csv).unwrap().lines().next().unwrap().to_string();
-        assert_eq!(header.split(',').count(), 1 + r + 20, "{key}: {header}");
+        assert_eq!(header.split(',').count(), 1 + r + 28, "{key}: {header}");
         let maps = entities(&rrd);
         assert!(maps.iter().any(|p| p.starts_with("/pinv/")), "{key}: no outcome map in {maps:?}");
     }

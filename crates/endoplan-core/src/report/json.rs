@@ -3,7 +3,7 @@
 
 use crate::config::Config;
 use crate::method::planner::{Family, Run, Status, StopKind, StopReason, Variant};
-use crate::method::theta_step::{Pair, ThetaStats};
+use crate::method::theta_step::{Pair, ThetaMode, ThetaStats};
 use crate::model::{ControlSystem, CrossingKind, Watch};
 use crate::watch::Crossing;
 
@@ -43,7 +43,8 @@ pub struct ProblemJson {
     pub lambda0: Vec<f64>,
 }
 
-/// One run, as it appears in the JSON document (read back by `endoplan merge`).
+/// One run, as it appears in the JSON document and in a sweep's rows (read back by `endoplan
+/// merge`), with the θ-stepping's counts.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RunJson {
@@ -85,6 +86,22 @@ pub struct RunJson {
     pub control_energy: f64,
     /// Planning time in seconds.
     pub wall_time_s: f64,
+    /// `--theta-step`'s mode: "fixed" or "adaptive".
+    pub theta_step: ThetaMode,
+    /// Accepted steps (= iterations).
+    pub accepted_steps: usize,
+    /// Candidates rejected by the error test (adaptive).
+    pub error_rejections: usize,
+    /// Candidates rejected because their path crossed the watched set (pole guard).
+    pub crossing_rejections: usize,
+    /// Candidates rejected because the step was undefined there.
+    pub undefined_rejections: usize,
+    /// Evaluations of K (forward passes), λ0's included.
+    pub k_evaluations: usize,
+    /// Evaluations of J (backward passes), λ0's included.
+    pub j_evaluations: usize,
+    /// θ reached: Σ Δθ over the accepted steps.
+    pub theta_reached: f64,
 }
 
 /// A crossing of the watched set, as it appears in the JSON document: its time, ground
@@ -129,35 +146,20 @@ pub struct SingleRunJson {
     /// The run object (the sweep's rows hold the same).
     #[cfg_attr(feature = "serde", serde(flatten))]
     pub run: RunJson,
-    /// `theta_step`, `accepted_steps`, `k_evaluations`, … (see [`ThetaJson`]).
+    /// `pair`, `rtol`, `delta_theta`, … (see [`ThetaJson`]).
     #[cfg_attr(feature = "serde", serde(flatten))]
     pub theta: ThetaJson,
 }
 
-/// The θ-stepping's keys of a run in the single run's JSON document, beside the run's own.
+/// The θ-stepping's keys of a run in the single run's JSON document that the sweep's rows do
+/// not hold (the counts are in [`RunJson`]): the pair, RTOL, the smallest Δθ, every Δθ.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ThetaJson {
-    /// `--theta-step`'s mode: "fixed" or "adaptive".
-    pub theta_step: &'static str,
     /// The adaptive mode's pair: "heun-euler", "heun" or "bogacki-shampine" (null for fixed).
     pub pair: Option<&'static str>,
     /// RTOL of an adaptive mode (null for fixed).
     pub rtol: Option<f64>,
-    /// Accepted steps (= iterations).
-    pub accepted_steps: usize,
-    /// Candidates rejected by the error test.
-    pub error_rejections: usize,
-    /// Candidates rejected because their path crossed the watched set.
-    pub crossing_rejections: usize,
-    /// Candidates rejected because the step was undefined there.
-    pub undefined_rejections: usize,
-    /// Evaluations of K (forward passes), λ0's included.
-    pub k_evaluations: usize,
-    /// Evaluations of J (backward passes), λ0's included.
-    pub j_evaluations: usize,
-    /// θ reached.
-    pub theta_reached: f64,
     /// The smallest accepted Δθ (null without an accepted step).
     pub smallest_delta_theta: Option<f64>,
     /// θ at the start of that step.
@@ -173,16 +175,8 @@ impl ThetaJson {
     pub fn new(stats: &ThetaStats) -> Self {
         let smallest = stats.smallest_step();
         Self {
-            theta_step: stats.mode.name(),
             pair: stats.mode.pair().map(Pair::name),
             rtol: stats.mode.rtol(),
-            accepted_steps: stats.accepted,
-            error_rejections: stats.error_rejections,
-            crossing_rejections: stats.crossing_rejections,
-            undefined_rejections: stats.undefined_rejections,
-            k_evaluations: stats.k_evaluations,
-            j_evaluations: stats.j_evaluations,
-            theta_reached: stats.theta,
             smallest_delta_theta: smallest.map(|s| s.1),
             smallest_delta_theta_at: smallest.map(|s| s.2),
             smallest_delta_theta_step: smallest.map(|s| s.0),
@@ -253,6 +247,14 @@ impl RunJson {
             path_length: run.path_length,
             control_energy: run.control_energy,
             wall_time_s: run.wall_time.as_secs_f64(),
+            theta_step: run.theta.mode.mode(),
+            accepted_steps: run.theta.accepted,
+            error_rejections: run.theta.error_rejections,
+            crossing_rejections: run.theta.crossing_rejections,
+            undefined_rejections: run.theta.undefined_rejections,
+            k_evaluations: run.theta.k_evaluations,
+            j_evaluations: run.theta.j_evaluations,
+            theta_reached: run.theta.theta,
         }
     }
 }

@@ -49,7 +49,8 @@ impl Outcome {
 /// path thinned to at most [`PATH_POINTS`] points.
 #[derive(Debug, Clone)]
 pub struct RunRow {
-    /// The same object as the single run's `--json` run.
+    /// The single run's `--json` run object, without the keys of [`crate::report::ThetaJson`]
+    /// (the pair, RTOL and every Δθ).
     pub json: RunJson,
     /// Its classification.
     pub outcome: Outcome,

@@ -70,6 +70,13 @@ pub struct AlgorithmSummary {
     pub median_path_length: Option<f64>,
     /// Median control energy ∫|u|² dt of the converged runs.
     pub median_control_energy: Option<f64>,
+    /// Median over all runs of the smallest margin over every iterate's path (`min_margin_all`;
+    /// null for a system without a watched set).
+    pub median_min_margin_all: Option<f64>,
+    /// 10th percentile (nearest rank) over all runs of `min_margin_all`.
+    pub p10_min_margin_all: Option<f64>,
+    /// Median over all runs of the rejected steps.
+    pub median_rejected_steps: Option<f64>,
 }
 
 /// A problem on which the first two algorithms' results differ.
@@ -139,6 +146,8 @@ pub fn summarize(results: &[ProblemResult]) -> Summary {
             let energies: Vec<f64> = conv.iter().map(|r| r.json.control_energy).collect();
             let first = runs.first()?;
             let never_crossed = conv.iter().filter(|r| r.json.iterates_crossing == 0).count();
+            let margins: Vec<f64> = runs.iter().filter_map(|r| r.json.min_margin_all).collect();
+            let rejected: Vec<f64> = runs.iter().map(|r| r.json.rejected_steps as f64).collect();
             Some(AlgorithmSummary {
                 name: first.json.name.clone(),
                 converged_never_crossed: never_crossed,
@@ -156,6 +165,9 @@ pub fn summarize(results: &[ProblemResult]) -> Summary {
                 p90_iterations: percentile(&iters, 90.0),
                 median_path_length: median(&lengths),
                 median_control_energy: median(&energies),
+                median_min_margin_all: median(&margins),
+                p10_min_margin_all: percentile(&margins, 10.0),
+                median_rejected_steps: median(&rejected),
             })
         })
         .collect();
@@ -212,6 +224,10 @@ fn pct(v: Option<f64>) -> String {
     v.map_or_else(|| "–".to_string(), |v| format!("{:.1} %", 100.0 * v))
 }
 
+fn sci(v: Option<f64>) -> String {
+    v.map_or_else(|| "–".to_string(), |v| format!("{v:.2e}"))
+}
+
 fn num(v: Option<f64>, digits: usize) -> String {
     v.map_or_else(|| "–".to_string(), |v| format!("{v:.digits$}"))
 }
@@ -222,7 +238,7 @@ impl Summary {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{:<28} {:>6} {:>10} {:>15} {:>14} {:>10} {:>8} {:>9} {:>9} {:>10} {:>11}",
+            "{:<28} {:>6} {:>10} {:>15} {:>14} {:>10} {:>8} {:>9} {:>9} {:>10} {:>11} {:>11} {:>11} {:>8}",
             "run",
             "runs",
             "converged",
@@ -233,12 +249,15 @@ impl Summary {
             "iter med",
             "iter p90",
             "path med",
-            "energy med"
+            "energy med",
+            "margin med",
+            "margin p10",
+            "rej. med"
         );
         for a in &self.algorithms {
             let _ = writeln!(
                 s,
-                "{:<28} {:>6} {:>10} {:>15} {:>14} {:>10} {:>8} {:>9} {:>9} {:>10} {:>11}",
+                "{:<28} {:>6} {:>10} {:>15} {:>14} {:>10} {:>8} {:>9} {:>9} {:>10} {:>11} {:>11} {:>11} {:>8}",
                 format!("{} ({})", a.name, a.variant),
                 a.runs,
                 pct(Some(a.success_rate)),
@@ -250,14 +269,26 @@ impl Summary {
                 num(a.p90_iterations, 0),
                 num(a.median_path_length, 4),
                 num(a.median_control_energy, 4),
+                sci(a.median_min_margin_all),
+                sci(a.p10_min_margin_all),
+                num(a.median_rejected_steps, 1),
             );
         }
         let _ = writeln!(
             s,
             "converged = success rate; through watched = share of the converged runs whose final path crosses the\n\
              watched set (the ball's poles); never crossed = converged runs none of whose iterates crossed it (of all runs);\n\
-             iterations, path length and energy are over the converged runs."
+             iterations, path length and energy are over the converged runs; margin med/p10 = median and 10th\n\
+             percentile over all runs of the smallest margin over every iterate's path (min_margin_all);\n\
+             rej. med = median of the rejected steps over all runs."
         );
+        self.disagreement_table(&mut s);
+        s
+    }
+
+    /// The largest disagreements between the first two runs, as a text table (nothing when there
+    /// are none).
+    fn disagreement_table(&self, s: &mut String) {
         if !self.disagreements.is_empty() {
             let names: Vec<String> =
                 self.algorithms.iter().take(2).map(|a| format!("{} ({})", a.name, a.variant)).collect();
@@ -285,7 +316,6 @@ impl Summary {
                 );
             }
         }
-        s
     }
 }
 

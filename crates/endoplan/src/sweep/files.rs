@@ -112,9 +112,10 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
 
 /// What the `format` field of a sweep document says.
 pub const FORMAT: &str = "endoplan sweep";
-/// The version of the document's layout: 2 since the summary's keys speak of the watched set
-/// (`through_watched_share`, …; 1 said `pole_share`).
-pub const FORMAT_VERSION: u32 = 2;
+/// The version of the document's layout: 3 since the parameters hold the θ-step, the rows the
+/// θ-stepping's counts and the summary the margins and rejections (2: the summary's keys speak
+/// of the watched set, `through_watched_share`, …; 1 said `pole_share`).
+pub const FORMAT_VERSION: u32 = 3;
 
 /// One problem's row of the JSON document.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -127,7 +128,7 @@ pub struct ProblemJson {
     pub q0: Vec<f64>,
     /// T.
     pub horizon: f64,
-    /// The same run objects as the single run's `--json`.
+    /// The single run's `--json` run objects, without the pair, RTOL and every Δθ.
     pub runs: Vec<RunJson>,
 }
 
@@ -201,7 +202,7 @@ pub fn document(results: &SweepResults) -> Document {
 
 /// The CSV columns after `problem` and the target's coordinates (named after the system's
 /// output, e.g. `x,y,ψ`); `crossing_labels` lists the final path's crossings ("N N S").
-pub const CSV_COLUMNS: [&str; 20] = [
+pub const CSV_COLUMNS: [&str; 28] = [
     "horizon",
     "algorithm",
     "variant",
@@ -222,6 +223,14 @@ pub const CSV_COLUMNS: [&str; 20] = [
     "rejected_steps",
     "reason_kind",
     "min_margin_all",
+    "theta_step",
+    "accepted_steps",
+    "error_rejections",
+    "crossing_rejections",
+    "undefined_rejections",
+    "k_evaluations",
+    "j_evaluations",
+    "theta_reached",
 ];
 
 /// The CSV header: `problem`, the output coordinates `names` spelt in ASCII (ψ as `psi`, for
@@ -279,6 +288,14 @@ fn record(p: &ProblemResult, r: &RunRow) -> Vec<String> {
         j.rejected_steps.to_string(),
         j.reason_kind.map_or("", StopKind::as_str).to_string(),
         opt(j.min_margin_all),
+        j.theta_step.as_str().to_string(),
+        j.accepted_steps.to_string(),
+        j.error_rejections.to_string(),
+        j.crossing_rejections.to_string(),
+        j.undefined_rejections.to_string(),
+        j.k_evaluations.to_string(),
+        j.j_evaluations.to_string(),
+        j.theta_reached.to_string(),
     ]);
     out
 }
@@ -300,6 +317,7 @@ pub fn csv(problems: &[ProblemResult], names: &[&str]) -> Result<Vec<u8>, String
 mod tests {
     use super::*;
     use endoplan_core::method::planner::{Family, Variant};
+    use endoplan_core::method::theta_step::ThetaMode;
     use endoplan_core::model::CrossingKind;
     use endoplan_core::report::CrossingJson;
 
@@ -341,6 +359,14 @@ mod tests {
             path_length: 1.5,
             control_energy: 2.5,
             wall_time_s: 0.125,
+            theta_step: ThetaMode::Adaptive,
+            accepted_steps: 4,
+            error_rejections: 1,
+            crossing_rejections: 0,
+            undefined_rejections: 1,
+            k_evaluations: 7,
+            j_evaluations: 6,
+            theta_reached: 12.5,
         };
         let row = RunRow { json, outcome: endoplan_core::sweep::Outcome::Failed, ground_path: vec![] };
         let p =
@@ -356,7 +382,8 @@ mod tests {
         assert_eq!(&f[..10], ["7", "1", "-0.5", "0.25", "2", "dc", "projected", "failed", "failed", "4"]);
         assert_eq!(&f[10..14], ["", "1", "S", "0.25"], "no error, one crossing, through the South Pole");
         assert_eq!(f[17], "singular, \"very\"\nsingular");
-        assert_eq!(&f[18..], ["dc+guard", "true", "3", "2", "singular_mobility", ""]);
+        assert_eq!(&f[18..24], ["dc+guard", "true", "3", "2", "singular_mobility", ""]);
+        assert_eq!(&f[24..], ["adaptive", "4", "1", "0", "1", "7", "6", "12.5"]);
     }
 
     #[test]

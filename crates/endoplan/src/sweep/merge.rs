@@ -39,6 +39,18 @@ pub enum MergeError {
         /// What is wrong with it.
         problem: String,
     },
+    /// Two files were solved with different θ-steps.
+    #[error("merge: {path}: --theta-step {found} differs from {first}'s {expected}: shards of different θ-steps do not merge")]
+    ThetaStep {
+        /// The file.
+        path: String,
+        /// Its θ-step.
+        found: String,
+        /// The first file.
+        first: String,
+        /// The first file's θ-step.
+        expected: String,
+    },
     /// Two files come from different sweeps.
     #[error("merge: {path}: fingerprint {found} differs from {first}'s {expected}: the files come from different sweeps (other problems or settings)")]
     Fingerprint {
@@ -200,6 +212,14 @@ pub fn check_shards(docs: &[(PathBuf, Document)]) -> Result<(), MergeError> {
     let n = shard_of(first).n;
     let mut seen: BTreeMap<usize, &Path> = BTreeMap::new();
     for (path, doc) in docs {
+        if doc.sweep.theta_step != first.sweep.theta_step {
+            return Err(MergeError::ThetaStep {
+                path: name(path),
+                found: doc.sweep.theta_step.clone(),
+                first: name(first_path),
+                expected: first.sweep.theta_step.clone(),
+            });
+        }
         if doc.fingerprint != first.fingerprint {
             return Err(MergeError::Fingerprint {
                 path: name(path),

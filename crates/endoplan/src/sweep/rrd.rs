@@ -262,11 +262,12 @@ fn markdown(results: &SweepResults) -> String {
     use std::fmt::Write as _;
     let sm = &results.summary;
     let opt = |v: Option<f64>, d: usize| v.map_or_else(|| "–".to_string(), |v| format!("{v:.d$}"));
+    let sci = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |v| format!("{v:.2e}"));
     let mut s = format!(
         "# endoplan sweep\n\n{} problems{}, {} threads, {:.1} s ({:.2} problems/s).\n\n{LEGEND}. \
          Select a target for its figures.\n\n\
-         | algorithm | converged | through the watched set (of converged) | cap | failed | iterations median / p90 | path median | energy median |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         | algorithm | converged | through the watched set (of converged) | cap | failed | iterations median / p90 | path median | energy median | min margin, all iterates: median / p10 | rejected median |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
         results.problems.len(),
         if results.interrupted { " (interrupted: partial)" } else { "" },
         results.threads,
@@ -276,7 +277,7 @@ fn markdown(results: &SweepResults) -> String {
     for a in &sm.algorithms {
         let _ = writeln!(
             s,
-            "| {} ({}) | {}/{} | {} ({}) | {} | {} | {} / {} | {} | {} |",
+            "| {} ({}) | {}/{} | {} ({}) | {} | {} | {} / {} | {} | {} | {} / {} | {} |",
             a.algorithm,
             a.variant,
             a.converged,
@@ -289,6 +290,9 @@ fn markdown(results: &SweepResults) -> String {
             opt(a.p90_iterations, 0),
             opt(a.median_path_length, 4),
             opt(a.median_control_energy, 2),
+            sci(a.median_min_margin_all),
+            sci(a.p10_min_margin_all),
+            opt(a.median_rejected_steps, 1),
         );
     }
     if !sm.disagreements.is_empty() {

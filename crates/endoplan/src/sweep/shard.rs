@@ -111,6 +111,8 @@ pub struct Parameters {
     pub damping: String,
     /// Gain of the pole guard's barrier.
     pub pole_kappa: f64,
+    /// `--theta-step`, as the flag writes it ("fixed", "adaptive:0.01", "adaptive-heun:1e-6").
+    pub theta_step: String,
     /// λ0.
     pub lambda0: Vec<f64>,
 }
@@ -147,6 +149,7 @@ impl Parameters {
             max_iter: base.settings.max_iter,
             damping,
             pole_kappa: base.settings.pole_kappa,
+            theta_step: base.settings.theta_step.to_string(),
             lambda0: base.lambda0.iter().copied().collect(),
         }
     }

@@ -50,7 +50,36 @@ pub enum ThetaStep {
     },
 }
 
+/// The mode of a [`ThetaStep`], without its parameters (`"theta_step"` in the JSON).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum ThetaMode {
+    /// [`ThetaStep::Fixed`].
+    Fixed,
+    /// [`ThetaStep::Adaptive`].
+    Adaptive,
+}
+
+impl ThetaMode {
+    /// "fixed" or "adaptive" (as in the JSON).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ThetaMode::Fixed => "fixed",
+            ThetaMode::Adaptive => "adaptive",
+        }
+    }
+}
+
 impl ThetaStep {
+    /// Its mode.
+    pub fn mode(self) -> ThetaMode {
+        match self {
+            ThetaStep::Fixed => ThetaMode::Fixed,
+            ThetaStep::Adaptive { .. } => ThetaMode::Adaptive,
+        }
+    }
+
     /// `adaptive:RTOL`: the pair chosen by RTOL, Heun–Euler (advancing with Euler) down to
     /// [`BS3_BELOW`], Bogacki–Shampine 3(2) below it (measured on the paper's problem:
     /// Heun–Euler needs fewer evaluations at RTOL 1e-2, 96 against 157, and Bogacki–Shampine at
@@ -62,10 +91,7 @@ impl ThetaStep {
 
     /// "fixed" or "adaptive".
     pub fn name(self) -> &'static str {
-        match self {
-            ThetaStep::Fixed => "fixed",
-            ThetaStep::Adaptive { .. } => "adaptive",
-        }
+        self.mode().as_str()
     }
 
     /// The adaptive mode's pair.
