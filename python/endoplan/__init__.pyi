@@ -106,6 +106,33 @@ class Run:
     def rejected_steps(self) -> int:
         """Candidate steps the pole guard rejected."""
     @property
+    def theta_step(self) -> str:
+        """How θ was stepped: "fixed" or "adaptive"."""
+    @property
+    def accepted_steps(self) -> int:
+        """Accepted θ-steps (= iterations)."""
+    @property
+    def error_rejections(self) -> int:
+        """Candidates rejected by the adaptive step's error test."""
+    @property
+    def crossing_rejections(self) -> int:
+        """Candidates rejected because their path crossed the watched set (pole guard)."""
+    @property
+    def undefined_rejections(self) -> int:
+        """Candidates rejected because the step was undefined there."""
+    @property
+    def k_evaluations(self) -> int:
+        """Evaluations of K (forward passes), λ0's included."""
+    @property
+    def j_evaluations(self) -> int:
+        """Evaluations of J (backward passes), λ0's included."""
+    @property
+    def theta_reached(self) -> float:
+        """θ reached: the sum of the accepted steps' Δθ."""
+    @property
+    def delta_theta(self) -> npt.NDArray[np.float64]:
+        """Δθ of every accepted step (step k leaves λ_k)."""
+    @property
     def path_length(self) -> float:
         """Length of the final ground path."""
     @property

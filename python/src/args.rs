@@ -1,6 +1,6 @@
 //! The Python arguments of `plan` and `sweep`, parsed into the core's request.
 //!
-//! Every word (system, runs, damping, pinv, dc) is parsed by the core type's own `FromStr` and
+//! Every word (system, runs, damping, pinv, dc, theta_step) is parsed by the core type's own `FromStr` and
 //! every number and count is checked by the core's range checks ([`Request::validate_for`],
 //! [`config::parse_count`]), so a bad value raises `ValueError` with the message the CLI prints
 //! for the same flag. Every default is the core's [`Defaults`] (the `#[pyo3(signature)]`s
@@ -9,9 +9,10 @@
 use std::fmt::Display;
 use std::str::FromStr;
 
-use endoplan_core::config::{self, ConfigError, Defaults, Request, RunList};
+use endoplan_core::config::{self, Defaults, Request, RunList};
 use endoplan_core::method::inverse::Damping;
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
+use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::systems::SystemKey;
 use numpy::{AllowTypeChange, PyArrayLike1};
 use pyo3::exceptions::PyValueError;
@@ -45,6 +46,9 @@ impl Param for RunList {
 }
 impl Param for Damping {
     const NAME: &'static str = "damping";
+}
+impl Param for ThetaStep {
+    const NAME: &'static str = "theta_step";
 }
 
 /// The `ValueError` of `text` that the core's parser of `T` refused, as clap reports it for
@@ -114,29 +118,6 @@ impl<'a, 'py> FromPyObject<'a, 'py> for DampingArg {
     }
 }
 
-/// `theta_step="fixed"`: how the planner steps in θ. Only the paper's fixed step exists in this
-/// core so far, so that is the only value accepted; when the core has `--theta-step
-/// adaptive[:RTOL]` (issue 17), this becomes the core type's `FromStr` like [`Word`], and
-/// [`PlanArgs::request`] puts it into the request.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct ThetaStep;
-
-impl<'a, 'py> FromPyObject<'a, 'py> for ThetaStep {
-    type Error = PyErr;
-    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        let text: String = obj.extract()?;
-        if text.trim() != "fixed" {
-            return Err(value_error(ConfigError::BadValue {
-                flag: "theta-step",
-                value: text,
-                problem: "only the fixed step is available in this build".into(),
-                expected: "fixed".into(),
-            }));
-        }
-        Ok(ThetaStep)
-    }
-}
-
 /// A count argument as the CLI's count flags parse it: the core's [`config::parse_count`] of
 /// its decimal text, so a negative or out-of-range value gets the CLI's message.
 pub fn count(flag: &'static str, value: i64, lo: usize, hi: usize) -> PyResult<usize> {
@@ -182,17 +163,14 @@ pub struct PlanArgs<'py> {
     pub dc: Word<DcVariant>,
     /// `lambda0` (λ0).
     pub lambda0: Option<Numbers<'py>>,
-    /// `theta_step`.
-    pub theta_step: ThetaStep,
+    /// `theta_step` (`--theta-step`).
+    pub theta_step: Word<ThetaStep>,
 }
 
 impl PlanArgs<'_> {
     /// The core's request of these arguments, with the counts checked as the CLI parses them
     /// (the other values are checked against the system by [`Request::validate_for`]).
     pub fn request(self) -> PyResult<Request> {
-        // Issue 17's `--theta-step` goes into the request here once the core has it (today the
-        // only accepted value is the fixed step, the request's behaviour).
-        let ThetaStep = self.theta_step;
         Ok(Request {
             algorithm: self.runs.0,
             pole_guard: self.pole_guard,
@@ -210,6 +188,7 @@ impl PlanArgs<'_> {
             tol: self.tol,
             max_iter: count("max-iter", self.max_iter, 0, config::MAX_ITER_MAX)?,
             lambda0: numbers(self.lambda0),
+            theta_step: self.theta_step.0,
         })
     }
 }

@@ -7,9 +7,10 @@ use std::ops::ControlFlow;
 
 use endoplan_core::config::{Defaults, Request};
 use endoplan_core::method::planner::{DcVariant, IterationRecord, PinvVariant, RunSpec, Status};
+use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::method::trajectory::Trajectory;
 use endoplan_core::model::SpeedHooks;
-use endoplan_core::report::{Document, RunJson};
+use endoplan_core::report::{Document, RunJson, SingleRunJson, ThetaJson};
 use endoplan_core::session::{self, Recorder};
 use endoplan_core::systems::{with_system, SystemKey, Visit};
 use numpy::{PyArray1, PyArray2};
@@ -17,7 +18,7 @@ use pyo3::exceptions::{PyIndexError, PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
-use crate::args::{value_error, DampingArg, Numbers, PlanArgs, Runs, ThetaStep, Word};
+use crate::args::{value_error, DampingArg, Numbers, PlanArgs, Runs, Word};
 use crate::convert::{array1, array2, json, or_nan, word};
 use crate::interrupt;
 
@@ -77,7 +78,7 @@ impl<const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for Colle
 struct Planned {
     document: Document,
     tables: String,
-    runs: Vec<(RunJson, History, Trajectory)>,
+    runs: Vec<(SingleRunJson, History, Trajectory)>,
 }
 
 /// The session of `request` for its system.
@@ -120,6 +121,8 @@ impl Visit for PlanJob<'_> {
 #[pyclass(frozen, module = "endoplan")]
 pub struct Run {
     json: RunJson,
+    /// The θ-stepping's keys beyond the counts in `json` (pair, RTOL, every Δθ).
+    theta: ThetaJson,
     history: History,
     path: Trajectory,
 }
@@ -261,6 +264,60 @@ impl Run {
         self.json.rejected_steps
     }
 
+    /// How θ was stepped: "fixed" or "adaptive".
+    #[getter]
+    fn theta_step(&self) -> &'static str {
+        self.json.theta_step.as_str()
+    }
+
+    /// Accepted θ-steps (= iterations).
+    #[getter]
+    fn accepted_steps(&self) -> usize {
+        self.json.accepted_steps
+    }
+
+    /// Candidates rejected by the adaptive step's error test.
+    #[getter]
+    fn error_rejections(&self) -> usize {
+        self.json.error_rejections
+    }
+
+    /// Candidates rejected because their path crossed the watched set (pole guard).
+    #[getter]
+    fn crossing_rejections(&self) -> usize {
+        self.json.crossing_rejections
+    }
+
+    /// Candidates rejected because the step was undefined there.
+    #[getter]
+    fn undefined_rejections(&self) -> usize {
+        self.json.undefined_rejections
+    }
+
+    /// Evaluations of K (forward passes), λ0's included.
+    #[getter]
+    fn k_evaluations(&self) -> usize {
+        self.json.k_evaluations
+    }
+
+    /// Evaluations of J (backward passes), λ0's included.
+    #[getter]
+    fn j_evaluations(&self) -> usize {
+        self.json.j_evaluations
+    }
+
+    /// θ reached: the sum of the accepted steps' Δθ.
+    #[getter]
+    fn theta_reached(&self) -> f64 {
+        self.json.theta_reached
+    }
+
+    /// Δθ of every accepted step (step k leaves λ_k).
+    #[getter]
+    fn delta_theta<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, &self.theta.delta_theta)
+    }
+
     /// Length of the final ground path.
     #[getter]
     fn path_length(&self) -> f64 {
@@ -298,7 +355,7 @@ impl Run {
 
     /// The run as the CLI's `--json` writes it (the same keys and numbers).
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json(py, &self.json)
+        json(py, &SingleRunJson { run: self.json.clone(), theta: self.theta.clone() })
     }
 
     fn __repr__(&self) -> String {
@@ -330,7 +387,7 @@ impl Plan {
         let runs = planned
             .runs
             .into_iter()
-            .map(|(json, history, path)| Py::new(py, Run { json, history, path }))
+            .map(|(json, history, path)| Py::new(py, Run { json: json.run, theta: json.theta, history, path }))
             .collect::<PyResult<_>>()?;
         Ok(Self { document: planned.document, tables: planned.tables, runs })
     }
@@ -411,7 +468,9 @@ impl Plan {
 /// and default to the same values (`endoplan.defaults()`); `target`, `q0` and `horizon` default
 /// to the system's (`endoplan.systems()`). `target`, `q0` and `lambda0` take any 1-D sequence
 /// of numbers. `damping` is "none", "adaptive", "adaptive:EPS:MU_MAX" or a number μ;
-/// `theta_step` is "fixed" (the paper's step γ). A bad value raises `ValueError` with the CLI's
+/// `theta_step` is "fixed" (the paper's step γ), "adaptive" or "adaptive:RTOL" (the flow (3.4)
+/// with error control on λ; "adaptive-euler", "adaptive-heun", "adaptive-bs3" force the pair).
+/// A bad value raises `ValueError` with the CLI's
 /// message (which names the flag). Ctrl-C on the main thread raises `KeyboardInterrupt` after
 /// the current iteration.
 ///
@@ -423,7 +482,7 @@ impl Plan {
     gamma = Defaults::GAMMA, tol = Defaults::TOL, max_iter = Defaults::MAX_ITER as i64,
     damping = DampingArg(Defaults::DAMPING), pole_guard = Defaults::POLE_GUARD,
     pole_kappa = Defaults::POLE_KAPPA, pinv = Word(Defaults::PINV), dc = Word(Defaults::DC),
-    lambda0 = None, theta_step = ThetaStep
+    lambda0 = None, theta_step = Word(Defaults::THETA_STEP)
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
@@ -444,7 +503,7 @@ pub fn plan<'py>(
     pinv: Word<PinvVariant>,
     dc: Word<DcVariant>,
     lambda0: Option<Numbers<'py>>,
-    theta_step: ThetaStep,
+    theta_step: Word<ThetaStep>,
 ) -> PyResult<Plan> {
     let args = PlanArgs {
         system,

@@ -6,6 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use endoplan_core::config::{parse_count, Defaults, Request};
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
+use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::model::SpeedHooks;
 use endoplan_core::sweep::{self as core_sweep, ProblemResult, ProblemSet, Summary, THREADS_MAX};
 use endoplan_core::systems::{with_system, SystemKey, Visit};
@@ -15,7 +16,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde_json::Value;
 
-use crate::args::{count, numbers, value_error, DampingArg, Numbers, PlanArgs, Runs, ThetaStep, Word};
+use crate::args::{count, numbers, value_error, DampingArg, Numbers, PlanArgs, Runs, Word};
 use crate::convert::json;
 use crate::interrupt;
 
@@ -43,7 +44,7 @@ enum Source {
 
 /// The run columns, in the order of `endoplan sweep --csv` after `problem`, the target's
 /// coordinates and `horizon`.
-const RUN_COLUMNS: [(&str, Source); 19] = [
+const RUN_COLUMNS: [(&str, Source); 27] = [
     ("algorithm", Source::Key("algorithm", Kind::Str)),
     ("variant", Source::Key("variant", Kind::Str)),
     ("status", Source::Key("status", Kind::Str)),
@@ -63,6 +64,14 @@ const RUN_COLUMNS: [(&str, Source); 19] = [
     ("rejected_steps", Source::Key("rejected_steps", Kind::Int)),
     ("reason_kind", Source::Key("reason_kind", Kind::Str)),
     ("min_margin_all", Source::Key("min_margin_all", Kind::Float)),
+    ("theta_step", Source::Key("theta_step", Kind::Str)),
+    ("accepted_steps", Source::Key("accepted_steps", Kind::Int)),
+    ("error_rejections", Source::Key("error_rejections", Kind::Int)),
+    ("crossing_rejections", Source::Key("crossing_rejections", Kind::Int)),
+    ("undefined_rejections", Source::Key("undefined_rejections", Kind::Int)),
+    ("k_evaluations", Source::Key("k_evaluations", Kind::Int)),
+    ("j_evaluations", Source::Key("j_evaluations", Kind::Int)),
+    ("theta_reached", Source::Key("theta_reached", Kind::Float)),
 ];
 
 /// A column's values.
@@ -281,7 +290,7 @@ fn problem_set(base: Request, a: SetArgs<'_>) -> PyResult<ProblemSet> {
     max_iter = Defaults::MAX_ITER as i64, damping = DampingArg(Defaults::DAMPING),
     pole_guard = Defaults::POLE_GUARD, pole_kappa = Defaults::POLE_KAPPA,
     pinv = Word(Defaults::PINV), dc = Word(Defaults::DC), lambda0 = None,
-    theta_step = ThetaStep
+    theta_step = Word(Defaults::THETA_STEP)
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn sweep<'py>(
@@ -308,7 +317,7 @@ pub fn sweep<'py>(
     pinv: Word<PinvVariant>,
     dc: Word<DcVariant>,
     lambda0: Option<Numbers<'py>>,
-    theta_step: ThetaStep,
+    theta_step: Word<ThetaStep>,
 ) -> PyResult<Sweep> {
     let base = PlanArgs {
         system,

@@ -82,7 +82,7 @@ pub fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("pole_kappa", Defaults::POLE_KAPPA)?;
     d.set_item("pinv", Defaults::PINV.as_str())?;
     d.set_item("dc", Defaults::DC.as_str())?;
-    d.set_item("theta_step", "fixed")?;
+    d.set_item("theta_step", Defaults::THETA_STEP.to_string())?;
     d.set_item("seed", Defaults::SEED)?;
     d.set_item("grid", Defaults::GRID)?;
     d.set_item("box", Defaults::BOX)?;

@@ -104,3 +104,15 @@ def test_every_systems_sweep_columns_are_the_cli_csv_header(cli, tmp_path, key):
     header = csv_file.read_text().splitlines()[0].split(",")
     result = endoplan.sweep(key, random=1, steps=50, max_iter=20)
     assert list(result.rows) == header
+
+
+@pytest.mark.parametrize("theta_step", ["adaptive", "adaptive-bs3:1e-4"])
+def test_an_adaptive_theta_step_equals_the_cli_json(cli, theta_step):
+    flags = ["--algorithm", "pinv,pinv+guard", "--steps", "200", "--theta-step", theta_step]
+    result = endoplan.plan(runs="pinv,pinv+guard", steps=200, theta_step=theta_step)
+    expected = cli.json(*flags)
+    assert without_times(result.to_dict()) == without_times(expected)
+    for run, want in zip(result, expected["runs"]):
+        assert run.theta_step == "adaptive" and run.accepted_steps == run.iterations == want["iterations"]
+        assert run.delta_theta.tolist() == want["delta_theta"]
+        assert (run.k_evaluations, run.j_evaluations) == (want["k_evaluations"], want["j_evaluations"])

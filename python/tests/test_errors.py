@@ -33,6 +33,9 @@ PLAN_CASES = [
     (dict(pinv="foo"), ["--pinv", "foo"]),
     (dict(dc="bar"), ["--dc", "bar"]),
     (dict(system="arm3", target=[1, 2, 3]), ["--system", "arm3", "--target", "1,2,3"]),
+    (dict(theta_step="adaptive:0"), ["--theta-step", "adaptive:0"]),
+    (dict(theta_step="newton"), ["--theta-step", "newton"]),
+    (dict(theta_step="adaptive-rk4:1e-3"), ["--theta-step", "adaptive-rk4:1e-3"]),
 ]
 
 SWEEP_CASES = [
@@ -44,6 +47,7 @@ SWEEP_CASES = [
     (dict(horizons=[5000.0]), ["--horizons", "5000"]),
     (dict(random=3, box="0:2"), ["--random", "3", "--box", "0:2"]),
     (dict(gamma=2.0, threads=0), ["--gamma", "2", "--threads", "0"]),
+    (dict(theta_step="adaptive:2"), ["--theta-step", "adaptive:2"]),
 ]
 
 
@@ -75,12 +79,6 @@ def test_plan_refuses_what_the_cli_refuses_with_its_message(cli, kwargs, flags):
 @pytest.mark.parametrize("kwargs,flags", SWEEP_CASES, ids=[" ".join(f) for _, f in SWEEP_CASES])
 def test_sweep_refuses_what_the_cli_refuses_with_its_message(cli, kwargs, flags):
     check(endoplan.sweep, kwargs, cli, ["sweep", "--quiet", *flags])
-
-
-def test_only_the_fixed_theta_step_exists_so_far():
-    with pytest.raises(ValueError, match="theta-step 'adaptive'.*expected fixed"):
-        endoplan.plan(theta_step="adaptive")
-    assert endoplan.plan(runs="pinv", steps=50, max_iter=2, theta_step="fixed")[0].iterations == 2
 
 
 def test_wrong_types_raise_type_error():
