@@ -205,16 +205,6 @@ fn merge_refuses_files_that_are_not_every_shard_of_one_sweep() {
     // Another sweep (a different tolerance): same shard layout, different fingerprint.
     let other = sweep(d, "other-2.json", &["--tol", "2e-4", "--shard", "2/3"]);
     assert_refused(d, &[p[0].clone(), other, p[2].clone()], "other-2.json", "fingerprint");
-    // A shard of the same sweep solved with another θ-step: named before the fingerprint.
-    let adaptive = sweep(d, "adaptive-2.json", &["--theta-step", "adaptive", "--shard", "2/3"]);
-    assert_refused(
-        d,
-        &[p[0].clone(), adaptive, p[2].clone()],
-        "adaptive-2.json",
-        "--theta-step adaptive:0.01 differs from ",
-    );
-    let err = String::from_utf8_lossy(&merge(&[p[0].clone(), d.join("adaptive-2.json")], &[], d).stderr).into_owned();
-    assert!(err.contains("part-1.json's fixed: shards of different θ-steps do not merge"), "{err}");
     // The same shard twice.
     let copy = write("copy-of-2.json", &text);
     assert_refused(
@@ -278,6 +268,23 @@ fn merge_refuses_files_that_are_not_every_shard_of_one_sweep() {
     // And the good set still merges (the files above were not touched).
     let out = merge(&p, &["--json", "out.json"], d);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn merge_refuses_shards_of_different_theta_steps() {
+    // Shards of the same problems solved with another θ-step: the line names both θ-steps (the
+    // fingerprint differs too, but the θ-step is what to fix).
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fixed = sweep(d, "part-1.json", &["--shard", "1/3"]);
+    let adaptive = sweep(d, "adaptive-2.json", &["--theta-step", "adaptive", "--shard", "2/3"]);
+    let part3 = sweep(d, "part-3.json", &["--shard", "3/3"]);
+    assert_refused(
+        d,
+        &[fixed, adaptive, part3],
+        "adaptive-2.json: --theta-step adaptive:0.01",
+        "part-1.json's fixed: shards of different θ-steps do not merge",
+    );
 }
 
 #[test]
