@@ -609,4 +609,22 @@ fn every_accepted_steps_delta_theta_is_a_metric_series() {
     for (k, d) in &got {
         assert!((logs[k] - d.log10()).abs() < 1e-12, "iteration {k}");
     }
+    // The summary's θ-stepping row holds the JSON's counts.
+    let summary: Vec<String> = chunks
+        .iter()
+        .filter(|c| c.entity_path().to_string() == "/summary")
+        .flat_map(|c| c.iter_component::<Text>(rerun::TextDocument::descriptor_text().component).collect::<Vec<_>>())
+        .flat_map(|t| t.iter().map(|s| s.as_str().to_string()).collect::<Vec<_>>())
+        .collect();
+    let n = |k: &str| run[k].as_u64().unwrap();
+    let row = format!(
+        "| pinv | adaptive | {} | {} / {} / {} | {} / {} |",
+        n("accepted_steps"),
+        n("error_rejections"),
+        n("crossing_rejections"),
+        n("undefined_rejections"),
+        n("k_evaluations"),
+        n("j_evaluations")
+    );
+    assert!(summary.last().is_some_and(|s| s.contains(&row)), "{row} not in {summary:?}");
 }

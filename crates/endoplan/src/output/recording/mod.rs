@@ -712,12 +712,39 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
             r.wall_time_s,
         );
     }
+    theta_markdown(&mut s, runs);
     for (r, _) in runs {
         if let Some(reason) = &r.reason {
             let _ = writeln!(s, "\n**{}**: {reason}", r.name);
         }
     }
     s
+}
+
+/// The θ-stepping of each run (`--theta-step`): accepted steps, rejections by cause, K and J
+/// evaluations and the θ reached, as a markdown table.
+fn theta_markdown(s: &mut String, runs: &[(RunJson, String)]) {
+    let _ = writeln!(s, "\n## θ-stepping\n");
+    let _ = writeln!(
+        s,
+        "| run | θ-step | accepted | rejected: error / crossing / undefined | K / J evaluations | θ reached |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for (r, _) in runs {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} / {} / {} | {} / {} | {:.4} |",
+            r.name,
+            r.theta_step.as_str(),
+            r.accepted_steps,
+            r.error_rejections,
+            r.crossing_rejections,
+            r.undefined_rejections,
+            r.k_evaluations,
+            r.j_evaluations,
+            r.theta_reached,
+        );
+    }
 }
 
 impl<S, const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for RerunRecorder<S, N, M, R>
