@@ -29,6 +29,7 @@ trap 'rm -rf "$OUT"' EXIT
 # name | kind | arguments
 SETTINGS=(
   "endoplan pinv adaptive|ours|--algorithm pinv --theta-step adaptive"
+  "endoplan pinv adaptive:0.1|ours|--algorithm pinv --theta-step adaptive:0.1"
   "endoplan pinv fixed γ=0.02|ours|--algorithm pinv"
   "endoplan pinv+guard adaptive|ours|--algorithm pinv+guard --theta-step adaptive"
   "endoplan dc+guard adaptive|ours|--algorithm dc+guard --theta-step adaptive"
@@ -71,6 +72,9 @@ done
 ratio() { python3 -c "print(f'{min($2, $3) / $1:.1f}')"; }
 m() { cat "$OUT/m$1"; }
 printf '\nIPOPT (faster setting) / endoplan:\n'
-printf '  free:      pinv adaptive %s×, pinv fixed %s×\n' "$(ratio "$(m 0)" "$(m 5)" "$(m 6)")" "$(ratio "$(m 1)" "$(m 5)" "$(m 6)")"
+# adaptive:0.1 is a solution rather than the resolved flow: its end point lies on the solution set
+# (‖e‖ ≤ 1e-8 like the others), but the path to it is followed with 10 % local errors.
+printf '  free:      pinv adaptive %s×, pinv adaptive:0.1 %s×, pinv fixed %s×\n' \
+  "$(ratio "$(m 0)" "$(m 6)" "$(m 7)")" "$(ratio "$(m 1)" "$(m 6)" "$(m 7)")" "$(ratio "$(m 2)" "$(m 6)" "$(m 7)")"
 printf '  pole-free: pinv+guard adaptive %s×, dc+guard adaptive %s×, pinv+guard fixed %s×\n' \
-  "$(ratio "$(m 2)" "$(m 7)" "$(m 8)")" "$(ratio "$(m 3)" "$(m 7)" "$(m 8)")" "$(ratio "$(m 4)" "$(m 7)" "$(m 8)")"
+  "$(ratio "$(m 3)" "$(m 8)" "$(m 9)")" "$(ratio "$(m 4)" "$(m 8)" "$(m 9)")" "$(ratio "$(m 5)" "$(m 8)" "$(m 9)")"
