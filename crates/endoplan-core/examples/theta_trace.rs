@@ -9,17 +9,33 @@ use endoplan_core::config::Request;
 use endoplan_core::method::planner;
 use endoplan_core::RollingBall;
 
-fn main() {
+const USAGE: &str = "usage: theta_trace RUN THETA_STEP TOL [EVERY [N]]";
+
+fn main() -> std::process::ExitCode {
+    // Bad arguments are one line on stderr and exit code 2, like the CLI's.
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{}: {e}", env!("CARGO_CRATE_NAME"));
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let a: Vec<String> = std::env::args().collect();
+    if a.len() < 4 {
+        return Err(USAGE.into());
+    }
     let every: usize = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(1);
     let request = Request {
-        algorithm: a[1].parse().expect("a run list"),
-        theta_step: a[2].parse().expect("a --theta-step value"),
-        tol: a[3].parse().unwrap(),
+        algorithm: a[1].parse()?,
+        theta_step: a[2].parse()?,
+        tol: a[3].parse()?,
         steps: a.get(5).and_then(|s| s.parse().ok()).unwrap_or(1000),
         ..Request::default()
     };
-    let config = request.validate_for(RollingBall::default()).unwrap();
+    let config = request.validate_for(RollingBall::default())?;
     let mut rows = Vec::new();
     let run = planner::solve(
         &config.system,
@@ -49,4 +65,5 @@ fn main() {
         run.theta.k_evaluations,
         run.theta.j_evaluations
     );
+    Ok(())
 }
