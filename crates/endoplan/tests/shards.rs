@@ -239,16 +239,19 @@ fn merge_refuses_files_that_are_not_every_shard_of_one_sweep() {
     v["problems"][0]["runs"][0]["iterations"] = Value::from("many");
     let wrong = write("wrong-type.json", &serde_json::to_vec(&v).unwrap());
     assert_refused(d, &[p[0].clone(), wrong, p[2].clone()], "wrong-type.json", "corrupt");
-    // A document of an older layout (format_version 1 spoke of poles in the summary's keys).
-    let mut v: Value = serde_json::from_slice(&text).unwrap();
-    v["format_version"] = Value::from(1);
-    let old = write("old-version.json", &serde_json::to_vec(&v).unwrap());
-    assert_refused(
-        d,
-        &[p[0].clone(), old, p[2].clone()],
-        "merge: ",
-        "old-version.json: format version 1 is not 2, the one this endoplan reads",
-    );
+    // Documents of older layouts (format_version 1 spoke of poles in the summary's keys, 2 had
+    // no θ-step).
+    for version in [1, 2] {
+        let mut v: Value = serde_json::from_slice(&text).unwrap();
+        v["format_version"] = Value::from(version);
+        let old = write("old-version.json", &serde_json::to_vec(&v).unwrap());
+        assert_refused(
+            d,
+            &[p[0].clone(), old, p[2].clone()],
+            "merge: ",
+            &format!("old-version.json: format version {version} is not 3, the one this endoplan reads"),
+        );
+    }
     // An interrupted shard (Ctrl-C keeps the finished problems only).
     let mut v: Value = serde_json::from_slice(&text).unwrap();
     v["interrupted"] = Value::Bool(true);
@@ -265,6 +268,23 @@ fn merge_refuses_files_that_are_not_every_shard_of_one_sweep() {
     // And the good set still merges (the files above were not touched).
     let out = merge(&p, &["--json", "out.json"], d);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn merge_refuses_shards_of_different_theta_steps() {
+    // Shards of the same problems solved with another θ-step: the line names both θ-steps (the
+    // fingerprint differs too, but the θ-step is what to fix).
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let fixed = sweep(d, "part-1.json", &["--shard", "1/3"]);
+    let adaptive = sweep(d, "adaptive-2.json", &["--theta-step", "adaptive", "--shard", "2/3"]);
+    let part3 = sweep(d, "part-3.json", &["--shard", "3/3"]);
+    assert_refused(
+        d,
+        &[fixed, adaptive, part3],
+        "adaptive-2.json: --theta-step adaptive:0.01",
+        "part-1.json's fixed: shards of different θ-steps do not merge",
+    );
 }
 
 #[test]
