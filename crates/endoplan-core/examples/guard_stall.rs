@@ -1,7 +1,7 @@
 //! Why the guarded fixed-step run stalled: along the guarded pseudoinverse's run on the paper's
 //! problem (tol 1e-8), at every `EVERY`-th iterate, the sizes of the correction γJ#e and of the
 //! full push γκ(I − J#J)G0⁻¹∇h, the effect of each on e when applied alone (the push's is second
-//! order: halving it quarters it), the push's fade ρ = min(1, ‖e‖/‖e0‖) and the effect of the
+//! order: halving it quarters it), the push's fade ρ (`guard::push_fade`) and the effect of the
 //! push the run applies, ρ times the full one, and the contraction ‖e_{k+1}‖/‖e_k‖ (1 − γ = 0.98
 //! for the correction alone).
 //!
@@ -11,6 +11,7 @@ use std::ops::ControlFlow;
 
 use endoplan_core::config::Request;
 use endoplan_core::method::basis::FourierBasis;
+use endoplan_core::method::guard;
 use endoplan_core::method::integration::{Extras, Integrator};
 use endoplan_core::method::planner::{self, Algorithm, PinvVariant, RunSpec};
 use endoplan_core::method::theta_step::ThetaStep;
@@ -71,7 +72,7 @@ fn main() {
         let de_corr = (err_of(&mut it, &(lambda - g * &c)) - e).norm();
         let de_push = (err_of(&mut it, &(lambda + g * &p)) - e).norm();
         let de_half = (err_of(&mut it, &(lambda + 0.5 * g * &p)) - e).norm();
-        let rho = (e_norm / e0).min(1.0);
+        let rho = guard::push_fade(*e_norm, e0, settings.theta_step);
         let de_applied = (err_of(&mut it, &(lambda + rho * g * &p)) - e).norm();
         let contraction = history[k + 1].1 / e_norm;
         println!(

@@ -197,6 +197,7 @@ fn at_a_tight_rtol_the_adaptive_limit_is_the_fixed_steps_small_step_limit() {
 #[test]
 fn guarded_runs_converge_to_1e_8_in_either_mode_without_crossing() {
     // Before the push faded with ‖e‖, the fixed-step pinv+guard took 16 694 iterations to 1e-8.
+    // (With the fade in hand the fixed step's guarded runs take 934–1 341.)
     let (problem, lambda0) = paper(1000);
     let ball = RollingBall::default();
     let algorithms = [
@@ -216,6 +217,23 @@ fn guarded_runs_converge_to_1e_8_in_either_mode_without_crossing() {
             assert_eq!(run.iterates_crossing, 0, "{what}");
             assert!(run.iterations <= cap, "{what}: {} iterations", run.iterations);
         }
+    }
+}
+
+#[test]
+fn the_fixed_step_guard_keeps_its_push_through_the_early_motion() {
+    // With the push fading from ‖e0‖ on, pinv+guard at the default settings grazed the pole on
+    // these targets (the default grid's (0.2, 0.3) and two of `sweep --random 200 --seed 1`) and
+    // failed for want of a crossing-free step after 95, 100 and 889 iterations.
+    let (mut problem, lambda0) = paper(Defaults::STEPS);
+    let ball = RollingBall::default();
+    let psi = -std::f64::consts::FRAC_PI_4;
+    for (x, y) in [(0.2, 0.3), (0.22915213732318485, 0.678791147797176), (1.840846429058404, 0.1652955096240869)] {
+        problem.target = SVector::from([x, y, psi]);
+        let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv(PinvVariant::L2), pole_guard: true };
+        let run = planner::solve(&ball, &problem, &Settings::default(), spec, &lambda0, |_| ControlFlow::Continue(()));
+        assert_eq!(run.status, Status::Converged, "({x}, {y}): {:?}", run.reason);
+        assert_eq!(run.iterates_crossing, 0, "({x}, {y})");
     }
 }
 

@@ -102,7 +102,7 @@ where
             let next: Result<Step, (Status, Option<StopReason>)> = match stop_check(error_norm, k, settings) {
                 Some(end) => Err(end),
                 None => {
-                    let fade = guard::push_fade(error_norm, initial_error);
+                    let fade = guard::push_fade(error_norm, initial_error, settings.theta_step);
                     step_direction(&spec, settings, &it, &gram, &x.error, k, fade)
                         .map_err(|r| (Status::Failed, Some(r)))
                 }

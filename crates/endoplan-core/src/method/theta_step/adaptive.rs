@@ -282,7 +282,7 @@ where
         if let Err(e) = flow.it.backward(sys, spec.extras()) {
             return Attempt::Undefined(StopReason::of_evaluation(k + 1, e));
         }
-        let fade = guard::push_fade(scaled_norm(error.as_slice()), flow.initial_error);
+        let fade = guard::push_fade(scaled_norm(error.as_slice()), flow.initial_error, flow.settings.theta_step);
         match step_direction(spec, flow.settings, &flow.it, gram, &error, k + 1, fade) {
             Ok(step) => {
                 slopes.push(slope(&step));
