@@ -19,15 +19,26 @@ use endoplan_core::numerics::spd::SpdFactor;
 use endoplan_core::RollingBall;
 use nalgebra::{DMatrix, DVector};
 
-fn main() {
+fn main() -> std::process::ExitCode {
+    // Bad arguments are one line on stderr and exit code 2, like the CLI's.
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("guard_stall: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let max_iter: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(3000);
     let every: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(100);
     let theta = args.get(3).map_or("fixed", String::as_str);
     let ball = RollingBall::default();
     let request = Request { tol: 1e-8, max_iter, ..Request::default() };
-    let mut config = request.validate_for(ball).expect("the paper's problem");
-    config.settings.theta_step = theta.parse::<ThetaStep>().expect("a --theta-step value");
+    let mut config = request.validate_for(ball)?;
+    config.settings.theta_step = theta.parse::<ThetaStep>()?;
     let (problem, settings) = (config.problem.clone(), config.settings);
     let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv(PinvVariant::L2), pole_guard: true };
     let mut history: Vec<(DVector<f64>, f64, Option<f64>)> = Vec::new();
@@ -37,7 +48,7 @@ fn main() {
     });
     println!("status {:?}, iterations {}, final ‖e‖ {:.3e}", run.status, run.iterations, run.error_norm);
     let basis = FourierBasis::new(2, problem.harmonics, problem.horizon);
-    let gram = SpdFactor::new(&basis.gram(problem.steps), "G0").expect("G0");
+    let gram = SpdFactor::new(&basis.gram(problem.steps), "G0")?;
     let mut it = Integrator::<5, 2, 3>::new(basis, problem.steps);
     let g = settings.gamma;
     println!(
@@ -57,23 +68,23 @@ fn main() {
     );
     let e0 = history.first().map_or(1.0, |h| h.1);
     let err_of = |it: &mut Integrator<5, 2, 3>, l: &DVector<f64>| {
-        it.forward(&ball, &problem.q0, l).expect("forward");
-        it.output - problem.target
+        it.forward(&ball, &problem.q0, l)?;
+        Ok::<_, Box<dyn std::error::Error>>(it.output - problem.target)
     };
     for k in (0..history.len().saturating_sub(1)).step_by(every.max(1)) {
         let (lambda, e_norm, margin) = &history[k];
-        it.evaluate(&ball, &problem.q0, lambda, Extras { barrier: true, ..Extras::default() }).expect("evaluate");
+        it.evaluate(&ball, &problem.q0, lambda, Extras { barrier: true, ..Extras::default() })?;
         let e = it.output - problem.target;
         let j = it.jacobian.clone();
-        let inv = planner::right_inverse(Algorithm::Pinv(PinvVariant::L2), &it, &gram).expect("J#");
+        let inv = planner::right_inverse(Algorithm::Pinv(PinvVariant::L2), &it, &gram)?;
         let c = DVector::from_column_slice((&inv.matrix * DMatrix::from_column_slice(3, 1, e.as_slice())).as_slice());
         let v = gram.solve_vector(&it.barrier_gradient);
         let p = (&v - &inv.matrix * (&j * &v)) * settings.pole_kappa;
-        let de_corr = (err_of(&mut it, &(lambda - g * &c)) - e).norm();
-        let de_push = (err_of(&mut it, &(lambda + g * &p)) - e).norm();
-        let de_half = (err_of(&mut it, &(lambda + 0.5 * g * &p)) - e).norm();
+        let de_corr = (err_of(&mut it, &(lambda - g * &c))? - e).norm();
+        let de_push = (err_of(&mut it, &(lambda + g * &p))? - e).norm();
+        let de_half = (err_of(&mut it, &(lambda + 0.5 * g * &p))? - e).norm();
         let rho = guard::push_fade(*e_norm, e0, settings.theta_step);
-        let de_applied = (err_of(&mut it, &(lambda + rho * g * &p)) - e).norm();
+        let de_applied = (err_of(&mut it, &(lambda + rho * g * &p))? - e).norm();
         let contraction = history[k + 1].1 / e_norm;
         println!(
 "{k:>6} {e_norm:>10.3e} {:>9.2e} {:>10.3e} {:>10.3e} {de_corr:>11.3e} {de_push:>11.3e} {de_half:>11.3e} {:>6.2} {rho:>9.2e} {de_applied:>11.3e} {contraction:>8.4}",
@@ -83,4 +94,5 @@ fn main() {
             de_push / de_half.max(1e-300),
         );
     }
+    Ok(())
 }
