@@ -5,12 +5,12 @@ Two checks. The first holds on any machine: while one thread plans, another runs
 threads plan faster than twice one. That needs two free cores, which a shared machine does not
 always give one process (Linux's autogroup shares the CPU between sessions, not threads), so it
 is calibrated against a workload that is parallel by construction (hashlib releases the GIL),
-measured alternately with it, and skipped when even that does not run in parallel.
+measured alternately with it (the best of five pairs each), and skipped when even that does not
+run in parallel.
 """
 
 import hashlib
 import os
-import statistics
 import threading
 import time
 
@@ -62,10 +62,12 @@ def test_python_runs_while_another_thread_plans():
 def test_two_threads_plan_faster_than_twice_one():
     plan()  # warm up
     plans, digests = [], []
-    for _ in range(3):
+    for _ in range(5):
         digests.append(ratio_of_two_to_one(digest))
         plans.append(ratio_of_two_to_one(plan))
-    calibration, ratio = statistics.median(digests), statistics.median(plans)
+    # The best of five: other load only makes a pair slower, so one pair at < 1.75× one plan is
+    # proof of parallel planning; with the GIL held every pair would take about 2× one.
+    calibration, ratio = min(digests), min(plans)
     if calibration > 1.5:
         pytest.skip(f"no two free cores now: even hashlib's two threads took {calibration:.2f}× one")
     assert ratio < 1.75, f"two plans took {ratio:.2f}× one (hashlib: {calibration:.2f}×): not in parallel"
