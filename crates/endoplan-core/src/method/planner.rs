@@ -17,7 +17,7 @@ use nalgebra::DVector;
 use crate::method::basis::FourierBasis;
 use crate::method::guard;
 use crate::method::integration::Integrator;
-use crate::method::run::{finish, iteration_record, step_direction, stop_check, Iterate, Step, Tally};
+use crate::method::run::{finish, iteration_record, observe, step_direction, stop_check, Iterate, Step, Tally};
 use crate::method::theta_step::{adaptive, ThetaStep};
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
@@ -108,20 +108,13 @@ where
                 }
             };
             let record = iteration_record(k, &x, error_norm, &it, next.as_ref().ok(), settings, tally.rejected_steps);
-            let t_obs = Instant::now();
-            let flow = observer(&record);
-            observer_time += t_obs.elapsed();
-            let step = match next {
+            let step = match observe(&mut observer, &record, next, &mut observer_time) {
                 Ok(step) => step,
                 Err(end) => {
                     current = Some(x);
                     break 'run end;
                 }
             };
-            if flow.is_break() {
-                current = Some(x);
-                break 'run (Status::NotConverged, Some(StopReason::Interrupted { k }));
-            }
             match advance(sys, problem, settings, &spec, &mut it, &x, &step, k, &mut tally) {
                 Ok(next) => {
                     x = next;

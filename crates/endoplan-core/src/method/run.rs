@@ -4,7 +4,8 @@
 //! evaluated iterate, the step direction d = J#e − κρ(I − J#_W J)W⁻¹∇h, the tallies, the stop
 //! test and the summary.
 
-use std::time::Duration;
+use std::ops::ControlFlow;
+use std::time::{Duration, Instant};
 
 use nalgebra::{DMatrix, DVector, SVector};
 use thiserror::Error;
@@ -413,6 +414,28 @@ pub(crate) fn stop_check(error_norm: f64, k: usize, settings: &Settings) -> Opti
     } else {
         None
     }
+}
+
+/// Hands iterate k's record to the observer (its time added to `observer_time`, which the run's
+/// wall time leaves out) and decides: the step `next` if there is one and the observer lets the
+/// run go on, else how the run ends — `next`'s own end first, then the observer's interruption.
+pub(crate) fn observe<T, F, const N: usize, const M: usize, const R: usize>(
+    observer: &mut F,
+    record: &IterationRecord<'_, N, M, R>,
+    next: Result<T, (Status, Option<StopReason>)>,
+    observer_time: &mut Duration,
+) -> Result<T, (Status, Option<StopReason>)>
+where
+    F: FnMut(&IterationRecord<'_, N, M, R>) -> ControlFlow<()>,
+{
+    let t_obs = Instant::now();
+    let flow = observer(record);
+    *observer_time += t_obs.elapsed();
+    let step = next?;
+    if flow.is_break() {
+        return Err((Status::NotConverged, Some(StopReason::Interrupted { k: record.index })));
+    }
+    Ok(step)
 }
 
 /// What the observer sees of iterate k, with the step taken from it if there is one.

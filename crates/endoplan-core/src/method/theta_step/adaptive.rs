@@ -16,8 +16,8 @@ use crate::method::basis::FourierBasis;
 use crate::method::guard;
 use crate::method::integration::Integrator;
 use crate::method::run::{
-    finish, iteration_record, step_direction, stop_check, Iterate, IterationRecord, Problem, Run, Settings, Status,
-    Step, StopReason, Tally, MAX_HALVINGS,
+    finish, iteration_record, observe, step_direction, stop_check, Iterate, IterationRecord, Problem, Run, Settings,
+    Status, Step, StopReason, Tally, MAX_HALVINGS,
 };
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
 use crate::model::SpeedHooks;
@@ -133,20 +133,13 @@ where
             let shown = Settings { gamma: ctl.h, ..*settings };
             let rejected = flow.tally.rejected_steps;
             let record = iteration_record(k, &x, error_norm, &flow.it, next.as_ref().ok(), &shown, rejected);
-            let t_obs = Instant::now();
-            let control = observer(&record);
-            observer_time += t_obs.elapsed();
-            let d = match next {
+            let d = match observe(&mut observer, &record, next, &mut observer_time) {
                 Ok(d) => d,
                 Err(end) => {
                     current = Some(x);
                     break 'run end;
                 }
             };
-            if control.is_break() {
-                current = Some(x);
-                break 'run (Status::NotConverged, Some(StopReason::Interrupted { k }));
-            }
             match advance(&mut flow, &gram, &x, &d, ctl, k) {
                 Ok((next_x, next_step)) => {
                     x = next_x;
