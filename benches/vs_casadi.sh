@@ -1,28 +1,32 @@
 #!/usr/bin/env bash
-# Per-iteration time of endoplan against the speed peer, CasADi 3.8 JIT-compiled at -O3
-# (../shared/tools/casadi_peer.py: the paper's problem with the Euclidean pseudoinverse, RK4 rolled
+# Per-iteration time of endoplan's pinv-euclidean run against the speed peer, CasADi 3.8 JIT-compiled
+# at -O3 (benches/peers/casadi_pinv.py: the same problem, basis, RK4 and step, the RK4 step rolled
 # with mapaccum, J by CasADi's AD), measured in one run at the same N, alternating the two, with
-# medians of REPS repetitions. Both report wall time / iterations of the whole solve.
+# medians of REPS repetitions. Both report wall time / iterations of the whole solve, and both
+# iteration counts are printed: they must agree (a mismatch is flagged, and the script exits 1).
 #
 #   bash benches/vs_casadi.sh            # N = 500 and 1000, REPS = 5
 #   NS="250 500 1000 2000" REPS=7 bash benches/vs_casadi.sh
+#   PEER=/path/to/other_peer.py bash benches/vs_casadi.sh   # another peer with the same flags and JSON
 #
-# Needs: the Rust toolchain, python3 with venv; installs casadi==3.8.2 and numpy into .venv-casadi.
+# Needs: the Rust toolchain, python3 with venv; installs benches/peers/requirements.txt
+# (casadi==3.8.2, numpy) into .venv-casadi.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PEER=${PEER:-../shared/tools/casadi_peer.py}
+PEER=${PEER:-benches/peers/casadi_pinv.py}
 VENV=${CASADI_VENV:-.venv-casadi}
 NS=${NS:-"500 1000"}
 REPS=${REPS:-5}
 if [[ ! -x $VENV/bin/python ]] || ! "$VENV/bin/python" -c "import casadi" 2>/dev/null; then
   python3 -m venv "$VENV"
-  "$VENV/bin/pip" install --quiet casadi==3.8.2 numpy
+  "$VENV/bin/pip" install --quiet -r benches/peers/requirements.txt
 fi
 cargo build --quiet -p endoplan
 # The workspace builds into ./target (or CARGO_TARGET_DIR), whichever crate the binary is in.
 BIN=${CARGO_TARGET_DIR:-target}/debug/endoplan
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 printf '%6s %12s %14s %12s %10s %10s\n' N "endoplan ms" "casadi jit ms" ratio "it (ours)" "it (peer)"
+mismatch=0
 for n in $NS; do
   ours=() peer=() it_ours="" it_peer=""
   for _ in $(seq "$REPS"); do
@@ -35,5 +39,8 @@ for n in $NS; do
   m_peer=$(printf '%s\n' "${peer[@]}" | cut -d' ' -f1 | median)
   it_ours=$(printf '%s\n' "${ours[@]}" | head -1 | cut -d' ' -f2)
   it_peer=$(printf '%s\n' "${peer[@]}" | head -1 | cut -d' ' -f2)
-  printf '%6s %12.4f %14.4f %11.1f× %10s %10s\n' "$n" "$m_ours" "$m_peer" "$(python3 -c "print($m_peer/$m_ours)")" "$it_ours" "$it_peer"
+  flag=""
+  if [[ $it_ours != "$it_peer" ]]; then flag="  <- iteration counts differ: not the same problem"; mismatch=1; fi
+  printf '%6s %12.4f %14.4f %11.1f× %10s %10s%s\n' "$n" "$m_ours" "$m_peer" "$(python3 -c "print($m_peer/$m_ours)")" "$it_ours" "$it_peer" "$flag"
 done
+exit "$mismatch"

@@ -1,24 +1,27 @@
 #!/usr/bin/env bash
 # Time to solution of endoplan against the optimiser a user would pick instead, CasADi 3.8 + IPOPT
-# JIT-compiled (../shared/tools/casadi_ipopt_peer.py: min ½|λ|² s.t. K(λ) = y_d on the paper's
-# problem, the same RK4 and basis, with the exact or the limited-memory Hessian; --pole-free adds
+# JIT-compiled (benches/peers/casadi_ipopt.py: min ½|λ|² s.t. K(λ) = y_d on the paper's problem,
+# the same RK4 and basis as endoplan, with the exact or the limited-memory Hessian; --pole-free adds
 # 0.05 ≤ q4 ≤ π − 0.05 at every node), solving to ‖e‖ ≤ 1e-8, in one run, alternating the
 # settings, with medians of REPS repetitions. Both report the solve's wall time without start-up
 # (endoplan's wall_time_s, IPOPT's solve_s after graph building and JIT compilation).
 #
 #   bash benches/vs_ipopt.sh              # N = 1000, REPS = 5
 #   N=500 REPS=7 bash benches/vs_ipopt.sh
+#   PEER=/path/to/other_peer.py bash benches/vs_ipopt.sh   # another peer with the same flags and JSON
 #
-# Needs: the Rust toolchain, python3 with venv; installs casadi==3.8.2 and numpy into .venv-casadi.
+# Needs: the Rust toolchain, python3 with venv; installs benches/peers/requirements.txt
+# (casadi==3.8.2, numpy) into .venv-casadi. The JIT compiles IPOPT's exact-Hessian functions for
+# about 30 s per run (not timed), so REPS = 5 takes about 10 minutes here.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PEER=${PEER:-../shared/tools/casadi_ipopt_peer.py}
+PEER=${PEER:-benches/peers/casadi_ipopt.py}
 VENV=${CASADI_VENV:-.venv-casadi}
 N=${N:-1000}
 REPS=${REPS:-5}
 if [[ ! -x $VENV/bin/python ]] || ! "$VENV/bin/python" -c "import casadi" 2>/dev/null; then
   python3 -m venv "$VENV"
-  "$VENV/bin/pip" install --quiet casadi==3.8.2 numpy
+  "$VENV/bin/pip" install --quiet -r benches/peers/requirements.txt
 fi
 cargo build --quiet -p endoplan
 # The workspace builds into ./target (or CARGO_TARGET_DIR), whichever crate the binary is in.
@@ -46,11 +49,14 @@ r = json.load(sys.stdin)["runs"][0]
 print(1e3 * r["wall_time_s"], r["k_evaluations"], r["final_error"], len(r["crossings"]), r["iterates_crossing"])'
 }
 peer() { # args... → "ms iterations final_error crossings -"
-  # IPOPT prints its banner on stdout first: the document is the last line.
+  # The document is the last line (a peer may print IPOPT's banner first).
   "$VENV/bin/python" "$PEER" --N "$N" --jit "$@" | tail -n 1 | python3 -c '
 import json, sys
 d = json.load(sys.stdin)
-print(1e3 * d["solve_s"], d["ipopt_iterations"], d["final_error"], d["crossings"], "-")'
+status, err = d.get("status"), d["final_error"]
+if not d.get("success", True) or err > 1e-8:
+    print(f"warning: IPOPT {sys.argv[1:]}: {status}, final error {err:.1e}", file=sys.stderr)
+print(1e3 * d["solve_s"], d["ipopt_iterations"], d["final_error"], d["crossings"], "-")' "$@"
 }
 for rep in $(seq "$REPS"); do
   for i in "${!SETTINGS[@]}"; do
