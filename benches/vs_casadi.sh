@@ -7,6 +7,7 @@
 #
 #   bash benches/vs_casadi.sh            # N = 500 and 1000, REPS = 5
 #   NS="250 500 1000 2000" REPS=7 bash benches/vs_casadi.sh
+#   ENDOPLAN_BIN=target/release/endoplan bash benches/vs_casadi.sh    # a binary built elsewhere
 #   PEER=/path/to/other_peer.py bash benches/vs_casadi.sh   # another peer with the same flags and JSON
 #
 # Needs: the Rust toolchain, python3 with venv; installs benches/peers/requirements.txt
@@ -21,9 +22,14 @@ if [[ ! -x $VENV/bin/python ]] || ! "$VENV/bin/python" -c "import casadi" 2>/dev
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install --quiet -r benches/peers/requirements.txt
 fi
-cargo build --quiet -p endoplan
-# The workspace builds into ./target (or CARGO_TARGET_DIR), whichever crate the binary is in.
-BIN=${CARGO_TARGET_DIR:-target}/debug/endoplan
+# ENDOPLAN_BIN times a binary built elsewhere (another profile, another commit) instead of building.
+if [[ -n ${ENDOPLAN_BIN:-} ]]; then
+  BIN=$ENDOPLAN_BIN
+else
+  cargo build --quiet -p endoplan
+  # The workspace builds into ./target (or CARGO_TARGET_DIR), whichever crate the binary is in.
+  BIN=${CARGO_TARGET_DIR:-target}/debug/endoplan
+fi
 median() { sort -g | awk '{a[NR]=$1} END {print (NR%2 ? a[(NR+1)/2] : (a[NR/2]+a[NR/2+1])/2)}'; }
 printf '%6s %12s %14s %12s %10s %10s\n' N "endoplan ms" "casadi jit ms" ratio "it (ours)" "it (peer)"
 mismatch=0

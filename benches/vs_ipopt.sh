@@ -8,6 +8,7 @@
 #
 #   bash benches/vs_ipopt.sh              # N = 1000, REPS = 5
 #   N=500 REPS=7 bash benches/vs_ipopt.sh
+#   ENDOPLAN_BIN=target/release/endoplan bash benches/vs_ipopt.sh    # a binary built elsewhere
 #   PEER=/path/to/other_peer.py bash benches/vs_ipopt.sh   # another peer with the same flags and JSON
 #
 # Needs: the Rust toolchain, python3 with venv; installs benches/peers/requirements.txt
@@ -23,9 +24,14 @@ if [[ ! -x $VENV/bin/python ]] || ! "$VENV/bin/python" -c "import casadi" 2>/dev
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install --quiet -r benches/peers/requirements.txt
 fi
-cargo build --quiet -p endoplan
-# The workspace builds into ./target (or CARGO_TARGET_DIR), whichever crate the binary is in.
-BIN=${CARGO_TARGET_DIR:-target}/debug/endoplan
+# ENDOPLAN_BIN times a binary built elsewhere (another profile, another commit) instead of building.
+if [[ -n ${ENDOPLAN_BIN:-} ]]; then
+  BIN=$ENDOPLAN_BIN
+else
+  cargo build --quiet -p endoplan
+  # The workspace builds into ./target (or CARGO_TARGET_DIR), whichever crate the binary is in.
+  BIN=${CARGO_TARGET_DIR:-target}/debug/endoplan
+fi
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 
