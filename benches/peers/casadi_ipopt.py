@@ -69,7 +69,8 @@ def main():
         ap.error(f"--eps must lie in (0, pi/2), got {a.eps}")
     target = np.array([float(v) for v in a.target.split(",")])
     t0 = time.perf_counter()
-    solver, lbg, ubg, path = build(a.N, target, a.pole_free, a.eps, a.lbfgs, a.jit)
+    with ball.scratch_dir():
+        solver, lbg, ubg, path = build(a.N, target, a.pole_free, a.eps, a.lbfgs, a.jit)
     build_s = time.perf_counter() - t0
     t1 = time.perf_counter()
     sol = solver(x0=ball.lambda0(), lbg=lbg, ubg=ubg)

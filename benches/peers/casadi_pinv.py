@@ -102,8 +102,9 @@ def main():
         ap.error(f"--N must be at least 1, got {a.N}")
     target = [float(v) for v in a.target.split(",")]
     t0 = time.perf_counter()
-    fun = step_function(a.N, target, a.mode == "jit")
-    fun(ball.lambda0())  # the first call allocates (and, with a JIT, has compiled already)
+    with ball.scratch_dir():
+        fun = step_function(a.N, target, a.mode == "jit")
+        fun(ball.lambda0())  # the first call allocates (and, with a JIT, has compiled already)
     build_s = time.perf_counter() - t0
     t1 = time.perf_counter()
     its, status, e, lam, t_eval = solve(fun, ball.GAMMA, ball.TOL, a.maxit)

@@ -19,7 +19,12 @@ What it holds, each piece written after the endoplan source it mirrors:
 The CasADi graph rolls that step with `mapaccum`; `path_numpy` is an independent plain-NumPy RK4 of
 the same scheme for the tests (`test_peers.py`), sharing only the tabulated basis with the graph.
 """
+import atexit
+import contextlib
 import math
+import os
+import shutil
+import tempfile
 
 import numpy as np
 
@@ -133,8 +138,26 @@ def path_mx(lam, steps, q0=Q0, horizon=HORIZON, harmonics=HARMONICS):
 
 
 def jit_options():
-    """CasADi's JIT: the generated C compiled by the system compiler at -O3."""
-    return {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O3"], "verbose": False}}
+    """CasADi's JIT: the generated C compiled by the system compiler at -O3, in the scratch directory
+    of `scratch_dir`, which removes the files (CasADi's own clean-up would run at exit, after it)."""
+    return {
+        "jit": True, "compiler": "shell", "jit_cleanup": False,
+        "jit_options": {"flags": ["-O3"], "verbose": False, "cleanup": False},
+    }
+
+
+@contextlib.contextmanager
+def scratch_dir():
+    """Runs the block in a temporary directory, removed at the process's exit: CasADi's JIT writes
+    its C and object files into the current directory while it compiles."""
+    here = os.getcwd()
+    tmp = tempfile.mkdtemp(prefix="endoplan-casadi-")
+    atexit.register(shutil.rmtree, tmp, True)
+    os.chdir(tmp)
+    try:
+        yield
+    finally:
+        os.chdir(here)
 
 
 # ---------------------------------------------------------------------------------------------
