@@ -15,7 +15,7 @@ use endoplan_core::method::basis::FourierBasis;
 use endoplan_core::method::integration::forward::ForwardSensitivity;
 use endoplan_core::method::integration::{Extras, Integrator};
 use endoplan_core::method::inverse::{self, Damping, Weight};
-use endoplan_core::method::planner::{self, Algorithm, DcVariant, PinvVariant};
+use endoplan_core::method::planner::{self, Algorithm};
 use endoplan_core::numerics::spd::SpdFactor;
 use endoplan_core::RollingBall;
 use nalgebra::DMatrix;
@@ -30,11 +30,9 @@ fn solves(c: &mut Criterion) {
     let ball = RollingBall::default();
     let mut g = c.benchmark_group("solve");
     g.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(4));
-    for (id, alg) in [
-        ("pinv_l2", Algorithm::Pinv(PinvVariant::L2)),
-        ("dc_projected", Algorithm::Dc(DcVariant::Projected)),
-        ("dc_restricted", Algorithm::Dc(DcVariant::Restricted)),
-    ] {
+    for (id, alg) in
+        [("pinv_l2", Algorithm::Pinv), ("dc_projected", Algorithm::Dc), ("dc_restricted", Algorithm::DcRestricted)]
+    {
         g.bench_function(id, |b| {
             b.iter(|| {
                 let run = planner::solve(&ball, &config.problem, &config.settings, alg, &config.lambda0, |_| {
@@ -67,7 +65,7 @@ fn evaluations(c: &mut Criterion) {
                 black_box((r.is_ok(), adjoint.output[0]))
             })
         });
-        if extras.barrier {
+        if extras.barrier_gradient {
             continue; // the forward reference has no barrier gradient
         }
         g.bench_function(format!("forward_{id}"), |b| {
@@ -98,8 +96,8 @@ fn iterations(c: &mut Criterion) {
     let mut adjoint = Integrator::<5, 2, 3>::new(basis, STEPS);
     let mut forward = ForwardSensitivity::<5, 2, 3>::new(basis, STEPS);
     let (q0, lambda0, target) = (config.problem.q0, &config.lambda0, config.problem.target);
-    let dc = Extras { dc_projected: true, ..Extras::default() };
-    let (pinv, dc_alg) = (Algorithm::Pinv(PinvVariant::L2), Algorithm::Dc(DcVariant::Projected));
+    let dc = Extras { mobility: true, ..Extras::default() };
+    let (pinv, dc_alg) = (Algorithm::Pinv, Algorithm::Dc);
     if let Err(e) = adjoint.evaluate(&ball, &q0, lambda0, dc) {
         panic!("λ0 must evaluate: {e}");
     }
@@ -119,12 +117,10 @@ fn iterations(c: &mut Criterion) {
             b.iter(|| {
                 let ok = forward.evaluate(&ball, &q0, black_box(lambda0), extras).is_ok();
                 let inv = match alg {
-                    Algorithm::Dc(_) => {
+                    Algorithm::Dc => {
                         inverse::projected_dc_inverse(&gram, &forward.jacobian_f, &mobility, Damping::None)
                     }
-                    Algorithm::Pinv(_) => {
-                        inverse::weighted_right_inverse(&forward.jacobian, &Weight::Matrix(&gram), Damping::None)
-                    }
+                    _ => inverse::weighted_right_inverse(&forward.jacobian, &Weight::Matrix(&gram), Damping::None),
                 };
                 let step = inv.map(|inv| inv.matrix * error(&forward.output));
                 black_box((ok, step.map(|s| s[0]).ok()))
@@ -138,10 +134,10 @@ fn iterations(c: &mut Criterion) {
 /// reference computes C·S_F but not D, so its figure is a lower bound), the restricted DC's (W_F)
 /// and the pole guard's barrier gradient (adjoint only).
 const EXTRAS: [(&str, Extras); 4] = [
-    ("plain", Extras { dc_projected: false, dc_restricted: false, barrier: false }),
-    ("dc_projected", Extras { dc_projected: true, dc_restricted: false, barrier: false }),
-    ("dc_restricted", Extras { dc_projected: false, dc_restricted: true, barrier: false }),
-    ("guard", Extras { dc_projected: false, dc_restricted: false, barrier: true }),
+    ("plain", Extras { mobility: false, control_metric: false, barrier_gradient: false }),
+    ("dc_projected", Extras { mobility: true, control_metric: false, barrier_gradient: false }),
+    ("dc_restricted", Extras { mobility: false, control_metric: true, barrier_gradient: false }),
+    ("guard", Extras { mobility: false, control_metric: false, barrier_gradient: true }),
 ];
 
 /// The median (ns) criterion stored for `group/id`, from target/criterion/…/new/estimates.json.

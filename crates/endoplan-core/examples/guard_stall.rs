@@ -13,8 +13,8 @@ use endoplan_core::config::Request;
 use endoplan_core::method::basis::FourierBasis;
 use endoplan_core::method::guard;
 use endoplan_core::method::integration::{Extras, Integrator};
-use endoplan_core::method::planner::{self, Algorithm, PinvVariant, RunSpec};
-use endoplan_core::method::theta_step::ThetaStep;
+use endoplan_core::method::planner::{self, Algorithm, RunSpec};
+use endoplan_core::method::theta_step::{adaptive, fixed, ThetaStep};
 use endoplan_core::numerics::spd::SpdFactor;
 use endoplan_core::RollingBall;
 use nalgebra::{DMatrix, DVector};
@@ -40,7 +40,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut config = request.validate_for(ball)?;
     config.settings.theta_step = theta.parse::<ThetaStep>()?;
     let (problem, settings) = (config.problem.clone(), config.settings);
-    let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv(PinvVariant::L2), pole_guard: true };
+    let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv, pole_guard: true };
     let mut history: Vec<(DVector<f64>, f64, Option<f64>)> = Vec::new();
     let run = planner::solve(&ball, &problem, &settings, spec, &config.lambda0, |rec| {
         history.push((rec.lambda.clone(), rec.error_norm, rec.min_margin));
@@ -67,23 +67,28 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         "contr."
     );
     let e0 = history.first().map_or(1.0, |h| h.1);
+    // The push fade's onset of the stepping the run used.
+    let onset = match settings.theta_step {
+        ThetaStep::Fixed => fixed::PUSH_FADE_ONSET,
+        ThetaStep::Adaptive { .. } => adaptive::PUSH_FADE_ONSET,
+    };
     let err_of = |it: &mut Integrator<5, 2, 3>, l: &DVector<f64>| {
         it.forward(&ball, &problem.q0, l)?;
         Ok::<_, Box<dyn std::error::Error>>(it.output - problem.target)
     };
     for k in (0..history.len().saturating_sub(1)).step_by(every.max(1)) {
         let (lambda, e_norm, margin) = &history[k];
-        it.evaluate(&ball, &problem.q0, lambda, Extras { barrier: true, ..Extras::default() })?;
+        it.evaluate(&ball, &problem.q0, lambda, Extras { barrier_gradient: true, ..Extras::default() })?;
         let e = it.output - problem.target;
         let j = it.jacobian.clone();
-        let inv = planner::right_inverse(Algorithm::Pinv(PinvVariant::L2), &it, &gram)?;
+        let inv = planner::right_inverse(Algorithm::Pinv, &it, &gram)?;
         let c = DVector::from_column_slice((&inv.matrix * DMatrix::from_column_slice(3, 1, e.as_slice())).as_slice());
         let v = gram.solve_vector(&it.barrier_gradient);
         let p = (&v - &inv.matrix * (&j * &v)) * settings.pole_kappa;
         let de_corr = (err_of(&mut it, &(lambda - g * &c))? - e).norm();
         let de_push = (err_of(&mut it, &(lambda + g * &p))? - e).norm();
         let de_half = (err_of(&mut it, &(lambda + 0.5 * g * &p))? - e).norm();
-        let rho = guard::push_fade(*e_norm, e0, settings.theta_step);
+        let rho = guard::push_fade(*e_norm, e0, onset);
         let de_applied = (err_of(&mut it, &(lambda + rho * g * &p))? - e).norm();
         let contraction = history[k + 1].1 / e_norm;
         println!(

@@ -4,7 +4,7 @@
 use std::f64::consts::FRAC_PI_4;
 use std::ops::ControlFlow;
 
-use endoplan_core::{solve, Algorithm, DcVariant, PinvVariant, Problem, RollingBall, RunSpec, Settings};
+use endoplan_core::{solve, Algorithm, Problem, RollingBall, RunSpec, Settings};
 use nalgebra::{DVector, SVector};
 
 fn main() {
@@ -19,7 +19,7 @@ fn main() {
     let settings = Settings::default(); // γ = 0.02, tol = 1e-4
     let mut lambda0 = DVector::zeros(10); // the paper's λ0 = (1, 0, …, 0)
     lambda0[0] = 1.0;
-    for algorithm in [Algorithm::Pinv(PinvVariant::L2), Algorithm::Dc(DcVariant::Projected)] {
+    for algorithm in [Algorithm::Pinv, Algorithm::Dc] {
         for pole_guard in [false, true] {
             let name = format!("{}{}", algorithm.key(), if pole_guard { "+guard" } else { "" });
             let spec = RunSpec { name, algorithm, pole_guard };

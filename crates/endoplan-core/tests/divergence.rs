@@ -4,7 +4,7 @@
 
 use std::ops::ControlFlow;
 
-use endoplan_core::method::planner::{self, Algorithm, DcVariant, PinvVariant, Problem, Settings, Status};
+use endoplan_core::method::planner::{self, Algorithm, Problem, Settings, Status};
 use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo};
 use nalgebra::{DVector, SMatrix, SVector};
 
@@ -90,12 +90,7 @@ impl ControlSystem<1, 1, 1> for Riccati {
 
 impl SpeedHooks<1, 1, 1> for Riccati {}
 
-const ALL: [Algorithm; 4] = [
-    Algorithm::Pinv(PinvVariant::L2),
-    Algorithm::Pinv(PinvVariant::Euclidean),
-    Algorithm::Dc(DcVariant::Projected),
-    Algorithm::Dc(DcVariant::Restricted),
-];
+const ALL: [Algorithm; 4] = [Algorithm::Pinv, Algorithm::PinvEuclidean, Algorithm::Dc, Algorithm::DcRestricted];
 
 fn problem(q0: f64, target: f64) -> Problem<1, 1> {
     Problem {

@@ -7,7 +7,7 @@ use std::ops::ControlFlow;
 
 use endoplan_core::method::basis::FourierBasis;
 use endoplan_core::method::integration::{Extras, Integrator};
-use endoplan_core::method::planner::{self, Algorithm, DcVariant, PinvVariant, Problem, Settings, Status};
+use endoplan_core::method::planner::{self, Algorithm, Problem, Settings, Status};
 use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::numerics::spd::SpdFactor;
 use endoplan_core::watch;
@@ -15,12 +15,7 @@ use endoplan_core::RollingBall;
 use nalgebra::{DMatrix, DVector, SVector};
 use proptest::prelude::*;
 
-const ALGORITHMS: [Algorithm; 4] = [
-    Algorithm::Pinv(PinvVariant::L2),
-    Algorithm::Pinv(PinvVariant::Euclidean),
-    Algorithm::Dc(DcVariant::Projected),
-    Algorithm::Dc(DcVariant::Restricted),
-];
+const ALGORITHMS: [Algorithm; 4] = [Algorithm::Pinv, Algorithm::PinvEuclidean, Algorithm::Dc, Algorithm::DcRestricted];
 
 #[derive(Debug, Clone)]
 struct Case {
@@ -98,13 +93,14 @@ proptest! {
         let basis = FourierBasis::new(2, c.harmonics, c.horizon);
         let mut it = Integrator::<5, 2, 3>::new(basis, c.steps);
         let lambda = DVector::from_vec(c.lambda.clone());
-        let ok = it.evaluate(&RollingBall::default(), &problem(&c).q0, &lambda, Extras { dc_restricted: true, ..Extras::default() });
+        let ok = it.evaluate(&RollingBall::default(), &problem(&c).q0, &lambda, Extras { control_metric: true, ..Extras::default() });
         prop_assume!(ok.is_ok());
         let gram = SpdFactor::new(&basis.gram(c.steps), "G0").unwrap();
-        for alg in [ALGORITHMS[0], ALGORITHMS[1], ALGORITHMS[3]] {
+        for alg in Algorithm::ALL.into_iter().filter(|a| a.inverse().is_right_inverse()) {
             if let Ok(inv) = planner::right_inverse(alg, &it, &gram) {
                 let err = (&it.jacobian * &inv.matrix - DMatrix::<f64>::identity(3, 3)).abs().max();
-                prop_assert!(err <= 1e-9 + 1e-13 * inv.condition, "{alg:?}: ‖J J# − I‖ = {err:e}, cond {:e}", inv.condition);
+                let cond = inv.condition.unwrap_or(1.0);
+                prop_assert!(err <= 1e-9 + 1e-13 * cond, "{alg:?}: ‖J J# − I‖ = {err:e}, cond {cond:e}");
             }
         }
     }

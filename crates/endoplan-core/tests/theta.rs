@@ -6,9 +6,7 @@
 use std::ops::ControlFlow;
 
 use endoplan_core::config::Defaults;
-use endoplan_core::method::planner::{
-    self, Algorithm, DcVariant, PinvVariant, Problem, RunSpec, Settings, Status, StopKind,
-};
+use endoplan_core::method::planner::{self, Algorithm, Problem, RunSpec, Settings, Status, StopKind};
 use endoplan_core::method::theta_step::{Pair, ThetaStep};
 use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo};
 use endoplan_core::RollingBall;
@@ -95,7 +93,7 @@ fn toy_lambda0() -> DVector<f64> {
 /// on λ, absolutely and relative to ‖λ‖, not relative to ‖e‖), over a run's iterates before its
 /// steps near the cap (at the cap the step is Newton's, not the exponential), and how many.
 fn deviation_from_the_exponential(pair: Pair, rtol: f64) -> (f64, usize) {
-    let spec = RunSpec::from(Algorithm::Pinv(PinvVariant::L2));
+    let spec = RunSpec::from(Algorithm::Pinv);
     let gamma = 0.02;
     let settings =
         Settings { gamma, tol: 1e-12, theta_step: ThetaStep::Adaptive { rtol, pair }, ..Settings::default() };
@@ -139,7 +137,7 @@ fn on_a_linear_end_point_map_the_adaptive_flow_decays_like_the_exact_exponential
 fn the_capped_heun_euler_step_is_newtons_step() {
     // On a linear map Newton's step lands on the solution: the Heun–Euler run ends with a step of
     // γΔθ = 1 and an error at rounding level, where the exponential would leave e0·e^-1.
-    let spec = RunSpec::from(Algorithm::Pinv(PinvVariant::L2));
+    let spec = RunSpec::from(Algorithm::Pinv);
     let settings = Settings { tol: 1e-13, theta_step: ThetaStep::adaptive(1e-2), ..Settings::default() };
     let (points, run) = decay(&Integrators, &toy_problem(), &settings, spec, &toy_lambda0());
     assert_eq!(run.status, Status::Converged);
@@ -174,7 +172,7 @@ fn at_a_tight_rtol_the_adaptive_limit_is_the_fixed_steps_small_step_limit() {
     let (mut problem, lambda0) = paper(200);
     problem.target = SVector::from([0.5, 0.3, 0.0]);
     let ball = RollingBall::default();
-    let spec = RunSpec::from(Algorithm::Pinv(PinvVariant::L2));
+    let spec = RunSpec::from(Algorithm::Pinv);
     let end = |theta_step, gamma| {
         let settings = Settings { gamma, tol: 1e-10, max_iter: 100_000, theta_step, ..Settings::default() };
         let run = planner::solve(&ball, &problem, &settings, spec.clone(), &lambda0, |_| ControlFlow::Continue(()));
@@ -200,12 +198,7 @@ fn guarded_runs_converge_to_1e_8_in_either_mode_without_crossing() {
     // (With the fade in hand the fixed step's guarded runs take 934–1 341.)
     let (problem, lambda0) = paper(1000);
     let ball = RollingBall::default();
-    let algorithms = [
-        Algorithm::Pinv(PinvVariant::L2),
-        Algorithm::Pinv(PinvVariant::Euclidean),
-        Algorithm::Dc(DcVariant::Projected),
-        Algorithm::Dc(DcVariant::Restricted),
-    ];
+    let algorithms = [Algorithm::Pinv, Algorithm::PinvEuclidean, Algorithm::Dc, Algorithm::DcRestricted];
     for theta_step in [ThetaStep::Fixed, ThetaStep::adaptive(Defaults::THETA_RTOL)] {
         let cap = if theta_step == ThetaStep::Fixed { 2500 } else { 400 };
         for algorithm in algorithms {
@@ -230,7 +223,7 @@ fn the_fixed_step_guard_keeps_its_push_through_the_early_motion() {
     let psi = -std::f64::consts::FRAC_PI_4;
     for (x, y) in [(0.2, 0.3), (0.22915213732318485, 0.678791147797176), (1.840846429058404, 0.1652955096240869)] {
         problem.target = SVector::from([x, y, psi]);
-        let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv(PinvVariant::L2), pole_guard: true };
+        let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv, pole_guard: true };
         let run = planner::solve(&ball, &problem, &Settings::default(), spec, &lambda0, |_| ControlFlow::Continue(()));
         assert_eq!(run.status, Status::Converged, "({x}, {y}): {:?}", run.reason);
         assert_eq!(run.iterates_crossing, 0, "({x}, {y})");
@@ -312,7 +305,7 @@ fn a_flow_that_runs_into_a_singularity_stops_on_a_step_underflow() {
     // its last accepted q(T) at the singular point.
     let problem =
         Problem { q0: SVector::from([1.0]), target: SVector::from([-1.0]), horizon: 1.0, harmonics: 0, steps: 10 };
-    let spec = RunSpec::from(Algorithm::Pinv(PinvVariant::Euclidean));
+    let spec = RunSpec::from(Algorithm::PinvEuclidean);
     let lambda0 = DVector::from_element(1, 0.0);
     for pair in Pair::ALL {
         let settings =

@@ -3,7 +3,7 @@
 
 use crate::config::record::RecordEvery;
 use crate::config::runs::{RunList, RunName, RunWord};
-use crate::method::algorithm::{DcVariant, PinvVariant};
+use crate::method::algorithm::{Algorithm, DcVariant, PinvVariant};
 use crate::method::inverse::Damping;
 use crate::method::planner::Settings;
 use crate::method::theta_step::ThetaStep;
@@ -32,9 +32,9 @@ impl Defaults {
     /// μ_max of `--damping adaptive`.
     pub const ADAPTIVE_MU_MAX: f64 = 1e-3;
     /// The pseudoinverse's metric: L² (W = G0).
-    pub const PINV: PinvVariant = PinvVariant::L2;
+    pub const PINV: PinvVariant = PinvVariant::of(Algorithm::Pinv);
     /// The DC inverse's form: as printed (3.9)/(3.10), projected onto the basis.
-    pub const DC: DcVariant = DcVariant::Projected;
+    pub const DC: DcVariant = DcVariant::of(Algorithm::Dc);
     /// Highest harmonic h of the Fourier controls (the paper's 2).
     pub const HARMONICS: usize = 2;
     /// RK4 steps N on [0, T].

@@ -1,56 +1,28 @@
-//! The runs of `--algorithm`: a list of 1 to [`RUNS_MAX`] run words (`pinv`, `dc`,
-//! `pinv-euclidean`, `dc-restricted`, each optionally `+guard`; `both` = `pinv,dc`), parsed by
+//! The runs of `--algorithm`: a list of 1 to [`RUNS_MAX`] run words — the registered inverses'
+//! ([`crate::method::inverse`]), each optionally `+guard`; `both` = `pinv,dc` — parsed by
 //! [`RunList`]'s `FromStr` and resolved into the session's runs by [`RunList::resolve`] with the
 //! variants of `--pinv` and `--dc` and `--pole-guard`.
 
 use std::fmt;
 use std::str::FromStr;
+use std::sync::LazyLock;
 
 use crate::config::error::{ConfigError, ParseError};
 use crate::config::ranges::RUNS_MAX;
 use crate::method::algorithm::{Algorithm, DcVariant, PinvVariant, RunSpec};
 
-/// The accepted run names of `--algorithm`, in words.
-pub const RUN_NAMES: &str =
-    "a comma-separated list of 1 to 4 runs from pinv, dc, pinv-euclidean, dc-restricted, each optionally with +guard (or both = pinv,dc)";
+/// The accepted run names of `--algorithm`, in words (the registry's run words).
+pub static RUN_NAMES: LazyLock<String> = LazyLock::new(|| {
+    let words: Vec<&str> = Algorithm::ALL.iter().map(|a| a.as_str()).collect();
+    format!(
+        "a comma-separated list of 1 to {RUNS_MAX} runs from {}, each optionally with +guard (or both = pinv,dc)",
+        words.join(", ")
+    )
+});
 
-/// A run's inverse as `--algorithm` names it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum RunName {
-    /// `pinv`: the pseudoinverse in the metric of `--pinv`.
-    Pinv,
-    /// `dc`: the DC inverse in the form of `--dc`.
-    Dc,
-    /// `pinv-euclidean`: the Euclidean pseudoinverse.
-    PinvEuclidean,
-    /// `dc-restricted`: the DC inverse restricted to the basis.
-    DcRestricted,
-}
-
-impl RunName {
-    /// Every name, in order.
-    pub const ALL: [RunName; 4] = [RunName::Pinv, RunName::Dc, RunName::PinvEuclidean, RunName::DcRestricted];
-
-    /// The name as `--algorithm` spells it.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RunName::Pinv => "pinv",
-            RunName::Dc => "dc",
-            RunName::PinvEuclidean => "pinv-euclidean",
-            RunName::DcRestricted => "dc-restricted",
-        }
-    }
-
-    /// The inverse, with the variants `pinv` and `dc` take from `--pinv` and `--dc`.
-    pub fn algorithm(self, pinv: PinvVariant, dc: DcVariant) -> Algorithm {
-        match self {
-            RunName::Pinv => Algorithm::Pinv(pinv),
-            RunName::Dc => Algorithm::Dc(dc),
-            RunName::PinvEuclidean => Algorithm::Pinv(PinvVariant::Euclidean),
-            RunName::DcRestricted => Algorithm::Dc(DcVariant::Restricted),
-        }
-    }
-}
+/// A run's inverse as `--algorithm` names it: a registered inverse by its run word. The words
+/// that are their family's name (`pinv`, `dc`) mean the variant `--pinv` or `--dc` chooses.
+pub type RunName = Algorithm;
 
 /// One word of `--algorithm`: a run's inverse, and whether it is guarded (`+guard`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -84,7 +56,8 @@ impl RunList {
             if runs.iter().any(|r| r.name == name) {
                 return Err(bad(format!("'{name}' is listed twice")));
             }
-            runs.push(RunSpec { name, algorithm: w.name.algorithm(pinv, dc), pole_guard });
+            let algorithm = w.name.resolve(&[pinv.algorithm(), dc.algorithm()]);
+            runs.push(RunSpec { name, algorithm, pole_guard });
         }
         if runs.is_empty() || runs.len() > RUNS_MAX {
             return Err(bad(format!("{} runs", runs.len())));
@@ -117,7 +90,7 @@ impl FromStr for RunList {
             if base.is_empty() {
                 return Err(bad("an empty run name".into()));
             }
-            let Some(name) = RunName::ALL.into_iter().find(|n| n.as_str() == base) else {
+            let Ok(name) = base.parse::<RunName>() else {
                 return Err(bad(format!("unknown run '{base}'")));
             };
             let w = RunWord { name, guard };
@@ -153,14 +126,18 @@ mod tests {
         let l: RunList = "pinv, dc+guard,pinv-euclidean".parse().unwrap();
         assert_eq!(l.to_string(), "pinv,dc+guard,pinv-euclidean");
         assert_eq!(l.to_string().parse::<RunList>(), Ok(l.clone()));
-        let runs = l.resolve(PinvVariant::Euclidean, DcVariant::Restricted, false).unwrap();
+        let (euclidean, restricted) =
+            (PinvVariant::of(Algorithm::PinvEuclidean), DcVariant::of(Algorithm::DcRestricted));
+        let runs = l.resolve(euclidean, restricted, false).unwrap();
         let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
         assert_eq!(names, ["pinv", "dc+guard", "pinv-euclidean"]);
-        assert_eq!(runs[1].algorithm, Algorithm::Dc(DcVariant::Restricted));
+        assert_eq!(runs[1].algorithm, Algorithm::DcRestricted);
+        assert_eq!(runs[2].algorithm, Algorithm::PinvEuclidean);
         assert!(runs[1].pole_guard && !runs[0].pole_guard);
         assert_eq!("both".parse::<RunList>().unwrap().to_string(), "pinv,dc");
         // Guarding every run can make two runs one: refused at resolution.
-        let twice = "pinv,pinv+guard".parse::<RunList>().unwrap().resolve(PinvVariant::L2, DcVariant::Projected, true);
+        let (l2, projected) = (PinvVariant::of(Algorithm::Pinv), DcVariant::of(Algorithm::Dc));
+        let twice = "pinv,pinv+guard".parse::<RunList>().unwrap().resolve(l2, projected, true);
         assert!(twice.unwrap_err().to_string().contains("'pinv+guard' is listed twice"));
     }
 

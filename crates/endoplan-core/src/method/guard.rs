@@ -10,12 +10,11 @@
 //! an ascent on h projected onto the null space of J in the metric W of the run's inverse, so
 //! J·(I − J#_W J) = 0 for the exact right inverse J#_W = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹. The planner adds step
 //! rejection (a candidate whose path crosses a pole is not accepted), see
-//! [`crate::method::planner::solve`].
+//! [`crate::method::theta_step::fixed`] and [`crate::method::theta_step::adaptive`].
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::method::inverse::{weighted_right_inverse, Damping, Weight};
-use crate::method::theta_step::ThetaStep;
+use crate::method::inverse::machinery::{weighted_right_inverse, Damping, Weight};
 use crate::numerics::spd::SingularMatrix;
 
 /// (I − J#_W J) W⁻¹ g: the W-orthogonal projection of the W-gradient W⁻¹g onto the null space
@@ -33,26 +32,15 @@ pub fn null_space_barrier(
     Ok(DVector::from_column_slice(projected.as_slice()))
 }
 
-/// Where the fixed step's push starts to fade, relative to the run's initial ‖e0‖ (see
-/// [`push_fade`]).
-pub const PUSH_FADE_FIXED: f64 = 1e-2;
-
 /// The push's weight ρ = min(1, ‖e‖ / (c·‖e0‖)) in the guarded flow (3.4)
-/// dλ/dθ = −γ(J#e − κρ(I − J#_W J)W⁻¹∇h), with c = [`PUSH_FADE_FIXED`] for the fixed step and
-/// c = 1 for the adaptive one: the push vanishes on the solution set as the flow converges.
-/// Without it the push, the projected ascent of h along the solution manifold, never stops, and
-/// every step of it leaves the manifold at second order (halving a push quarters its effect on
-/// e), which the correction removes only at the rate γ: ‖e‖ stalls where the two balance. The
-/// fixed step's stall sits far below 1e-2·‖e0‖ (its drift per step is set by γ), so its push
-/// keeps full strength through the large early motion, when paths swing near the pole (a fade
-/// from ‖e0‖ on made guarded runs graze the pole and fail for want of a crossing-free step). The
-/// adaptive step's plateaus sit at a level set by RTOL, up to a few tenths of ‖e0‖ at loose
-/// RTOL, so its fade starts at ‖e0‖.
-pub fn push_fade(error_norm: f64, initial_error: f64, theta_step: ThetaStep) -> f64 {
-    let onset = match theta_step {
-        ThetaStep::Fixed => PUSH_FADE_FIXED,
-        ThetaStep::Adaptive { .. } => 1.0,
-    };
+/// dλ/dθ = −γ(J#e − κρ(I − J#_W J)W⁻¹∇h), with c = `onset`, the θ-stepper's own
+/// ([`crate::method::theta_step::fixed::PUSH_FADE_ONSET`],
+/// [`crate::method::theta_step::adaptive::PUSH_FADE_ONSET`]): the push vanishes on the solution
+/// set as the flow converges. Without it the push, the projected ascent of h along the solution
+/// manifold, never stops, and every step of it leaves the manifold at second order (halving a
+/// push quarters its effect on e), which the correction removes only at the rate γ: ‖e‖ stalls
+/// where the two balance, and where that stall sits depends on the stepping.
+pub fn push_fade(error_norm: f64, initial_error: f64, onset: f64) -> f64 {
     let reference = onset * initial_error;
     if error_norm >= reference || reference.is_nan() || reference <= 0.0 {
         1.0
@@ -73,20 +61,21 @@ mod tests {
 
     #[test]
     fn the_push_fades_linearly_below_its_onset_and_is_whole_above_it() {
-        let adaptive = ThetaStep::adaptive(1e-2);
+        use crate::method::theta_step::{adaptive, fixed};
+        let (fixed, adaptive) = (fixed::PUSH_FADE_ONSET, adaptive::PUSH_FADE_ONSET);
         let e0 = 2.0;
-        // The fixed step keeps the whole push down to PUSH_FADE_FIXED·‖e0‖, the adaptive one fades from ‖e0‖.
-        for e in [4.0, 2.0, 0.5, 0.1, 2.0 * PUSH_FADE_FIXED] {
-            assert_eq!(push_fade(e, e0, ThetaStep::Fixed), 1.0, "‖e‖ = {e}");
+        // The fixed step keeps the whole push down to 1e-2·‖e0‖, the adaptive one fades from ‖e0‖.
+        for e in [4.0, 2.0, 0.5, 0.1, 2.0 * fixed] {
+            assert_eq!(push_fade(e, e0, fixed), 1.0, "‖e‖ = {e}");
         }
         assert_eq!(push_fade(4.0, e0, adaptive), 1.0);
         assert!((push_fade(0.5, e0, adaptive) - 0.25).abs() < 1e-15);
-        assert!((push_fade(0.2 * PUSH_FADE_FIXED, e0, ThetaStep::Fixed) - 0.1).abs() < 1e-15);
+        assert!((push_fade(0.2 * fixed, e0, fixed) - 0.1).abs() < 1e-15);
         // It vanishes on the solution set, and a degenerate ‖e0‖ leaves the push whole.
-        assert_eq!(push_fade(0.0, e0, ThetaStep::Fixed), 0.0);
+        assert_eq!(push_fade(0.0, e0, fixed), 0.0);
         assert_eq!(push_fade(0.0, e0, adaptive), 0.0);
         for bad in [0.0, f64::NAN] {
-            assert_eq!(push_fade(1e-3, bad, ThetaStep::Fixed), 1.0);
+            assert_eq!(push_fade(1e-3, bad, fixed), 1.0);
         }
     }
 

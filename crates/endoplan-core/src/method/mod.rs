@@ -1,18 +1,19 @@
-//! The method: the runs' inverses and names ([`algorithm`]), the control basis ([`basis`]), the
-//! end-point map and its derivatives by RK4 and its discrete adjoint ([`integration`]), the
-//! right inverses of the Jacobian with damping ([`inverse`], and from the square-root form of D
-//! [`inverse_sqrt`]), a run's types and shared pieces ([`run`]), the Jacobian motion planning
-//! algorithm ([`planner`]) with its θ-steppings ([`theta_step`]: the paper's fixed step, or the
-//! flow (3.4) with error control), the pole guard's null-space barrier ([`guard`]), and a run's
-//! path sampled at any times ([`trajectory`]).
+//! The method: the control basis ([`basis`]), the end-point map and its derivatives by RK4 and
+//! its discrete adjoint ([`integration`]), the inverses of the Jacobian, one file each behind a
+//! trait and registered by one line each ([`inverse`]), the runs and their names
+//! ([`algorithm`]), a run's public types ([`run`]) and the pieces of an iteration ([`step`]),
+//! the one driver of the Jacobian motion planning algorithm ([`planner`]) with its θ-steppers
+//! ([`theta_step`]: the paper's fixed step, or the flow (3.4) with error control), the pole
+//! guard's null-space barrier ([`guard`]), and a run's path sampled at any times
+//! ([`trajectory`]).
 
 pub mod algorithm;
 pub mod basis;
 pub mod guard;
 pub mod integration;
 pub mod inverse;
-pub mod inverse_sqrt;
 pub mod planner;
 pub mod run;
+pub mod step;
 pub mod theta_step;
 pub mod trajectory;

@@ -1,13 +1,14 @@
-//! The Jacobian motion planning algorithm (3.4), discretised in θ with step γ:
+//! The Jacobian motion planning algorithm (3.4), the one driver of every θ-stepping:
 //!
-//! λ_{k+1} = λ_k − γ · J#(λ_k) · (K(λ_k) − y_d),
+//! λ_{k+1} = λ_k − γ · J#(λ_k) · (K(λ_k) − y_d)
 //!
-//! from λ0 until ‖e‖ < tol (converged), the iteration cap (not converged), or an undefined or
-//! non-finite step (failed). Every iteration is handed to an observer (the recording), and the
-//! run keeps its summary and the last path that was evaluated in full. With
-//! `--theta-step adaptive` ([`Settings::theta_step`]) [`solve`] integrates the flow (3.4) with
-//! error control instead ([`crate::method::theta_step`]). A run's types are in
-//! [`crate::method::run`], re-exported here.
+//! with the paper's fixed step, or the flow (3.4) integrated with error control
+//! ([`Settings::theta_step`], [`crate::method::theta_step`]), from λ0 until ‖e‖ < tol
+//! (converged), the iteration cap (not converged), or an undefined or non-finite step (failed).
+//! The driver evaluates λ0, makes the stop test and the step direction with the guard's push
+//! faded from the stepper's onset, hands every iteration to an observer (the recording), lets
+//! the stepper take each step, and keeps the run's summary and the last path that was evaluated
+//! in full. A run's types are in [`crate::method::run`], re-exported here.
 
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
@@ -15,30 +16,35 @@ use std::time::{Duration, Instant};
 use nalgebra::DVector;
 
 use crate::method::basis::FourierBasis;
-use crate::method::guard;
 use crate::method::integration::Integrator;
-use crate::method::run::{finish, iteration_record, observe, step_direction, stop_check, Iterate, Step, Tally};
-use crate::method::theta_step::{adaptive, ThetaStep};
+use crate::method::step::{finish, iteration_record, observe, stop_check, Iterate, Step, Tally};
+use crate::method::theta_step::adaptive::AdaptiveStep;
+use crate::method::theta_step::fixed::FixedStep;
+use crate::method::theta_step::stepper::{Flow, ThetaStepper};
+use crate::method::theta_step::ThetaStep;
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
 use crate::numerics::spd::SpdFactor;
 
-pub use crate::method::algorithm::{Algorithm, DcVariant, Family, PinvVariant, RunSpec, UnknownChoice, Variant};
-pub use crate::method::run::{
-    right_inverse, IterationRecord, Problem, Run, Settings, Status, StopKind, StopReason, MAX_HALVINGS,
+pub use crate::method::algorithm::{
+    Algorithm, DcFamily, DcVariant, Family, FamilyChoice, FamilyName, PinvFamily, PinvVariant, RunSpec, UnknownChoice,
+    Variant,
 };
+pub use crate::method::run::{IterationRecord, Problem, Run, Settings, Status, StopKind, StopReason};
+pub use crate::method::step::right_inverse;
+pub use crate::method::theta_step::fixed::MAX_HALVINGS;
 
 /// Runs the planner (3.4) with `spec`'s inverse from `lambda0`, calling `observer` once per
 /// θ-iteration; the observer may stop the run by returning `ControlFlow::Break`.
 ///
-/// With the pole guard on, the step is d = J#e − κ(I − J#_W J)W⁻¹∇h (the null-space barrier,
-/// see [`guard`]), and a candidate λ − γd whose path crosses a pole while λ's does not is
-/// rejected: the next candidate halves the correction γJ#e (at most [`MAX_HALVINGS`] times) with
-/// the barrier's push at full γ, then halves the push; γ is restored at the next iteration.
+/// With the pole guard on, the step is d = J#e − κρ(I − J#_W J)W⁻¹∇h (the null-space barrier,
+/// see [`crate::method::guard`]), and a candidate whose path crosses a pole while λ's does not
+/// is rejected (see [`crate::method::theta_step::fixed`] and
+/// [`crate::method::theta_step::adaptive`] for what each stepping tries next).
 ///
 /// ```
 /// use std::ops::ControlFlow;
-/// use endoplan_core::{solve, Algorithm, PinvVariant, Problem, RollingBall, Settings, Status};
+/// use endoplan_core::{solve, Algorithm, Problem, RollingBall, Settings, Status};
 /// use nalgebra::{DVector, SVector};
 ///
 /// // The paper's ball from q4 = π/4 to (x, y, ψ) = (0.2, 0.1, 0) in T = 2 with the L² pseudoinverse.
@@ -52,7 +58,7 @@ pub use crate::method::run::{
 /// let settings = Settings { gamma: 0.5, ..Settings::default() };
 /// let mut lambda0 = DVector::zeros(10);
 /// lambda0[0] = 1.0;
-/// let run = solve(&RollingBall::default(), &problem, &settings, Algorithm::Pinv(PinvVariant::L2), &lambda0, |_| {
+/// let run = solve(&RollingBall::default(), &problem, &settings, Algorithm::Pinv, &lambda0, |_| {
 ///     ControlFlow::Continue(())
 /// });
 /// assert_eq!(run.status, Status::Converged);
@@ -64,132 +70,121 @@ pub fn solve<S, F, const N: usize, const M: usize, const R: usize>(
     settings: &Settings,
     spec: impl Into<RunSpec>,
     lambda0: &DVector<f64>,
-    mut observer: F,
+    observer: F,
 ) -> Run<N, M, R>
 where
     S: SpeedHooks<N, M, R> + ?Sized,
     F: FnMut(&IterationRecord<'_, N, M, R>) -> ControlFlow<()>,
 {
-    if let ThetaStep::Adaptive { rtol, pair } = settings.theta_step {
-        return adaptive::solve(sys, problem, settings, (rtol, pair), spec.into(), lambda0, observer);
+    let spec = spec.into();
+    match settings.theta_step {
+        ThetaStep::Fixed => drive(sys, problem, settings, spec, lambda0, observer, FixedStep),
+        ThetaStep::Adaptive { rtol, pair } => {
+            drive(sys, problem, settings, spec, lambda0, observer, AdaptiveStep::new(rtol, pair))
+        }
     }
+}
+
+/// [`solve`] with `stepper`: the setup, the run and its summary.
+fn drive<S, F, T, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    problem: &Problem<N, R>,
+    settings: &Settings,
+    spec: RunSpec,
+    lambda0: &DVector<f64>,
+    mut observer: F,
+    mut stepper: T,
+) -> Run<N, M, R>
+where
+    S: SpeedHooks<N, M, R> + ?Sized,
+    F: FnMut(&IterationRecord<'_, N, M, R>) -> ControlFlow<()>,
+    T: ThetaStepper,
+{
     let start = Instant::now();
     let mut observer_time = Duration::ZERO;
-    let spec = spec.into();
     let basis = FourierBasis::new(M, problem.harmonics, problem.horizon);
     let gram_matrix = basis.gram(problem.steps);
     let mut it = Integrator::<N, M, R>::new(basis, problem.steps);
     let mut tally = Tally::default();
-    let mut iterations = 0;
-    let mut current: Option<Iterate<N, M, R>> = None;
-
-    let (status, reason) = 'run: {
-        let gram = match SpdFactor::new(&gram_matrix, "the Gram matrix G0") {
-            Ok(g) => g,
-            Err(source) => break 'run (Status::Failed, Some(StopReason::SingularMetric { k: 0, source })),
-        };
-        tally.theta.count_evaluation(true, true);
-        if let Err(e) = it.evaluate(sys, &problem.q0, lambda0, spec.extras()) {
-            break 'run (Status::Failed, Some(StopReason::of_evaluation(0, e)));
-        }
-        let mut x = Iterate::of(sys, &it, lambda0, &problem.target);
-        let initial_error = scaled_norm(x.error.as_slice());
-        loop {
-            let k = iterations;
-            tally.add(&x);
-            let error_norm = scaled_norm(x.error.as_slice());
-            // The step, or how the run ends here.
-            let next: Result<Step, (Status, Option<StopReason>)> = match stop_check(error_norm, k, settings) {
-                Some(end) => Err(end),
-                None => {
-                    let fade = guard::push_fade(error_norm, initial_error, settings.theta_step);
-                    step_direction(&spec, settings, &it, &gram, &x.error, k, fade)
-                        .map_err(|r| (Status::Failed, Some(r)))
-                }
+    tally.theta.mode = settings.theta_step;
+    let (status, reason, current) = match SpdFactor::new(&gram_matrix, "the Gram matrix G0") {
+        Err(source) => (Status::Failed, Some(StopReason::SingularMetric { k: 0, source }), None),
+        Ok(gram) => {
+            let mut flow = Flow {
+                sys,
+                problem,
+                settings,
+                spec: &spec,
+                gram: &gram,
+                it: &mut it,
+                tally: &mut tally,
+                initial_error: f64::NAN,
             };
-            let record = iteration_record(k, &x, error_norm, &it, next.as_ref().ok(), settings, tally.rejected_steps);
-            let step = match observe(&mut observer, &record, next, &mut observer_time) {
-                Ok(step) => step,
-                Err(end) => {
-                    current = Some(x);
-                    break 'run end;
-                }
-            };
-            match advance(sys, problem, settings, &spec, &mut it, &x, &step, k, &mut tally) {
-                Ok(next) => {
-                    x = next;
-                    iterations += 1;
-                }
-                Err((reason, applied)) => {
-                    iterations += usize::from(applied);
-                    current = Some(x);
-                    break 'run (Status::Failed, Some(reason));
-                }
-            }
+            iterate(&mut flow, &mut stepper, lambda0, &mut observer, &mut observer_time)
         }
     };
     let wall_time = start.elapsed().saturating_sub(observer_time);
+    let iterations = tally.updates;
     finish(sys, spec, (status, reason, iterations), current, lambda0, &gram_matrix, it.dt(), tally, wall_time)
 }
 
-/// From λ_k (`x`, evaluated in `it`), takes the step λ_{k+1} = λ_k − γ d and evaluates it.
-/// With the pole guard, a candidate whose path crosses a pole while λ_k's does not is rejected
-/// and a shorter one tried (see [`solve`]). The error says whether the step was applied (a failed evaluation of λ_{k+1})
-/// or not (no pole-free step).
-#[allow(clippy::too_many_arguments)]
-fn advance<S, const N: usize, const M: usize, const R: usize>(
-    sys: &S,
-    problem: &Problem<N, R>,
-    settings: &Settings,
-    spec: &RunSpec,
-    it: &mut Integrator<N, M, R>,
-    x: &Iterate<N, M, R>,
-    step: &Step,
-    k: usize,
-    tally: &mut Tally,
-) -> Result<Iterate<N, M, R>, (StopReason, bool)>
+/// How a run ended: its status and reason, and the last iterate evaluated in full.
+type Ending<const N: usize, const M: usize, const R: usize> = (Status, Option<StopReason>, Option<Iterate<N, M, R>>);
+
+/// The run from λ0: evaluate it, then per iterate the stop test, the step direction (unless the
+/// stepper brought it), the observer's record, and the stepper's step.
+fn iterate<S, F, T, const N: usize, const M: usize, const R: usize>(
+    flow: &mut Flow<'_, S, N, M, R>,
+    stepper: &mut T,
+    lambda0: &DVector<f64>,
+    observer: &mut F,
+    observer_time: &mut Duration,
+) -> Ending<N, M, R>
 where
     S: SpeedHooks<N, M, R> + ?Sized,
+    F: FnMut(&IterationRecord<'_, N, M, R>) -> ControlFlow<()>,
+    T: ThetaStepper,
 {
-    let guard = spec.pole_guard && x.crossings.is_empty();
-    let attempts = if guard { 2 * MAX_HALVINGS + 1 } else { 1 };
-    for attempt in 0..attempts {
-        // Rejections first halve the output correction only, keeping the barrier's full push so
-        // that near the pole the step turns away from it; then, with the correction at its
-        // floor, they halve the push too (a push that overshoots).
-        let (gc, gp) = if attempt <= MAX_HALVINGS {
-            (settings.gamma * 0.5f64.powi(attempt as i32), settings.gamma)
-        } else {
-            (0.0, settings.gamma * 0.5f64.powi((attempt - MAX_HALVINGS) as i32))
-        };
-        let candidate = &x.lambda - gc * &step.correction + gp * &step.push;
-        if !candidate.iter().all(|v| v.is_finite()) {
-            let detail = "the step Δλ is not finite".to_string();
-            return Err((StopReason::Diverged { k, detail }, false));
-        }
-        tally.theta.count_evaluation(true, false);
-        if let Err(e) = it.forward(sys, &problem.q0, &candidate) {
-            if attempt + 1 < attempts {
-                // A candidate that blows up is no crossing-free step either: try a shorter one.
-                tally.rejected_steps += 1;
-                tally.theta.undefined_rejections += 1;
-                continue;
-            }
-            return Err((StopReason::of_evaluation(k + 1, e), true));
-        }
-        let next = Iterate::of(sys, it, &candidate, &problem.target);
-        if guard && !next.crossings.is_empty() {
-            tally.rejected_steps += 1;
-            tally.theta.crossing_rejections += 1;
-            continue;
-        }
-        tally.theta.count_evaluation(false, true);
-        // Δθ of this update: the share of the full step's correction it took (the push keeps γ).
-        tally.theta.accept(gc / settings.gamma);
-        return match it.backward(sys, spec.extras()) {
-            Ok(()) => Ok(next),
-            Err(e) => Err((StopReason::of_evaluation(k + 1, e), true)),
-        };
+    let (sys, problem, settings) = (flow.sys, flow.problem, flow.settings);
+    flow.tally.theta.count_evaluation(true, true);
+    if let Err(e) = flow.it.evaluate(sys, &problem.q0, lambda0, flow.spec.extras()) {
+        return (Status::Failed, Some(StopReason::of_evaluation(0, e)), None);
     }
-    Err((StopReason::NoCrossingFreeStep { k, gamma_floor: settings.gamma * 0.5f64.powi(MAX_HALVINGS as i32) }, false))
+    let mut x = Iterate::of(sys, flow.it, lambda0, &problem.target);
+    flow.initial_error = scaled_norm(x.error.as_slice());
+    let mut brought: Option<Step> = None;
+    loop {
+        let k = flow.tally.updates;
+        flow.tally.add(&x);
+        let error_norm = scaled_norm(x.error.as_slice());
+        // The step, or how the run ends here.
+        let next: Result<Step, (Status, Option<StopReason>)> = match stop_check(error_norm, k, settings) {
+            Some(end) => Err(end),
+            None => match brought.take() {
+                Some(d) => Ok(d),
+                None => flow.direction(&x.error, k, stepper.push_fade_onset()).map_err(|r| (Status::Failed, Some(r))),
+            },
+        };
+        if k == 0 {
+            stepper.begin(&x, next.as_ref().ok());
+        }
+        let gamma = stepper.gamma(settings);
+        let record = iteration_record(k, &x, error_norm, flow.it, next.as_ref().ok(), gamma, flow.tally.rejected_steps);
+        let d = match observe(observer, &record, next, observer_time) {
+            Ok(d) => d,
+            Err((status, reason)) => return (status, reason, Some(x)),
+        };
+        // Event location would bound this step's Δθ here; nothing does yet.
+        match stepper.step(flow, &x, &d, k, f64::INFINITY) {
+            Ok(accepted) => {
+                x = accepted.next;
+                brought = accepted.direction;
+                flow.tally.updates += 1;
+            }
+            Err(failure) => {
+                flow.tally.updates += usize::from(failure.applied);
+                return (Status::Failed, Some(failure.reason), Some(x));
+            }
+        }
+    }
 }

@@ -1,26 +1,19 @@
-//! A run of the planner (3.4): its problem and settings, how it ends, what the observer sees of
-//! each iteration and the run's summary, and the pieces of an iteration both θ-steppings share
-//! ([`crate::method::planner`]'s fixed step and [`crate::method::theta_step::adaptive`]): the
-//! evaluated iterate, the step direction d = J#e − κρ(I − J#_W J)W⁻¹∇h, the tallies, the stop
-//! test and the summary.
+//! A run of the planner (3.4), as its callers see it: its problem and settings ([`Problem`],
+//! [`Settings`]), how it ends ([`Status`], [`StopReason`], [`StopKind`]), what the observer sees
+//! of each iteration ([`IterationRecord`]) and the run's summary ([`Run`]). The machinery of an
+//! iteration is [`crate::method::step`]'s.
 
-use std::ops::ControlFlow;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use nalgebra::{DMatrix, DVector, SVector};
+use nalgebra::{DVector, SVector};
 use thiserror::Error;
 
-use crate::method::algorithm::{Algorithm, DcVariant, PinvVariant, RunSpec};
-use crate::method::guard;
-use crate::method::integration::{IntegrationError, Integrator};
-use crate::method::inverse::{self, Damping, RightInverse, Weight};
-use crate::method::inverse_sqrt;
+use crate::method::algorithm::RunSpec;
+use crate::method::integration::IntegrationError;
+use crate::method::inverse::{Damping, Singular};
 use crate::method::theta_step::{ThetaStats, ThetaStep};
-use crate::model::SpeedHooks;
-use crate::numerics::norm::scaled_norm;
-use crate::numerics::spd::{smallest_singular_value, SingularMatrix, SpdFactor};
-use crate::watch::crossing::{self, Crossing, PathSample};
-use crate::watch::samples::samples_with_rates;
+use crate::numerics::spd::SingularMatrix;
+use crate::watch::crossing::Crossing;
 
 /// A motion planning problem: reach y_d = `target` at T = `horizon` from `q0`.
 #[derive(Debug, Clone, PartialEq)]
@@ -106,7 +99,7 @@ pub enum StopReason {
         /// Where.
         source: IntegrationError,
     },
-    /// The matrix a pseudoinverse or the restricted DC inverse inverts is singular.
+    /// A matrix JW⁻¹Jᵀ that an inverse or the pole guard's projector inverts is singular.
     #[error("singular Jacobian at iteration {k}: {source}")]
     SingularJacobian {
         /// The iteration.
@@ -218,6 +211,15 @@ impl StopReason {
         }
     }
 
+    /// The reason a singular J# or guard projector at λ_k stops the run with.
+    pub(crate) fn of_singular(k: usize, s: Singular) -> Self {
+        match s {
+            Singular::Jacobian(source) => StopReason::SingularJacobian { k, source },
+            Singular::Mobility(source) => StopReason::SingularMobility { k, source },
+            Singular::Metric(source) => StopReason::SingularMetric { k, source },
+        }
+    }
+
     /// The reason an evaluation of λ_k failed.
     pub(crate) fn of_evaluation(k: usize, e: IntegrationError) -> Self {
         match e {
@@ -250,7 +252,8 @@ pub struct IterationRecord<'a, const N: usize, const M: usize, const R: usize> {
     pub min_margin: Option<f64>,
     /// Smallest singular value of J(λ_k).
     pub sigma_min: f64,
-    /// Condition number of the matrix inverted for the step (None when no step is taken).
+    /// Condition number of the matrix inverted for the step (None when no step is taken, or
+    /// when its inverse inverts none).
     pub condition: Option<f64>,
     /// ‖λ_{k+1} − λ_k‖ = γ‖J# e_k‖ (None when no step is taken).
     pub step_norm: Option<f64>,
@@ -301,312 +304,4 @@ pub struct Run<const N: usize, const M: usize, const R: usize> {
     pub wall_time: Duration,
     /// The θ-stepping's counts: accepted and rejected steps, K and J evaluations, θ, Δθ.
     pub theta: ThetaStats,
-}
-
-/// [`samples_with_rates`] for the integrator's last forward pass, with the margin and its
-/// gradient taken from the G it has at every node.
-pub(crate) fn samples_of<S, const N: usize, const M: usize, const R: usize>(
-    sys: &S,
-    it: &Integrator<N, M, R>,
-) -> Option<Vec<PathSample>>
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-{
-    samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates, |j, q| sys.margin_given_g(q, it.node_g(j)))
-}
-
-/// Ground path length: the polygon through the ground positions of the samples.
-fn path_length<S, const N: usize, const M: usize, const R: usize>(sys: &S, trajectory: &[SVector<f64, N>]) -> f64
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-{
-    let ground: Vec<[f64; 2]> = trajectory.iter().map(|q| sys.ground_position(q)).collect();
-    ground.windows(2).fold(0.0, |acc, w| acc + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
-}
-
-/// One evaluated iterate λ_k: its path and what the run reports of it.
-pub(crate) struct Iterate<const N: usize, const M: usize, const R: usize> {
-    /// λ_k.
-    pub(crate) lambda: DVector<f64>,
-    /// e_k = K(λ_k) − y_d.
-    pub(crate) error: SVector<f64, R>,
-    /// Its path q(t_j).
-    pub(crate) trajectory: Vec<SVector<f64, N>>,
-    /// Its controls u(t_j).
-    pub(crate) controls: Vec<SVector<f64, M>>,
-    /// Its crossings of the watched set.
-    pub(crate) crossings: Vec<Crossing>,
-    /// The smallest |m| along it.
-    pub(crate) min_margin: Option<f64>,
-}
-
-impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
-    /// The iterate of the integrator's last forward pass at `lambda`.
-    pub(crate) fn of<S>(sys: &S, it: &Integrator<N, M, R>, lambda: &DVector<f64>, target: &SVector<f64, R>) -> Self
-    where
-        S: SpeedHooks<N, M, R> + ?Sized,
-    {
-        let samples = samples_of(sys, it);
-        Self {
-            lambda: lambda.clone(),
-            error: it.output - target,
-            trajectory: it.trajectory.clone(),
-            controls: it.controls.clone(),
-            crossings: samples.as_deref().map(crossing::find_crossings).unwrap_or_default(),
-            min_margin: samples.as_deref().map(crossing::min_abs_margin),
-        }
-    }
-}
-
-/// A step direction d (the update is λ ← λ − γ d) and how it was obtained.
-pub(crate) struct Step {
-    /// The output correction J#e.
-    pub(crate) correction: DVector<f64>,
-    /// The pole guard's push κρ(I − J#_W J)W⁻¹∇h (zero without the guard).
-    pub(crate) push: DVector<f64>,
-    /// The condition number of the matrix inverted.
-    pub(crate) condition: f64,
-    /// The damping μ applied.
-    pub(crate) mu: f64,
-}
-
-impl Step {
-    /// d = J#e − κ(I − J#_W J)W⁻¹∇h: the update is λ ← λ − γ d.
-    pub(crate) fn direction(&self) -> DVector<f64> {
-        &self.correction - &self.push
-    }
-}
-
-/// The running tallies of a run over its iterates.
-#[derive(Default)]
-pub(crate) struct Tally {
-    /// Candidate steps rejected.
-    pub(crate) rejected_steps: usize,
-    /// Iterates whose path crossed.
-    pub(crate) iterates_crossing: usize,
-    /// The smallest |m| over every iterate's path.
-    pub(crate) min_margin_all: Option<f64>,
-    /// The θ-stepping's counts.
-    pub(crate) theta: ThetaStats,
-}
-
-impl Tally {
-    pub(crate) fn add<const N: usize, const M: usize, const R: usize>(&mut self, x: &Iterate<N, M, R>) {
-        if !x.crossings.is_empty() {
-            self.iterates_crossing += 1;
-        }
-        if let Some(m) = x.min_margin {
-            self.min_margin_all = Some(self.min_margin_all.map_or(m, |a| a.min(m)));
-        }
-    }
-}
-
-/// Halvings the pole guard tries of each part of a rejected step (γ·2⁻²⁰ ≈ γ·1e-6): first of
-/// the output correction, then of the barrier's push.
-pub const MAX_HALVINGS: u32 = 20;
-
-/// Converged (‖e‖ < tol) or at the cap, or None to go on.
-pub(crate) fn stop_check(error_norm: f64, k: usize, settings: &Settings) -> Option<(Status, Option<StopReason>)> {
-    if error_norm < settings.tol {
-        Some((Status::Converged, None))
-    } else if k >= settings.max_iter {
-        Some((Status::NotConverged, Some(StopReason::IterationCap { max_iter: settings.max_iter })))
-    } else {
-        None
-    }
-}
-
-/// Hands iterate k's record to the observer (its time added to `observer_time`, which the run's
-/// wall time leaves out) and decides: the step `next` if there is one and the observer lets the
-/// run go on, else how the run ends — `next`'s own end first, then the observer's interruption.
-pub(crate) fn observe<T, F, const N: usize, const M: usize, const R: usize>(
-    observer: &mut F,
-    record: &IterationRecord<'_, N, M, R>,
-    next: Result<T, (Status, Option<StopReason>)>,
-    observer_time: &mut Duration,
-) -> Result<T, (Status, Option<StopReason>)>
-where
-    F: FnMut(&IterationRecord<'_, N, M, R>) -> ControlFlow<()>,
-{
-    let t_obs = Instant::now();
-    let flow = observer(record);
-    *observer_time += t_obs.elapsed();
-    let step = next?;
-    if flow.is_break() {
-        return Err((Status::NotConverged, Some(StopReason::Interrupted { k: record.index })));
-    }
-    Ok(step)
-}
-
-/// What the observer sees of iterate k, with the step taken from it if there is one.
-pub(crate) fn iteration_record<'a, const N: usize, const M: usize, const R: usize>(
-    k: usize,
-    x: &'a Iterate<N, M, R>,
-    error_norm: f64,
-    it: &Integrator<N, M, R>,
-    step: Option<&Step>,
-    settings: &Settings,
-    rejected_steps: usize,
-) -> IterationRecord<'a, N, M, R> {
-    IterationRecord {
-        index: k,
-        lambda: &x.lambda,
-        error: x.error,
-        error_norm,
-        dt: it.dt(),
-        trajectory: &x.trajectory,
-        controls: &x.controls,
-        crossings: &x.crossings,
-        min_margin: x.min_margin,
-        sigma_min: smallest_singular_value(&it.jacobian),
-        condition: step.map(|s| s.condition),
-        step_norm: step.map(|s| settings.gamma * scaled_norm(s.direction().as_slice())),
-        damping: step.map(|s| s.mu),
-        rejected_steps,
-    }
-}
-
-/// d = J#(λ) e for `spec`'s inverse from the integrator's last evaluation, minus the pole
-/// guard's null-space barrier κρ(I − J#_W J)W⁻¹∇h when the guard is on, ρ = `fade` (see
-/// [`guard::push_fade`]).
-pub(crate) fn step_direction<const N: usize, const M: usize, const R: usize>(
-    spec: &RunSpec,
-    settings: &Settings,
-    it: &Integrator<N, M, R>,
-    gram: &SpdFactor,
-    error: &SVector<f64, R>,
-    k: usize,
-    fade: f64,
-) -> Result<Step, StopReason> {
-    let singular = |source: SingularMatrix| match spec.algorithm {
-        Algorithm::Dc(DcVariant::Projected) => StopReason::SingularMobility { k, source },
-        _ => StopReason::SingularJacobian { k, source },
-    };
-    let metric = match spec.extras().dc_restricted {
-        true => Some(
-            SpdFactor::new(&it.metric, "the DC metric ∫PᵀFP")
-                .map_err(|source| StopReason::SingularMetric { k, source })?,
-        ),
-        false => None,
-    };
-    let inv = right_inverse_with(spec.algorithm, it, gram, metric.as_ref(), settings.damping).map_err(singular)?;
-    let e = DMatrix::from_column_slice(R, 1, error.as_slice());
-    let correction = DVector::from_column_slice((&inv.matrix * e).as_slice());
-    let push = if spec.pole_guard {
-        let w = null_space_metric(spec.algorithm, gram, metric.as_ref());
-        settings.pole_kappa
-            * fade
-            * guard::null_space_barrier(&it.jacobian, &w, &it.barrier_gradient, settings.damping).map_err(singular)?
-    } else {
-        DVector::zeros(correction.len())
-    };
-    if !correction.iter().chain(push.iter()).all(|v| v.is_finite()) {
-        return Err(StopReason::Diverged { k, detail: "the step Δλ is not finite".into() });
-    }
-    Ok(Step { correction, push, condition: inv.condition, mu: inv.mu })
-}
-
-/// The metric W of the guard's null-space projector I − J#_W J: G0 for the L² pseudoinverse, I
-/// for the Euclidean one, W_F = ∫PᵀFP for both DC inverses (for the projected DC, whose J# is
-/// not an exact right inverse of the λ-Jacobian, the restricted DC's projector keeps the barrier
-/// out of the output to first order).
-fn null_space_metric<'a>(algorithm: Algorithm, gram: &'a SpdFactor, metric: Option<&'a SpdFactor>) -> Weight<'a> {
-    match (algorithm, metric) {
-        (Algorithm::Pinv(PinvVariant::Euclidean), _) => Weight::Identity,
-        (Algorithm::Dc(_), Some(w)) => Weight::Matrix(w),
-        _ => Weight::Matrix(gram),
-    }
-}
-
-/// The summary of a run that stopped with `status` and `reason` at `current` (None when not even
-/// λ0 could be evaluated).
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn finish<S, const N: usize, const M: usize, const R: usize>(
-    sys: &S,
-    spec: RunSpec,
-    (status, reason, iterations): (Status, Option<StopReason>, usize),
-    current: Option<Iterate<N, M, R>>,
-    lambda0: &DVector<f64>,
-    gram: &DMatrix<f64>,
-    dt: f64,
-    tally: Tally,
-    wall_time: Duration,
-) -> Run<N, M, R>
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-{
-    let x = current.unwrap_or_else(|| Iterate {
-        lambda: lambda0.clone(),
-        error: SVector::from_element(f64::NAN),
-        trajectory: Vec::new(),
-        controls: Vec::new(),
-        crossings: Vec::new(),
-        min_margin: None,
-    });
-    let path_length = path_length(sys, &x.trajectory);
-    let control_energy = (x.lambda.transpose() * gram * &x.lambda)[(0, 0)];
-    Run {
-        spec,
-        status,
-        reason,
-        iterations,
-        error_norm: scaled_norm(x.error.as_slice()),
-        error: x.error,
-        lambda: x.lambda,
-        dt,
-        trajectory: x.trajectory,
-        controls: x.controls,
-        crossings: x.crossings,
-        min_margin: x.min_margin,
-        rejected_steps: tally.rejected_steps,
-        iterates_crossing: tally.iterates_crossing,
-        min_margin_all: tally.min_margin_all,
-        path_length,
-        control_energy,
-        wall_time,
-        theta: tally.theta,
-    }
-}
-
-/// J#(λ) for `algorithm` from the integrator's last evaluation, undamped.
-pub fn right_inverse<const N: usize, const M: usize, const R: usize>(
-    algorithm: Algorithm,
-    it: &Integrator<N, M, R>,
-    gram: &SpdFactor,
-) -> Result<RightInverse, SingularMatrix> {
-    let metric = match algorithm {
-        Algorithm::Dc(DcVariant::Restricted) => Some(SpdFactor::new(&it.metric, "the DC metric ∫PᵀFP")?),
-        _ => None,
-    };
-    right_inverse_with(algorithm, it, gram, metric.as_ref(), Damping::None)
-}
-
-/// J#(λ) for `algorithm` with `damping`; `metric` is W_F, factorised (needed by the restricted
-/// DC inverse).
-fn right_inverse_with<const N: usize, const M: usize, const R: usize>(
-    algorithm: Algorithm,
-    it: &Integrator<N, M, R>,
-    gram: &SpdFactor,
-    metric: Option<&SpdFactor>,
-    damping: Damping,
-) -> Result<RightInverse, SingularMatrix> {
-    match (algorithm, metric) {
-        (Algorithm::Pinv(PinvVariant::Euclidean), _) => {
-            inverse::weighted_right_inverse(&it.jacobian, &Weight::Identity, damping)
-        }
-        (Algorithm::Dc(DcVariant::Restricted), Some(w)) => {
-            inverse::weighted_right_inverse(&it.jacobian, &Weight::Matrix(w), damping)
-        }
-        (Algorithm::Dc(DcVariant::Projected), _) => {
-            let d = DMatrix::from_column_slice(R, R, it.mobility.as_slice());
-            match (inverse::projected_dc_inverse(gram, &it.jacobian_f, &d, damping), &it.mobility_root) {
-                // Where the equilibrated Cholesky factorisation refuses D, its square-root form.
-                (Err(e), Some(root)) => {
-                    inverse_sqrt::projected_dc_inverse_root(gram, &it.jacobian_f, root).map_err(|_| e)
-                }
-                (result, _) => result,
-            }
-        }
-        _ => inverse::weighted_right_inverse(&it.jacobian, &Weight::Matrix(gram), damping),
-    }
 }

@@ -570,7 +570,7 @@ mod tests {
     mod planning {
         use super::*;
         use crate::method::basis::FourierBasis;
-        use crate::method::planner::{self, Algorithm, DcVariant, PinvVariant, Problem, Run, Settings, Status};
+        use crate::method::planner::{self, Algorithm, Problem, Run, Settings, Status};
         use std::ops::ControlFlow;
 
         fn default_problem(arm: &Arm3) -> Problem<N, R> {
@@ -627,7 +627,7 @@ mod tests {
 
         #[test]
         fn the_l2_pseudoinverse_reaches_the_default_target() {
-            let r = run(Algorithm::Pinv(PinvVariant::L2));
+            let r = run(Algorithm::Pinv);
             assert_eq!(r.status, Status::Converged, "{:?}", r.reason);
             assert!(r.error_norm < 1e-4);
             assert!(r.min_margin.is_some_and(|m| m > 0.0));
@@ -638,7 +638,7 @@ mod tests {
         fn the_pseudoinverse_moves_only_the_constant_coefficients() {
             // J = C(q(T))·∫P dt: every harmonic integrates to zero over [0, T], so the L² and the
             // Euclidean pseudoinverse take the same steps, and the harmonics stay at zero.
-            let (l2, euclid) = (run(Algorithm::Pinv(PinvVariant::L2)), run(Algorithm::Pinv(PinvVariant::Euclidean)));
+            let (l2, euclid) = (run(Algorithm::Pinv), run(Algorithm::PinvEuclidean));
             assert_eq!(l2.iterations, euclid.iterations);
             assert!((&l2.lambda - &euclid.lambda).amax() < 1e-12);
             let p = 5;
@@ -677,8 +677,8 @@ mod tests {
         fn the_dc_inverses_on_the_default_problem() {
             // Observed: both converge in as many iterations as the pseudoinverse (477: every
             // right inverse gives e ← (1 − γ)e to first order), to the other elbow (q2 < 0).
-            for v in [DcVariant::Projected, DcVariant::Restricted] {
-                let r = run(Algorithm::Dc(v));
+            for v in [Algorithm::Dc, Algorithm::DcRestricted] {
+                let r = run(v);
                 assert_eq!(r.status, Status::Converged, "{v:?}: {:?}", r.reason);
                 assert!(r.min_margin.is_some_and(|m| m > 0.5), "{v:?}: min w {:?}", r.min_margin);
             }

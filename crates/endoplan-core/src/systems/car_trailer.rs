@@ -251,7 +251,7 @@ mod tests {
 
     use super::*;
     use crate::method::basis::FourierBasis;
-    use crate::method::planner::{solve, Algorithm, PinvVariant, Problem, Settings, Status};
+    use crate::method::planner::{solve, Algorithm, Problem, Settings, Status};
     use crate::model::testing::fd_jacobian;
 
     fn sample_states() -> Vec<(SVector<f64, N>, SVector<f64, M>)> {
@@ -389,7 +389,7 @@ mod tests {
             }
             (a, b)
         };
-        let (a, b) = collect(Algorithm::Pinv(PinvVariant::L2), true);
+        let (a, b) = collect(Algorithm::Pinv, true);
         assert_eq!(a.len(), 61);
         assert_eq!(a.len(), b.len());
         for (k, (x, y)) in a.iter().zip(&b).enumerate() {
@@ -397,7 +397,7 @@ mod tests {
             assert!(rel < 1e-12, "iterate {k}: relative difference {rel:e}");
         }
         // The restricted DC inverse of the car is not the pseudoinverse: F(β) is not a multiple of I.
-        let (dc, _) = collect(Algorithm::Dc(crate::method::planner::DcVariant::Restricted), false);
+        let (dc, _) = collect(Algorithm::DcRestricted, false);
         // Measured: 1e-16 at k = 1 (J and W_F are block diagonal along λ0's straight path), 1e-2
         // at k = 5, 0.3 at k = 30.
         let rel = (&dc[30] - &a[30]).norm() / a[30].norm();
@@ -410,7 +410,7 @@ mod tests {
         let p = default_problem(&sys);
         let settings = Settings::default();
         let lambda0 = FourierBasis::new(M, p.harmonics, p.horizon).paper_lambda0();
-        let run = solve(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2), &lambda0, |_| ControlFlow::Continue(()));
+        let run = solve(&sys, &p, &settings, Algorithm::Pinv, &lambda0, |_| ControlFlow::Continue(()));
         assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
         assert!(run.error_norm < settings.tol);
         let end = run.trajectory.last().copied().unwrap_or_else(SVector::zeros);

@@ -140,7 +140,7 @@ mod tests {
 
     use super::*;
     use crate::method::basis::FourierBasis;
-    use crate::method::planner::{solve, Algorithm, DcVariant, PinvVariant, Problem, Settings, Status};
+    use crate::method::planner::{solve, Algorithm, Problem, Settings, Status};
 
     fn sample_states() -> Vec<(SVector<f64, N>, SVector<f64, M>)> {
         (0..20)
@@ -207,7 +207,7 @@ mod tests {
         let p = default_problem(&sys);
         let settings = Settings::default();
         let run =
-            solve(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2), &lambda0(&p), |_| ControlFlow::Continue(()));
+            solve(&sys, &p, &settings, Algorithm::Pinv, &lambda0(&p), |_| ControlFlow::Continue(()));
         assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
         assert!(run.error_norm < settings.tol);
         // The end point of the returned path is the target.
@@ -224,8 +224,8 @@ mod tests {
             let sys = Unicycle { mass: w, yaw_inertia: w };
             let p = default_problem(&sys);
             let settings = Settings::default();
-            let (pinv, a) = iterates(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2));
-            let (dc, b) = iterates(&sys, &p, &settings, Algorithm::Dc(DcVariant::Restricted));
+            let (pinv, a) = iterates(&sys, &p, &settings, Algorithm::Pinv);
+            let (dc, b) = iterates(&sys, &p, &settings, Algorithm::DcRestricted);
             assert_eq!(pinv.status, Status::Converged);
             assert_eq!(dc.status, Status::Converged);
             assert_eq!(pinv.iterations, dc.iterations);
@@ -247,8 +247,8 @@ mod tests {
         let sys = Unicycle::default();
         let p = default_problem(&sys);
         let settings = Settings { max_iter: 30, ..Settings::default() };
-        let (_, a) = iterates(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2));
-        let (_, b) = iterates(&sys, &p, &settings, Algorithm::Dc(DcVariant::Restricted));
+        let (_, a) = iterates(&sys, &p, &settings, Algorithm::Pinv);
+        let (_, b) = iterates(&sys, &p, &settings, Algorithm::DcRestricted);
         assert_eq!((a.len(), b.len()), (31, 31));
         let rel = (&a[30] - &b[30]).norm() / a[30].norm();
         assert!(rel > 1e-2, "relative difference {rel:e} at iterate 30");

@@ -150,8 +150,8 @@ fn runs_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
     }
     error_label(ui, errors, Field::Runs);
     ui.checkbox(&mut f.pole_guard, "guard every run (--pole-guard on)");
-    choice(ui, "pinv metric", &mut f.pinv, &[PinvVariant::L2, PinvVariant::Euclidean], |v| v.to_string());
-    choice(ui, "dc form", &mut f.dc, &[DcVariant::Projected, DcVariant::Restricted], |v| v.to_string());
+    choice(ui, "pinv metric", &mut f.pinv, &PinvVariant::all(), |v| v.to_string());
+    choice(ui, "dc form", &mut f.dc, &DcVariant::all(), |v| v.to_string());
 }
 
 /// The algorithm's settings.

@@ -316,7 +316,7 @@ pub fn csv(problems: &[ProblemResult], names: &[&str]) -> Result<Vec<u8>, String
 #[cfg(test)]
 mod tests {
     use super::*;
-    use endoplan_core::method::planner::{Family, Variant};
+    use endoplan_core::method::planner::Algorithm;
     use endoplan_core::method::theta_step::ThetaMode;
     use endoplan_core::model::CrossingKind;
     use endoplan_core::report::CrossingJson;
@@ -342,8 +342,8 @@ mod tests {
         let json = RunJson {
             name: "dc+guard".into(),
             pole_guard: true,
-            algorithm: Family::Dc,
-            variant: Variant::Projected,
+            algorithm: Algorithm::Dc.family(),
+            variant: Algorithm::Dc.variant(),
             status: Status::Failed,
             reason: Some("singular, \"very\"\nsingular".into()),
             reason_kind: Some(StopKind::SingularMobility),

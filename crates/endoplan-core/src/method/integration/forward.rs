@@ -32,9 +32,9 @@ pub struct ForwardSensitivity<const N: usize, const M: usize, const R: usize> {
     pub output: SVector<f64, R>,
     /// J(λ) = C(T) S(T), r × s (3.3).
     pub jacobian: DMatrix<f64>,
-    /// C(T) S_F(T), r × s (only with `Extras::dc_projected`).
+    /// C(T) S_F(T), r × s (only with `Extras::mobility`).
     pub jacobian_f: DMatrix<f64>,
-    /// W_F = ∫ Pᵀ F P dt, s × s (only with `Extras::dc_restricted`).
+    /// W_F = ∫ Pᵀ F P dt, s × s (only with `Extras::control_metric`).
     pub metric: DMatrix<f64>,
     // RK4 buffers: value, stage value, stage derivative, weighted sum of derivatives.
     s: [NxS<N>; 4],
@@ -101,7 +101,7 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
         for j in 0..self.steps {
             q = self.step(sys, j, q, lambda, extras, &mut fw)?;
         }
-        if extras.dc_restricted {
+        if extras.control_metric {
             add_weighted_outer::<M>(&mut self.wr_acc, &fw[0], &self.phi[0], p);
         }
         self.finish(sys, q, lambda, extras)
@@ -127,7 +127,7 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
         let [f, f_stage, f_k, f_acc] = &mut self.sf;
         s_stage.copy_from(s);
         s_acc.fill(0.0);
-        if extras.dc_projected {
+        if extras.mobility {
             f_stage.copy_from(f);
             f_acc.fill(0.0);
         }
@@ -148,12 +148,12 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
             let dq = b * u;
             // S' = A S + B P(t)
             variational(s_k, &a, s_stage, &b, phi);
-            if extras.dc_projected {
+            if extras.mobility {
                 // S_F' = A S_F + B F⁻¹ P(t)
                 let bf = b * invert_inertia(sys, &q_stage, ts)?;
                 variational(f_k, &a, f_stage, &bf, phi);
             }
-            if extras.dc_restricted {
+            if extras.control_metric {
                 // W_F += w·PᵀFP: here only the weighted F of the stages sharing a φ; the outer
                 // products (block (i, k) is w F_ik φφᵀ) are taken once per time point below.
                 fw[[0, 1, 1, 2][stage]] += sys.inertia(&q_stage) * (weight * h / 6.0);
@@ -161,14 +161,14 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
 
             q_acc += weight * dq;
             axpy(s_acc, weight, s_k);
-            if extras.dc_projected {
+            if extras.mobility {
                 axpy(f_acc, weight, f_k);
             }
             if stage < 3 {
                 let next = [0.5, 0.5, 1.0][stage] * h;
                 q_stage = q + next * dq;
                 stage_value(s_stage, s, next, s_k);
-                if extras.dc_projected {
+                if extras.mobility {
                     stage_value(f_stage, f, next, f_k);
                 }
             }
@@ -189,11 +189,11 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
         let p = self.basis.per_control();
         let [s, _, _, s_acc] = &mut self.s;
         axpy(s, h / 6.0, s_acc);
-        if extras.dc_projected {
+        if extras.mobility {
             let [f, _, _, f_acc] = &mut self.sf;
             axpy(f, h / 6.0, f_acc);
         }
-        if extras.dc_restricted {
+        if extras.control_metric {
             add_weighted_outer::<M>(&mut self.wr_acc, &fw[0], &self.phi[0], p);
             add_weighted_outer::<M>(&mut self.wr_acc, &fw[1], &self.phi[1], p);
             *fw = [fw[2], SMatrix::zeros(), SMatrix::zeros()];
@@ -216,20 +216,20 @@ impl<const N: usize, const M: usize, const R: usize> ForwardSensitivity<N, M, R>
         let c = sys.c(&q);
         self.output = sys.k(&q);
         self.jacobian.copy_from(&(c * &self.s[0]));
-        if extras.dc_projected {
+        if extras.mobility {
             // The end point itself must be a sample where F is invertible too.
             invert_inertia(sys, &q, self.basis.horizon)?;
             self.jacobian_f.copy_from(&(c * &self.sf[0]));
         }
-        if extras.dc_restricted {
+        if extras.control_metric {
             // Only the upper triangle was accumulated; W_F is symmetric.
             self.metric.copy_from(&self.wr_acc);
             symmetrize_from_upper(&mut self.metric);
         }
         let finite = self.output.iter().all(|v| v.is_finite())
             && self.jacobian.iter().all(|v| v.is_finite())
-            && (!extras.dc_projected || self.jacobian_f.iter().all(|v| v.is_finite()))
-            && (!extras.dc_restricted || self.metric.iter().all(|v| v.is_finite()));
+            && (!extras.mobility || self.jacobian_f.iter().all(|v| v.is_finite()))
+            && (!extras.control_metric || self.metric.iter().all(|v| v.is_finite()));
         if !finite {
             return Err(IntegrationError::NonFinite { t: self.basis.horizon });
         }

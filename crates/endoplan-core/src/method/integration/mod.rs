@@ -58,15 +58,32 @@ pub enum IntegrationError {
     },
 }
 
-/// Which integrals beyond K and J the backward pass must carry.
+/// Which quantities beyond K and J the backward pass must carry (an inverse's
+/// [`crate::method::inverse::Inverse::needs`], and the pole guard's).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Extras {
-    /// D and ∫PᵀF⁻¹BᵀΛ, for the DC inverse as printed (3.9)/(3.10).
-    pub dc_projected: bool,
-    /// W_F = ∫ Pᵀ F P dt, for the DC inverse restricted to the basis (3.5).
-    pub dc_restricted: bool,
+    /// The mobility matrix D (3.10) with ∫PᵀF⁻¹BᵀΛ dt (the DC inverse as printed, 3.9).
+    pub mobility: bool,
+    /// The control metric W_F = ∫ Pᵀ F P dt, the metric (3.5) on the basis.
+    pub control_metric: bool,
     /// ∇h, the gradient of the barrier h = ∫ log m(q)² dt.
-    pub barrier: bool,
+    pub barrier_gradient: bool,
+}
+
+impl Extras {
+    /// J alone.
+    pub const NONE: Extras = Extras { mobility: false, control_metric: false, barrier_gradient: false };
+    /// Every quantity.
+    pub const ALL: Extras = Extras { mobility: true, control_metric: true, barrier_gradient: true };
+
+    /// The quantities of `self` and of `other`.
+    pub const fn with(self, other: Extras) -> Extras {
+        Extras {
+            mobility: self.mobility || other.mobility,
+            control_metric: self.control_metric || other.control_metric,
+            barrier_gradient: self.barrier_gradient || other.barrier_gradient,
+        }
+    }
 }
 
 /// Condition number of the equilibrated D past which its square root is computed as well (the
@@ -101,16 +118,16 @@ pub struct Integrator<const N: usize, const M: usize, const R: usize> {
     pub output: SVector<f64, R>,
     /// J(λ), r × s (3.3).
     pub jacobian: DMatrix<f64>,
-    /// (∫ Pᵀ F⁻¹ Bᵀ Λ dt)ᵀ, r × s (only with `Extras::dc_projected`).
+    /// (∫ Pᵀ F⁻¹ Bᵀ Λ dt)ᵀ, r × s (only with `Extras::mobility`).
     pub jacobian_f: DMatrix<f64>,
-    /// The mobility matrix D (3.10) (only with `Extras::dc_projected`).
+    /// The mobility matrix D (3.10) (only with `Extras::mobility`).
     pub mobility: SMatrix<f64, R, R>,
     /// R with D = RᵀR from the square-root form of D, where D is too ill-conditioned for the
     /// equilibrated Cholesky factorisation to be trusted (see [`sqrt_mobility`]); else None.
     pub mobility_root: Option<DMatrix<f64>>,
-    /// W_F = ∫ Pᵀ F P dt, s × s (only with `Extras::dc_restricted`).
+    /// W_F = ∫ Pᵀ F P dt, s × s (only with `Extras::control_metric`).
     pub metric: DMatrix<f64>,
-    /// ∇h (only with `Extras::barrier`).
+    /// ∇h (only with `Extras::barrier_gradient`).
     pub barrier_gradient: DVector<f64>,
     /// Stage states Q_1..Q_4 of every step (of the last forward pass up to where it stopped).
     stages: Vec<[SVector<f64, N>; 4]>,
@@ -311,10 +328,10 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         self.metric.fill(0.0);
         self.barrier_gradient.fill(0.0);
         self.mobility_root = None;
-        let watched = extras.barrier && sys.watch().is_some();
+        let watched = extras.barrier_gradient && sys.watch().is_some();
         // One instance of the pass per combination of extras, so that the step loop carries
         // only what is asked for.
-        match (extras.dc_projected, extras.dc_restricted, watched) {
+        match (extras.mobility, extras.control_metric, watched) {
             (false, false, false) => self.backward_dispatch::<S, false, false, false>(sys),
             (true, false, false) => self.backward_dispatch::<S, true, false, false>(sys),
             (false, true, false) => self.backward_dispatch::<S, false, true, false>(sys),
@@ -324,14 +341,14 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             (false, true, true) => self.backward_dispatch::<S, false, true, true>(sys),
             (true, true, true) => self.backward_dispatch::<S, true, true, true>(sys),
         }?;
-        if extras.dc_restricted {
+        if extras.control_metric {
             symmetrize_from_upper(&mut self.metric);
         }
         let finite = self.jacobian.iter().all(|v| v.is_finite())
-            && (!extras.dc_projected
+            && (!extras.mobility
                 || (self.jacobian_f.iter().all(|v| v.is_finite()) && self.mobility.iter().all(|v| v.is_finite())))
-            && (!extras.dc_restricted || self.metric.iter().all(|v| v.is_finite()))
-            && (!extras.barrier || self.barrier_gradient.iter().all(|v| v.is_finite()));
+            && (!extras.control_metric || self.metric.iter().all(|v| v.is_finite()))
+            && (!extras.barrier_gradient || self.barrier_gradient.iter().all(|v| v.is_finite()));
         if !finite {
             return Err(IntegrationError::NonFinite { t: self.basis.horizon });
         }

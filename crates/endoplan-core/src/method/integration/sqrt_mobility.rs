@@ -6,7 +6,7 @@
 //! Forming D rounds each entry to ε‖D‖: where D has a direction of size 1e16 times the others
 //! that is not aligned with an axis (equilibration cannot take it out), the small directions
 //! are lost. The QR of Zᵀ is backward stable in Z, which perturbs D's small eigenvalues only by
-//! about ε√cond(D) relative: at cond(D) = 1e16, 1e-8 (unit test in [`crate::method::inverse_sqrt`]).
+//! about ε√cond(D) relative: at cond(D) = 1e16, 1e-8 (unit test in [`crate::method::inverse::sqrt`]).
 //!
 //! It is computed only where the equilibrated Cholesky factorisation of D may fail (a cheap
 //! bound on its condition number passes [`super::ROOT_CONDITION`], see
@@ -75,7 +75,7 @@ mod tests {
         let q0 = SVector::<f64, 5>::new(0.0, 0.0, 0.0, 1.1, 0.0);
         let lambda = DVector::from_vec(vec![1.0, 0.2, -0.1, 0.05, 0.1, 0.3, -0.2, 0.1, 0.0, -0.1]);
         let ball = RollingBall::default();
-        it.evaluate(&ball, &q0, &lambda, Extras { dc_projected: true, ..Extras::default() }).unwrap();
+        it.evaluate(&ball, &q0, &lambda, Extras { mobility: true, ..Extras::default() }).unwrap();
         let r = it.compute_mobility_root(&ball).unwrap();
         let d = DMatrix::from_column_slice(3, 3, it.mobility.as_slice());
         let rel = (r.transpose() * &r - &d).norm() / d.norm();

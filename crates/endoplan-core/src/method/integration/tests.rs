@@ -71,7 +71,7 @@ fn restricted_metric_is_the_integral_of_pt_f_p() {
     let n = 4000;
     let lambda = DVector::from_vec(vec![1.0, 0.3, -0.2, 0.1, 0.0, 0.5, 0.0, 0.4, -0.3, 0.2]);
     let mut it = Integrator::<5, 2, 3>::new(basis, n);
-    it.evaluate(&ball, &paper_q0(), &lambda, Extras { dc_restricted: true, ..Extras::default() }).unwrap();
+    it.evaluate(&ball, &paper_q0(), &lambda, Extras { control_metric: true, ..Extras::default() }).unwrap();
     let (s, p) = (basis.len(), basis.per_control());
     let mut reference = DMatrix::<f64>::zeros(s, s);
     let mut phi = vec![0.0; p];
@@ -96,9 +96,8 @@ fn singular_inertia_is_an_error_not_a_nan() {
     let basis = FourierBasis::new(2, 2, 2.0);
     let mut it = Integrator::<5, 2, 3>::new(basis, 100);
     let q0 = SVector::<f64, 5>::zeros(); // q4 = 0: on the North Pole
-    let err = it
-        .evaluate(&ball, &q0, &basis.paper_lambda0(), Extras { dc_projected: true, ..Extras::default() })
-        .unwrap_err();
+    let err =
+        it.evaluate(&ball, &q0, &basis.paper_lambda0(), Extras { mobility: true, ..Extras::default() }).unwrap_err();
     assert!(matches!(err, IntegrationError::SingularInertia { t, .. } if t == 0.0), "{err}");
     // The plain Jacobian needs no F⁻¹ and still works there.
     it.evaluate(&ball, &q0, &basis.paper_lambda0(), Extras::default()).unwrap();
@@ -118,7 +117,7 @@ fn adjoint_equals_the_forward_sensitivities() {
         let basis = FourierBasis::new(2, h, horizon);
         let mut adj = Integrator::<5, 2, 3>::new(basis, steps);
         let mut fwd = forward::ForwardSensitivity::<5, 2, 3>::new(basis, steps);
-        let all = Extras { dc_projected: true, dc_restricted: true, barrier: false };
+        let all = Extras { mobility: true, control_metric: true, barrier_gradient: false };
         for _ in 0..4 {
             let lambda = random_lambda(&mut seed, basis.len());
             adj.evaluate(&ball, &paper_q0(), &lambda, all).unwrap();
@@ -151,7 +150,7 @@ fn barrier_gradient_matches_central_differences() {
     let basis = FourierBasis::new(2, 2, 2.0);
     let mut it = Integrator::<5, 2, 3>::new(basis, 400);
     let mut seed = 19;
-    let barrier = Extras { barrier: true, ..Extras::default() };
+    let barrier = Extras { barrier_gradient: true, ..Extras::default() };
     for _ in 0..4 {
         // Small λ keep q4 near π/4, off the pole, so h is smooth.
         let lambda = random_lambda(&mut seed, basis.len()) * 0.3;
@@ -185,7 +184,7 @@ fn mobility_matrix_is_positive_semidefinite_by_construction() {
     let mut near = 0;
     for _ in 0..40 {
         let lambda = random_lambda(&mut seed, basis.len()) * 3.0;
-        if it.evaluate(&ball, &paper_q0(), &lambda, Extras { dc_projected: true, ..Extras::default() }).is_err() {
+        if it.evaluate(&ball, &paper_q0(), &lambda, Extras { mobility: true, ..Extras::default() }).is_err() {
             continue;
         }
         let min_sin = it.trajectory.iter().map(|q| q[3].sin().abs()).fold(f64::INFINITY, f64::min);
@@ -207,7 +206,7 @@ fn the_avx2_backward_pass_gives_the_same_bits_as_the_plain_one() {
     let basis = FourierBasis::new(2, 2, 2.0);
     let mut it = Integrator::<5, 2, 3>::new(basis, 300);
     let mut seed = 31;
-    let all = Extras { dc_projected: true, dc_restricted: true, barrier: true };
+    let all = Extras { mobility: true, control_metric: true, barrier_gradient: true };
     for _ in 0..4 {
         let lambda = random_lambda(&mut seed, basis.len()) * 0.5;
         it.evaluate(&ball, &paper_q0(), &lambda, all).unwrap();

@@ -6,23 +6,21 @@
 //! controller and the cap Δη ≤ [`MAX_STEP`] (see [`crate::method::theta_step`]); σ = 1 except
 //! after the guard's crossing rejections, ρ the push's fade.
 
-use std::ops::ControlFlow;
-use std::time::{Duration, Instant};
-
 use nalgebra::DVector;
 
-use crate::method::algorithm::RunSpec;
-use crate::method::basis::FourierBasis;
-use crate::method::guard;
-use crate::method::integration::Integrator;
-use crate::method::run::{
-    finish, iteration_record, observe, step_direction, stop_check, Iterate, IterationRecord, Problem, Run, Settings,
-    Status, Step, StopReason, Tally, MAX_HALVINGS,
-};
+use crate::method::run::{Settings, StopReason};
+use crate::method::step::{Iterate, Step};
+use crate::method::theta_step::fixed::MAX_HALVINGS;
+use crate::method::theta_step::stepper::{Accepted, Failure, Flow, ThetaStepper};
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
-use crate::numerics::spd::SpdFactor;
+
+/// Where the adaptive step's push starts to fade: at ‖e0‖ itself (see
+/// [`crate::method::guard::push_fade`]). Its plateaus, where the push's drift off the solution
+/// set balances the correction, sit at a level set by RTOL, up to a few tenths of ‖e0‖ at loose
+/// RTOL, so its fade starts at once.
+pub const PUSH_FADE_ONSET: f64 = 1.0;
 
 /// The step-size controller: a PI controller on accepted steps (Gustafsson's, with Hairer &
 /// Wanner's constants), the safety-factor rule on rejections, no growth right after one. With
@@ -69,106 +67,79 @@ enum Attempt<const N: usize, const M: usize, const R: usize> {
     Undefined(StopReason),
 }
 
-/// What every attempt needs.
-struct Flow<'a, S: ?Sized, const N: usize, const M: usize, const R: usize> {
-    /// ‖e0‖, the reference of the push's fade.
-    initial_error: f64,
-    sys: &'a S,
-    problem: &'a Problem<N, R>,
-    settings: &'a Settings,
-    spec: &'a RunSpec,
-    it: Integrator<N, M, R>,
-    tally: Tally,
+/// The adaptive stepper: the pair, RTOL and the step-size controller (set at λ0).
+pub(crate) struct AdaptiveStep {
     rtol: f64,
     tableau: Tableau,
+    ctl: Option<Controller>,
 }
 
-/// [`crate::method::planner::solve`] with `--theta-step adaptive` at `rtol` with `pair`: the
-/// same stop rules, observer and summary, one iteration per accepted step.
-pub(crate) fn solve<S, F, const N: usize, const M: usize, const R: usize>(
-    sys: &S,
-    problem: &Problem<N, R>,
-    settings: &Settings,
-    (rtol, pair): (f64, Pair),
-    spec: RunSpec,
-    lambda0: &DVector<f64>,
-    mut observer: F,
-) -> Run<N, M, R>
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-    F: FnMut(&IterationRecord<'_, N, M, R>) -> ControlFlow<()>,
-{
-    let start = Instant::now();
-    let mut observer_time = Duration::ZERO;
-    let basis = FourierBasis::new(M, problem.harmonics, problem.horizon);
-    let gram_matrix = basis.gram(problem.steps);
-    let it = Integrator::<N, M, R>::new(basis, problem.steps);
-    let mut tally = Tally::default();
-    tally.theta.mode = settings.theta_step;
-    let mut flow =
-        Flow { initial_error: f64::NAN, sys, problem, settings, spec: &spec, it, tally, rtol, tableau: pair.tableau() };
-    let mut current = None;
-    let (status, reason) = 'run: {
-        let gram = match SpdFactor::new(&gram_matrix, "the Gram matrix G0") {
-            Ok(g) => g,
-            Err(source) => break 'run (Status::Failed, Some(StopReason::SingularMetric { k: 0, source })),
-        };
-        flow.tally.theta.count_evaluation(true, true);
-        if let Err(e) = flow.it.evaluate(sys, &problem.q0, lambda0, spec.extras()) {
-            break 'run (Status::Failed, Some(StopReason::of_evaluation(0, e)));
+impl AdaptiveStep {
+    /// The stepping `--theta-step adaptive` at `rtol` with `pair`.
+    pub(crate) fn new(rtol: f64, pair: Pair) -> Self {
+        Self { rtol, tableau: pair.tableau(), ctl: None }
+    }
+}
+
+impl ThetaStepper for AdaptiveStep {
+    fn push_fade_onset(&self) -> f64 {
+        PUSH_FADE_ONSET
+    }
+
+    fn begin<const N: usize, const M: usize, const R: usize>(&mut self, x0: &Iterate<N, M, R>, d: Option<&Step>) {
+        self.ctl = Some(initial_controller(self.rtol, &self.tableau, x0, d));
+    }
+
+    /// The controller's Δη, the step it tries next.
+    fn gamma(&self, settings: &Settings) -> f64 {
+        self.ctl.as_ref().map_or(settings.gamma, |c| c.h)
+    }
+
+    /// Tries steps until one is accepted; a bound Δθ ≤ `max_delta_theta` shortens the
+    /// controller's step (which goes on from there).
+    fn step<S, const N: usize, const M: usize, const R: usize>(
+        &mut self,
+        flow: &mut Flow<'_, S, N, M, R>,
+        x: &Iterate<N, M, R>,
+        d: &Step,
+        k: usize,
+        max_delta_theta: f64,
+    ) -> Result<Accepted<N, M, R>, Failure>
+    where
+        S: SpeedHooks<N, M, R> + ?Sized,
+    {
+        let (rtol, tableau) = (self.rtol, &self.tableau);
+        let ctl = self.ctl.get_or_insert_with(|| initial_controller(rtol, tableau, x, Some(d)));
+        let bound = max_delta_theta * flow.settings.gamma;
+        if bound < ctl.h {
+            ctl.h = bound;
         }
-        let mut x = Iterate::of(sys, &flow.it, lambda0, &problem.target);
-        flow.initial_error = scaled_norm(x.error.as_slice());
-        let mut step = step_direction(&spec, settings, &flow.it, &gram, &x.error, 0, 1.0);
-        let mut ctl = None;
-        loop {
-            let k = flow.tally.theta.accepted;
-            flow.tally.add(&x);
-            let error_norm = scaled_norm(x.error.as_slice());
-            let next = match stop_check(error_norm, k, settings) {
-                Some(end) => Err(end),
-                None => step.map_err(|r| (Status::Failed, Some(r))),
-            };
-            let ctl = ctl.get_or_insert_with(|| initial_controller(&flow, &x, next.as_ref().ok()));
-            let shown = Settings { gamma: ctl.h, ..*settings };
-            let rejected = flow.tally.rejected_steps;
-            let record = iteration_record(k, &x, error_norm, &flow.it, next.as_ref().ok(), &shown, rejected);
-            let d = match observe(&mut observer, &record, next, &mut observer_time) {
-                Ok(d) => d,
-                Err(end) => {
-                    current = Some(x);
-                    break 'run end;
-                }
-            };
-            match advance(&mut flow, &gram, &x, &d, ctl, k) {
-                Ok((next_x, next_step)) => {
-                    x = next_x;
-                    step = Ok(next_step);
-                }
-                Err(reason) => {
-                    current = Some(x);
-                    break 'run (Status::Failed, Some(reason));
-                }
-            }
+        let stepping = Stepping { rtol, tableau };
+        match advance(flow, &stepping, x, d, ctl, k) {
+            Ok((next, step)) => Ok(Accepted { next, direction: Some(step) }),
+            Err(reason) => Err(Failure::before(reason)),
         }
-    };
-    let wall_time = start.elapsed().saturating_sub(observer_time);
-    let (dt, tally) = (flow.it.dt(), flow.tally);
-    let iterations = tally.theta.accepted;
-    finish(sys, spec, (status, reason, iterations), current, lambda0, &gram_matrix, dt, tally, wall_time)
+    }
+}
+
+/// The pair and RTOL, as every attempt reads them.
+struct Stepping<'a> {
+    rtol: f64,
+    tableau: &'a Tableau,
 }
 
 /// The first step: Δη with Δη²‖d‖/2 = the error scale (the local error of Euler's method when
 /// ‖d'‖ ≈ ‖d‖, as on the linear flow), halved, at most the full step.
-fn initial_controller<S: ?Sized, const N: usize, const M: usize, const R: usize>(
-    flow: &Flow<'_, S, N, M, R>,
+fn initial_controller<const N: usize, const M: usize, const R: usize>(
+    rtol: f64,
+    tableau: &Tableau,
     x: &Iterate<N, M, R>,
     step: Option<&Step>,
 ) -> Controller {
-    let scale = flow.rtol * (1.0 + scaled_norm(x.lambda.as_slice()));
+    let scale = rtol * (1.0 + scaled_norm(x.lambda.as_slice()));
     let size = step.map_or(1.0, |s| scaled_norm(s.direction().as_slice()));
-    let h = if size > 0.0 { 0.5 * (2.0 * scale / size).powf(flow.tableau.exponent) } else { MAX_STEP };
-    let exponent = flow.tableau.exponent;
+    let h = if size > 0.0 { 0.5 * (2.0 * scale / size).powf(tableau.exponent) } else { MAX_STEP };
+    let exponent = tableau.exponent;
     Controller { h: h.clamp(MIN_STEP, MAX_STEP), exponent, err_prev: 1.0, after_rejection: false, sigma: 1.0 }
 }
 
@@ -176,7 +147,7 @@ fn initial_controller<S: ?Sized, const N: usize, const M: usize, const R: usize>
 /// evaluated in the integrator) or the step falls below [`MIN_STEP`].
 fn advance<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
-    gram: &SpdFactor,
+    stepping: &Stepping<'_>,
     x: &Iterate<N, M, R>,
     d: &Step,
     ctl: &mut Controller,
@@ -193,7 +164,7 @@ where
             let delta_theta = h / flow.settings.gamma;
             return Err(last.unwrap_or(StopReason::StepUnderflow { k, delta_theta }));
         }
-        let attempt = attempt(flow, gram, x, d, (h, ctl.sigma), guard, k);
+        let attempt = attempt(flow, stepping, x, d, (h, ctl.sigma), guard, k);
         let theta = &mut flow.tally.theta;
         if !matches!(attempt, Attempt::Accepted(..)) {
             flow.tally.rejected_steps += 1;
@@ -233,7 +204,7 @@ where
 /// candidate's path checked for crossings when `guard`, then the error test.
 fn attempt<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
-    gram: &SpdFactor,
+    stepping: &Stepping<'_>,
     x: &Iterate<N, M, R>,
     d: &Step,
     (h, sigma): (f64, f64),
@@ -246,10 +217,10 @@ where
     let (sys, problem, spec) = (flow.sys, flow.problem, flow.spec);
     let slope = |s: &Step| &s.correction * sigma - &s.push;
     let mut slopes = vec![slope(d)];
-    let stages = flow.tableau.a.len();
+    let stages = stepping.tableau.a.len();
     let mut candidate = None;
     let mut last_step = None;
-    for (i, row) in flow.tableau.a.iter().enumerate() {
+    for (i, row) in stepping.tableau.a.iter().enumerate() {
         let mut point = x.lambda.clone();
         for (a, s) in row.iter().zip(&slopes) {
             if *a != 0.0 {
@@ -265,7 +236,7 @@ where
         }
         let error = flow.it.output - problem.target;
         if i + 1 == stages {
-            let next = Iterate::of(sys, &flow.it, &point, &problem.target);
+            let next = Iterate::of(sys, flow.it, &point, &problem.target);
             if guard && !next.crossings.is_empty() {
                 return Attempt::Crossing;
             }
@@ -275,8 +246,7 @@ where
         if let Err(e) = flow.it.backward(sys, spec.extras()) {
             return Attempt::Undefined(StopReason::of_evaluation(k + 1, e));
         }
-        let fade = guard::push_fade(scaled_norm(error.as_slice()), flow.initial_error, flow.settings.theta_step);
-        match step_direction(spec, flow.settings, &flow.it, gram, &error, k + 1, fade) {
+        match flow.direction(&error, k + 1, PUSH_FADE_ONSET) {
             Ok(step) => {
                 slopes.push(slope(&step));
                 last_step = Some(step);
@@ -289,13 +259,13 @@ where
         return Attempt::Undefined(StopReason::Diverged { k: k + 1, detail: "the pair has no stage".into() });
     };
     let mut estimate = DVector::zeros(x.lambda.len());
-    for (e, s) in flow.tableau.e.iter().zip(&slopes) {
+    for (e, s) in stepping.tableau.e.iter().zip(&slopes) {
         if *e != 0.0 {
             estimate.axpy(h * e, s, 1.0);
         }
     }
     let size = scaled_norm(x.lambda.as_slice()).max(scaled_norm(next.lambda.as_slice()));
-    let err = scaled_norm(estimate.as_slice()) / (flow.rtol * (1.0 + size));
+    let err = scaled_norm(estimate.as_slice()) / (stepping.rtol * (1.0 + size));
     if err <= 1.0 {
         Attempt::Accepted(Box::new(next), step, err)
     } else {

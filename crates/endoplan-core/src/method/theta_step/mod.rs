@@ -1,9 +1,9 @@
 //! How the planner steps in θ (`--theta-step fixed|adaptive[:RTOL]`): the modes ([`ThetaStep`]),
-//! the embedded pairs ([`Pair`]) and what a run's stepping did ([`ThetaStats`]); the adaptive
-//! loop itself is [`adaptive`].
+//! the embedded pairs ([`Pair`]) and what a run's stepping did ([`ThetaStats`]); what a stepper
+//! is ([`stepper`]: one accepted step, under the one driver [`crate::method::planner::solve`]),
+//! and the two steppers, [`fixed`] and [`adaptive`].
 //!
-//! `fixed` is the paper's algorithm (3.4) as [`crate::method::planner::solve`] runs it: Euler
-//! steps of Δθ = 1 of the flow
+//! `fixed` is the paper's algorithm (3.4): Euler steps of Δθ = 1 of the flow
 //!
 //! dλ/dθ = −γ d(λ),  d = J#(λ) e(λ) − κ ρ (I − J#_W J) W⁻¹∇h  (the push only with the guard),
 //!
@@ -24,6 +24,8 @@
 //! evaluated at λ_{n+1} and is the next step's first.
 
 pub mod adaptive;
+pub mod fixed;
+pub mod stepper;
 
 /// The range `adaptive:RTOL` accepts.
 pub const RTOL_RANGE: (f64, f64) = (1e-13, 1.0);
@@ -219,3 +221,6 @@ impl ThetaStats {
         self.error_rejections + self.crossing_rejections + self.undefined_rejections
     }
 }
+
+#[cfg(test)]
+mod tests;

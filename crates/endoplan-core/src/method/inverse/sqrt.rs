@@ -5,7 +5,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::method::inverse::RightInverse;
+use crate::method::inverse::machinery::RightInverse;
 use crate::numerics::spd::{SingularMatrix, SpdFactor};
 
 /// Largest condition number of the factor R accepted (that of D is its square).

@@ -1,0 +1,70 @@
+//! The steppers' contract with the driver: one accepted step of at most the Δθ the driver
+//! allows, counted once, with the integrator left at λ_{n+1}.
+
+use nalgebra::DVector;
+
+use crate::config::Request;
+use crate::method::algorithm::{Algorithm, RunSpec};
+use crate::method::basis::FourierBasis;
+use crate::method::integration::Integrator;
+use crate::method::step::{Iterate, Tally};
+use crate::method::theta_step::adaptive::AdaptiveStep;
+use crate::method::theta_step::fixed::FixedStep;
+use crate::method::theta_step::stepper::{Flow, ThetaStepper};
+use crate::method::theta_step::Pair;
+use crate::numerics::spd::SpdFactor;
+use crate::systems::ball::RollingBall;
+
+/// Takes one step of `stepper` from the paper's λ0 with the bound `max_delta_theta`: (λ0's
+/// iterate, its direction's correction, λ1, the Δθ counted, the integrator's λ1 output).
+fn one_step<T: ThetaStepper>(
+    mut stepper: T,
+    max_delta_theta: f64,
+) -> (DVector<f64>, DVector<f64>, DVector<f64>, Vec<f64>, bool) {
+    let config = Request::default().validate_for(RollingBall::default()).unwrap();
+    let (problem, settings) = (&config.problem, &config.settings);
+    let spec = RunSpec::from(Algorithm::Pinv);
+    let basis = FourierBasis::new(2, problem.harmonics, problem.horizon);
+    let gram = SpdFactor::new(&basis.gram(problem.steps), "G0").unwrap();
+    let mut it = Integrator::<5, 2, 3>::new(basis, problem.steps);
+    let mut tally = Tally::default();
+    it.evaluate(&config.system, &problem.q0, &config.lambda0, spec.extras()).unwrap();
+    let x = Iterate::of(&config.system, &it, &config.lambda0, &problem.target);
+    let mut flow = Flow {
+        sys: &config.system,
+        problem,
+        settings,
+        spec: &spec,
+        gram: &gram,
+        it: &mut it,
+        tally: &mut tally,
+        initial_error: 1.0,
+    };
+    let d = flow.direction(&x.error, 0, stepper.push_fade_onset()).unwrap();
+    stepper.begin(&x, Some(&d));
+    let next = stepper.step(&mut flow, &x, &d, 0, max_delta_theta).ok().unwrap().next;
+    let at_next = flow.it.output - problem.target == next.error;
+    (x.lambda, d.correction, next.lambda, tally.theta.delta_theta, at_next)
+}
+
+#[test]
+fn the_fixed_step_takes_the_full_step_or_the_bound() {
+    let gamma = Request::default().gamma;
+    let (l0, c, l1, dt, at_next) = one_step(FixedStep, f64::INFINITY);
+    assert_eq!(dt, [1.0]);
+    assert_eq!(l1, &l0 - gamma * &c);
+    assert!(at_next, "the integrator holds λ1");
+    let (l0, c, l1, dt, _) = one_step(FixedStep, 0.25);
+    assert_eq!(dt, [0.25]);
+    assert!((&l1 - (&l0 - 0.25 * gamma * &c)).norm() < 1e-15 * l0.norm());
+}
+
+#[test]
+fn the_adaptive_step_keeps_within_the_bound() {
+    let (_, _, _, free, at_next) = one_step(AdaptiveStep::new(1e-2, Pair::HeunEuler), f64::INFINITY);
+    assert!(at_next, "the integrator holds λ1");
+    assert_eq!(free.len(), 1);
+    let bound = 0.5 * free[0];
+    let (_, _, _, bounded, _) = one_step(AdaptiveStep::new(1e-2, Pair::HeunEuler), bound);
+    assert!(bounded.len() == 1 && bounded[0] > 0.0 && bounded[0] <= bound, "Δθ {bounded:?}, bound {bound}");
+}
