@@ -67,6 +67,7 @@ registry! {
     PinvEuclidean => "pinv-euclidean", pinv_euclidean::PinvEuclidean;
     Dc => "dc", dc_projected::DcProjected;
     DcRestricted => "dc-restricted", dc_restricted::DcRestricted;
+    Transpose => "transpose", transpose::Transpose;
 }
 
 #[cfg(test)]
