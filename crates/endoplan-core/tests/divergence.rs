@@ -5,7 +5,7 @@
 use std::ops::ControlFlow;
 
 use endoplan_core::method::planner::{self, Algorithm, DcVariant, PinvVariant, Problem, Settings, Status};
-use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo};
+use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo, Unwatched};
 use nalgebra::{DVector, SMatrix, SVector};
 
 /// What a test system says of itself (nothing the planner reads).
@@ -16,8 +16,6 @@ fn test_info(name: &'static str) -> SystemInfo {
         state: &[],
         controls: &[],
         output: &[],
-        panels: &[],
-        heading: None,
         q0: Vec::new(),
         target: Vec::new(),
         horizon: 1.0,
@@ -30,6 +28,7 @@ fn test_info(name: &'static str) -> SystemInfo {
 struct Exponential;
 
 impl ControlSystem<1, 1, 1> for Exponential {
+    type Watched = Unwatched;
     fn name(&self) -> &'static str {
         "exponential"
     }
@@ -54,6 +53,9 @@ impl ControlSystem<1, 1, 1> for Exponential {
     fn inertia(&self, _q: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
         SMatrix::from_element(1.0)
     }
+    fn watched(&self) -> Option<&Unwatched> {
+        None
+    }
 }
 
 impl SpeedHooks<1, 1, 1> for Exponential {}
@@ -62,6 +64,7 @@ impl SpeedHooks<1, 1, 1> for Exponential {}
 struct Riccati;
 
 impl ControlSystem<1, 1, 1> for Riccati {
+    type Watched = Unwatched;
     fn name(&self) -> &'static str {
         "riccati"
     }
@@ -85,6 +88,9 @@ impl ControlSystem<1, 1, 1> for Riccati {
     }
     fn inertia(&self, _q: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
         SMatrix::from_element(1.0)
+    }
+    fn watched(&self) -> Option<&Unwatched> {
+        None
     }
 }
 
@@ -168,6 +174,7 @@ fn the_planner_solves_other_systems_too() {
 struct PlanarPoint;
 
 impl ControlSystem<2, 2, 2> for PlanarPoint {
+    type Watched = Unwatched;
     fn name(&self) -> &'static str {
         "planar point"
     }
@@ -191,6 +198,9 @@ impl ControlSystem<2, 2, 2> for PlanarPoint {
     }
     fn info(&self) -> SystemInfo {
         test_info("planar point")
+    }
+    fn watched(&self) -> Option<&Unwatched> {
+        None
     }
 }
 

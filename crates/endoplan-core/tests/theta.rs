@@ -10,7 +10,7 @@ use endoplan_core::method::planner::{
     self, Algorithm, DcVariant, PinvVariant, Problem, RunSpec, Settings, Status, StopKind,
 };
 use endoplan_core::method::theta_step::{Pair, ThetaStep};
-use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo};
+use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo, Unwatched};
 use endoplan_core::RollingBall;
 use nalgebra::{DVector, SMatrix, SVector};
 
@@ -20,6 +20,7 @@ use nalgebra::{DVector, SMatrix, SVector};
 struct Integrators;
 
 impl ControlSystem<2, 2, 2> for Integrators {
+    type Watched = Unwatched;
     fn g(&self, _: &SVector<f64, 2>) -> SMatrix<f64, 2, 2> {
         SMatrix::identity()
     }
@@ -45,14 +46,15 @@ impl ControlSystem<2, 2, 2> for Integrators {
             state: &["x", "y"],
             controls: &["u1", "u2"],
             output: &["x", "y"],
-            panels: &[],
-            heading: None,
             q0: vec![0.0, 0.0],
             target: vec![1.0, -0.5],
             horizon: 1.0,
             watched: "nothing",
             source: "a test",
         }
+    }
+    fn watched(&self) -> Option<&Unwatched> {
+        None
     }
 }
 
@@ -267,6 +269,7 @@ fn theta_step_values_are_parsed_written_back_and_bad_ones_refused() {
 struct Square;
 
 impl ControlSystem<1, 1, 1> for Square {
+    type Watched = Unwatched;
     fn g(&self, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
         SMatrix::identity()
     }
@@ -292,14 +295,15 @@ impl ControlSystem<1, 1, 1> for Square {
             state: &["q"],
             controls: &["u"],
             output: &["y"],
-            panels: &[],
-            heading: None,
             q0: vec![1.0],
             target: vec![-1.0],
             horizon: 1.0,
             watched: "nothing",
             source: "a test",
         }
+    }
+    fn watched(&self) -> Option<&Unwatched> {
+        None
     }
 }
 

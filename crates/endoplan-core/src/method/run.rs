@@ -16,7 +16,7 @@ use crate::method::integration::{IntegrationError, Integrator};
 use crate::method::inverse::{self, Damping, RightInverse, Weight};
 use crate::method::inverse_sqrt;
 use crate::method::theta_step::{ThetaStats, ThetaStep};
-use crate::model::SpeedHooks;
+use crate::model::{SpeedHooks, WatchedSet};
 use crate::numerics::norm::scaled_norm;
 use crate::numerics::spd::{smallest_singular_value, SingularMatrix, SpdFactor};
 use crate::watch::crossing::{self, Crossing, PathSample};
@@ -312,7 +312,7 @@ pub(crate) fn samples_of<S, const N: usize, const M: usize, const R: usize>(
 where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
-    samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates, |j, q| sys.margin_given_g(q, it.node_g(j)))
+    samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates, |w, j, q| w.margin_given_g(q, it.node_g(j)))
 }
 
 /// Ground path length: the polygon through the ground positions of the samples.

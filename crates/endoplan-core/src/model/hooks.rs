@@ -5,6 +5,8 @@
 //! its stages' sines and cosines by angle addition, skips A's and G's zeros, and inverts its
 //! diagonal F in closed form). An override must give the default's result to rounding: the tests
 //! compare each system's overrides with the defaults, and the adjoint with the forward reference.
+//! The watched set's hook, the margin from G, is the set's own
+//! ([`WatchedSet::margin_given_g`](crate::model::WatchedSet::margin_given_g)).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -89,13 +91,5 @@ pub trait SpeedHooks<const N: usize, const M: usize, const R: usize>: ControlSys
     /// inverse (the ball's F is diagonal) override it, with the same notion of singular.
     fn inertia_inverse(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> Option<SMatrix<f64, M, M>> {
         cholesky_inverse(self.inertia_given_g(q, g))
-    }
-
-    /// The margin m(q) and its gradient ∇m(q) when G(q) is known (the integrator has G at every
-    /// node and stage, and needs both for crossings and the barrier). Systems override it to take
-    /// them from G. Default: [`ControlSystem::margin`] and [`ControlSystem::margin_gradient`].
-    #[inline]
-    fn margin_given_g(&self, q: &SVector<f64, N>, _g: &SMatrix<f64, N, M>) -> (f64, SVector<f64, N>) {
-        (self.margin(q), self.margin_gradient(q))
     }
 }

@@ -39,7 +39,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::model::{ControlSystem, CrossingKind, CurvePanel, SpeedHooks, SystemInfo, Watch};
+use crate::model::{ControlSystem, CrossingKind, SpeedHooks, SystemInfo, Watch, WatchedSet};
 
 /// State dimension of the arm (joint angles).
 pub const N: usize = 3;
@@ -165,6 +165,8 @@ impl Arm3 {
 }
 
 impl ControlSystem<N, M, R> for Arm3 {
+    type Watched = Self;
+
     fn name(&self) -> &'static str {
         "planar 3R arm"
     }
@@ -233,13 +235,6 @@ impl ControlSystem<N, M, R> for Arm3 {
             state: &["q1", "q2", "q3"],
             controls: &["u1 = q1'", "u2 = q2'", "u3 = q3'"],
             output: &["x", "y"],
-            panels: &[CurvePanel {
-                frame: "joints",
-                title: "q1 (red), q2 (blue), q3 (yellow) [rad]",
-                coordinates: &[0, 1, 2],
-                marks_pi: false,
-            }],
-            heading: None,
             q0: vec![0.3, 0.6, 0.6],
             target: vec![-0.6, 1.3],
             horizon: 2.0,
@@ -248,11 +243,20 @@ impl ControlSystem<N, M, R> for Arm3 {
         }
     }
 
+    /// Inlined: the integrator asks for it at every RK4 stage of the barrier's pass.
+    #[inline]
+    fn watched(&self) -> Option<&Self> {
+        Some(self)
+    }
+}
+
+/// The watched set: the kinematic singularities.
+impl WatchedSet<N, M> for Arm3 {
     /// The kinematic singularities, (q2, q3) ∈ {0, π}²: stretched for (0, 0), folded otherwise.
-    fn watch(&self) -> Option<Watch> {
-        Some(Watch {
+    fn describe(&self) -> Watch {
+        Watch {
             name: "singular arm", margin: "w = √det(C·C^T)", kinds: [("S0", "stretched"), ("S1", "folded")]
-        })
+        }
     }
 
     /// m(q) = w(q) = √det(C Cᵀ) ≥ 0 (Yoshikawa's manipulability), so the barrier log m² is

@@ -47,7 +47,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::model::{ControlSystem, CrossingKind, CurvePanel, SpeedHooks, SystemInfo, Watch};
+use crate::model::{ControlSystem, CrossingKind, SpeedHooks, SystemInfo, Watch, WatchedSet};
 
 /// State dimension of the car with a trailer.
 pub const N: usize = 4;
@@ -127,6 +127,8 @@ impl CarTrailer {
 }
 
 impl ControlSystem<N, M, R> for CarTrailer {
+    type Watched = Self;
+
     fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
         let (s, c) = q[2].sin_cos();
         let sb = q[3].sin();
@@ -198,14 +200,6 @@ impl ControlSystem<N, M, R> for CarTrailer {
             state: &["x", "y", "θ", "β"],
             controls: &["v", "ω"],
             output: &["x", "y", "θ"],
-            panels: &[
-                CurvePanel { frame: "position", title: "x (red), y (blue) [m]", coordinates: &[0, 1], marks_pi: false },
-                CurvePanel { frame: "heading", title: "θ [rad]", coordinates: &[2], marks_pi: false },
-                CurvePanel {
-                    frame: "hitch", title: "β [rad]; jackknife at ±π/2", coordinates: &[3], marks_pi: false
-                },
-            ],
-            heading: Some(2),
             q0: vec![0.0, 0.0, 0.0, 0.0],
             target: vec![0.0, 1.0, 0.0],
             horizon: 2.0,
@@ -214,12 +208,21 @@ impl ControlSystem<N, M, R> for CarTrailer {
         }
     }
 
-    fn watch(&self) -> Option<Watch> {
-        Some(Watch {
+    /// Inlined: the integrator asks for it at every RK4 stage of the barrier's pass.
+    #[inline]
+    fn watched(&self) -> Option<&Self> {
+        Some(self)
+    }
+}
+
+/// The watched set: the jackknife.
+impl WatchedSet<N, M> for CarTrailer {
+    fn describe(&self) -> Watch {
+        Watch {
             name: "jackknife",
             margin: "cos β",
             kinds: [("J+", "jackknife β = +π/2"), ("J−", "jackknife β = −π/2")],
-        })
+        }
     }
 
     /// m(q) = cos β: zero at the jackknife β = ±π/2, positive while the pair is unfolded.

@@ -1,14 +1,15 @@
 //! The systems and their registry: the paper's rolling ball ([`ball`]), the unicycle
 //! ([`unicycle`]), the car with a trailer ([`car_trailer`]) and the planar 3R arm ([`arm3`]),
-//! each in its own file, registered by one line of the `registry!` below, which declares its
+//! each in its own file, registered by one line of the registry below, which declares its
 //! module, gives it its [`SystemKey`] and makes [`with_system`] build it; what `endoplan
 //! systems` prints is in [`registry`].
 //!
 //! Adding a system is one new file in this folder implementing
 //! [`ControlSystem`](crate::model::ControlSystem) and [`SpeedHooks`] (if only by an empty
-//! impl; with `Default` giving its documented parameters) and one line in the `registry!`
-//! below: `--system`, `endoplan systems`, the tests and CI read the registry. Everything above
-//! the trait (the single run, the sweep, the recording) is generic code instantiated for it.
+//! impl; with `Default` giving its documented parameters) and one line in the registry
+//! ([`for_each_system`](crate::for_each_system)) below: `--system`, `endoplan systems`, the
+//! tests and CI read the registry. Everything above the trait (the single run, the sweep, the
+//! recording) is generic code instantiated for it.
 
 pub mod registry;
 
@@ -77,14 +78,25 @@ macro_rules! registry {
     };
 }
 
-// The registry: one line per system — its `SystemKey` variant, its `--system` key, and its
-// module (this folder's file) with the type (built by `Default`).
-registry! {
-    Ball => "ball", ball::RollingBall;
-    Unicycle => "unicycle", unicycle::Unicycle;
-    CarTrailer => "car-trailer", car_trailer::CarTrailer;
-    Arm3 => "arm3", arm3::Arm3;
+/// The registry: one line per system — its [`SystemKey`] variant, its `--system` key, and its
+/// module (a file of this folder) with the type (built by `Default`) — handed to the macro
+/// `$callback` as `Variant => "key", module::Type;` lines. This crate builds [`SystemKey`] and
+/// [`with_system`] from it; the application builds its own tables from the same lines
+/// (`endoplan_core::for_each_system!(its_macro)`), so that a system it has no entry for is a
+/// compile error there, not a silent fallback.
+#[macro_export]
+macro_rules! for_each_system {
+    ($callback:ident) => {
+        $callback! {
+            Ball => "ball", ball::RollingBall;
+            Unicycle => "unicycle", unicycle::Unicycle;
+            CarTrailer => "car-trailer", car_trailer::CarTrailer;
+            Arm3 => "arm3", arm3::Arm3;
+        }
+    };
 }
+
+for_each_system!(registry);
 
 impl FromStr for SystemKey {
     type Err = UnknownSystem;

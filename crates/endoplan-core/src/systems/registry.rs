@@ -55,14 +55,34 @@ mod tests {
             assert_eq!(i.key, key.as_str(), "registry key vs the system's own key");
             assert_eq!(i.q0.len(), i.state.len(), "{key}: q0 has n entries");
             assert_eq!(i.target.len(), i.output.len(), "{key}: the target has r entries");
-            assert!((1..=3).contains(&i.panels.len()), "{key}: 1 to 3 curve panels");
-            for p in i.panels {
-                assert!((1..=3).contains(&p.coordinates.len()) && p.coordinates.iter().all(|&c| c < i.state.len()));
-            }
         }
         assert!("nope".parse::<SystemKey>().unwrap_err().to_string().contains("one of ball"));
         for &key in SystemKey::ALL {
             assert_eq!(key.as_str().parse::<SystemKey>(), Ok(key));
+        }
+    }
+
+    /// A system that says it watches something has a watched set, and one that says "nothing"
+    /// has none; the set's margin vanishes nowhere near the default q0 (every default problem
+    /// starts off its set).
+    #[test]
+    fn the_watched_set_is_there_exactly_when_the_system_says_so() {
+        use crate::model::WatchedSet;
+        struct Watched;
+        impl Visit for Watched {
+            type Output = (bool, Option<f64>);
+            fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
+            where
+                S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
+            {
+                let q0 = nalgebra::SVector::<f64, N>::from_column_slice(&sys.info().q0);
+                (sys.info().watched.starts_with("nothing"), sys.watched().map(|w| w.margin(&q0)))
+            }
+        }
+        for &key in SystemKey::ALL {
+            let (says_nothing, margin) = with_system(key, Watched);
+            assert_eq!(says_nothing, margin.is_none(), "{key}");
+            assert!(margin.is_none_or(|m| m.abs() > 0.1), "{key}: q0 is off the watched set ({margin:?})");
         }
     }
 }

@@ -17,7 +17,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::model::{ControlSystem, CurvePanel, SpeedHooks, SystemInfo};
+use crate::model::{ControlSystem, SpeedHooks, SystemInfo, Unwatched};
 
 /// State dimension of the unicycle.
 pub const N: usize = 3;
@@ -46,6 +46,9 @@ impl Default for Unicycle {
 }
 
 impl ControlSystem<N, M, R> for Unicycle {
+    /// Nothing: the unicycle has no representation singularity, and F is constant.
+    type Watched = Unwatched;
+
     fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
         let (s, c) = q[2].sin_cos();
         SMatrix::<f64, N, M>::new(
@@ -100,17 +103,18 @@ impl ControlSystem<N, M, R> for Unicycle {
             state: &["x", "y", "θ"],
             controls: &["v", "ω"],
             output: &["x", "y", "θ"],
-            panels: &[
-                CurvePanel { frame: "position", title: "x (red), y (blue) [m]", coordinates: &[0, 1], marks_pi: false },
-                CurvePanel { frame: "heading", title: "θ [rad]", coordinates: &[2], marks_pi: false },
-            ],
-            heading: Some(2),
             q0: vec![0.0, 0.0, 0.0],
             target: vec![1.0, 1.0, std::f64::consts::FRAC_PI_2],
             horizon: 2.0,
             watched: "nothing (no representation singularity; F is constant)",
             source: "the unicycle (Laumond 1998, LaValle 2006 §13.1.2), F = GᵀMG with M = diag(m, m, J)",
         }
+    }
+
+    /// Inlined: the integrator asks for it at every RK4 stage of the barrier's pass.
+    #[inline]
+    fn watched(&self) -> Option<&Unwatched> {
+        None
     }
 }
 

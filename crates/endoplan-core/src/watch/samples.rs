@@ -3,7 +3,7 @@
 
 use nalgebra::SVector;
 
-use crate::model::ControlSystem;
+use crate::model::{ControlSystem, WatchedSet};
 use crate::watch::crossing::PathSample;
 
 /// Samples of the watched margin and ground position along a path, for crossing detection
@@ -18,11 +18,11 @@ where
     S: ControlSystem<N, M, R> + ?Sized,
 {
     let rates: Vec<SVector<f64, N>> = trajectory.iter().zip(controls).map(|(q, u)| sys.g(q) * u).collect();
-    samples_with_rates(sys, dt, trajectory, &rates, |_, q| (sys.margin(q), sys.margin_gradient(q)))
+    samples_with_rates(sys, dt, trajectory, &rates, |w, _, q| (w.margin(q), w.margin_gradient(q)))
 }
 
 /// [`path_samples`] from rates q'(t_j) that the integrator already has: m(q) with its rate
-/// ∇m·q' (`margin(j, q)` gives m and ∇m at sample j), and the ground position p(q) with its
+/// ∇m·q' (`margin(w, j, q)` gives m and ∇m of the watched set `w` at sample j), and the ground position p(q) with its
 /// rate, the directional derivative of p along q' (a central difference: p is a system's
 /// closed-form map, and the rate only shapes the Hermite interpolant between two samples).
 pub(crate) fn samples_with_rates<S, const N: usize, const M: usize, const R: usize>(
@@ -30,12 +30,12 @@ pub(crate) fn samples_with_rates<S, const N: usize, const M: usize, const R: usi
     dt: f64,
     trajectory: &[SVector<f64, N>],
     rates: &[SVector<f64, N>],
-    margin: impl Fn(usize, &SVector<f64, N>) -> (f64, SVector<f64, N>),
+    margin: impl Fn(&S::Watched, usize, &SVector<f64, N>) -> (f64, SVector<f64, N>),
 ) -> Option<Vec<PathSample>>
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {
-    sys.watch()?;
+    let watched = sys.watched()?;
     Some(
         trajectory
             .iter()
@@ -46,12 +46,12 @@ where
                 let eps = 1e-6 / dq.amax().max(1.0);
                 let (p, m) = (sys.ground_position(&(q + dq * eps)), sys.ground_position(&(q - dq * eps)));
                 let rate = |i: usize| (p[i] - m[i]) / (2.0 * eps);
-                let (value, gradient) = margin(j, q);
+                let (value, gradient) = margin(watched, j, q);
                 PathSample {
                     t: j as f64 * dt,
                     value: [value, x, y],
                     rate: [gradient.dot(dq), rate(0), rate(1)],
-                    kind: sys.crossing_kind(q),
+                    kind: watched.crossing_kind(q),
                 }
             })
             .collect(),

@@ -28,7 +28,7 @@ use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use thiserror::Error;
 
 use crate::method::basis::FourierBasis;
-use crate::model::{ControlSystem, SpeedHooks};
+use crate::model::{ControlSystem, SpeedHooks, WatchedSet};
 use crate::numerics::spd::equilibrated_condition_bound;
 
 /// Why an evaluation of the end-point map failed.
@@ -485,7 +485,10 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         if BAR {
             let gm = if i == 3 { w * mu_next } else { w * mu_next + coupling * *zm };
             *zm = sys.costate_times_a(qi, b, ui, &gm);
-            let (m, grad_m) = sys.margin_given_g(qi, b);
+            let (m, grad_m) = match sys.watched() {
+                Some(w) => w.margin_given_g(qi, b),
+                None => (f64::INFINITY, SVector::zeros()),
+            };
             if m == 0.0 {
                 let t = (step.j as f64 + [0.0, 0.5, 0.5, 1.0][i]) * h;
                 return Err(IntegrationError::OnWatchedSet { t, what: sys.watch().map_or("set", |w| w.name) });

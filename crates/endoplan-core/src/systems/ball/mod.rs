@@ -8,7 +8,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::model::{ControlSystem, CrossingKind, CurvePanel, SpeedHooks, SystemInfo, Watch};
+use crate::model::{ControlSystem, CrossingKind, SpeedHooks, SystemInfo, Watch, WatchedSet};
 use crate::numerics::trig::{fast_sin_cos, sin_cos_near};
 
 /// State dimension of the ball.
@@ -92,6 +92,8 @@ impl RollingBall {
 }
 
 impl ControlSystem<N, M, R> for RollingBall {
+    type Watched = Self;
+
     fn name(&self) -> &'static str {
         "rolling ball"
     }
@@ -138,17 +140,6 @@ impl ControlSystem<N, M, R> for RollingBall {
             state: &["x", "y", "φ", "θ", "ψ"],
             controls: &["u1 = φ'", "u2 = θ'"],
             output: &["x", "y", "ψ"],
-            panels: &[
-                CurvePanel {
-                    frame: "position",
-                    title: "q1 (red), q2 (blue) [m]",
-                    coordinates: &[0, 1],
-                    marks_pi: false,
-                },
-                CurvePanel { frame: "q4", title: "q4 = θ [rad]; poles at kπ", coordinates: &[3], marks_pi: true },
-                CurvePanel { frame: "q5", title: "q5 = ψ [rad]", coordinates: &[4], marks_pi: false },
-            ],
-            heading: Some(2),
             q0: vec![0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_4, 0.0],
             target: vec![1.0, 1.0, -std::f64::consts::FRAC_PI_4],
             horizon: 2.0,
@@ -157,9 +148,18 @@ impl ControlSystem<N, M, R> for RollingBall {
         }
     }
 
+    /// Inlined: the integrator asks for it at every RK4 stage of the barrier's pass.
+    #[inline]
+    fn watched(&self) -> Option<&Self> {
+        Some(self)
+    }
+}
+
+/// The watched set: the poles.
+impl WatchedSet<N, M> for RollingBall {
     /// The poles: sin q4 = 0, North for q4 ≡ 0 and South for q4 ≡ π (mod 2π).
-    fn watch(&self) -> Option<Watch> {
-        Some(Watch { name: "pole", margin: "|sin q4|", kinds: [("N", "North Pole"), ("S", "South Pole")] })
+    fn describe(&self) -> Watch {
+        Watch { name: "pole", margin: "|sin q4|", kinds: [("N", "North Pole"), ("S", "South Pole")] }
     }
 
     /// m(q) = sin q4, so that the barrier log m² is the paper's singularity of F, log sin²q4.
@@ -180,6 +180,17 @@ impl ControlSystem<N, M, R> for RollingBall {
         } else {
             CrossingKind::Second
         }
+    }
+
+    /// sin q4 and cos q4·e4 from G (G's entry (4, 0) is −cos q4).
+    #[inline(always)]
+    fn margin_given_g(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> (f64, SVector<f64, N>) {
+        if self.radius == 0.0 {
+            return (self.margin(q), self.margin_gradient(q));
+        }
+        let mut grad = SVector::zeros();
+        grad[3] = -g[(4, 0)];
+        (self.sin_q4_of_g(g), grad)
     }
 }
 
@@ -302,17 +313,6 @@ impl SpeedHooks<N, M, R> for RollingBall {
             return None;
         }
         Some(SMatrix::<f64, M, M>::new(1.0 / (scale * s2), 0.0, 0.0, 1.0 / scale))
-    }
-
-    /// sin q4 and cos q4·e4 from G (G's entry (4, 0) is −cos q4).
-    #[inline(always)]
-    fn margin_given_g(&self, q: &SVector<f64, N>, g: &SMatrix<f64, N, M>) -> (f64, SVector<f64, N>) {
-        if self.radius == 0.0 {
-            return (self.margin(q), self.margin_gradient(q));
-        }
-        let mut grad = SVector::zeros();
-        grad[3] = -g[(4, 0)];
-        (self.sin_q4_of_g(g), grad)
     }
 }
 
