@@ -8,13 +8,13 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use endoplan::output::presentation::{self, Presentation, Visit};
 use endoplan::output::recording::{blueprint, view_props, RerunRecorder};
 use endoplan_core::config::{Config, RecordEvery, Request};
 use endoplan_core::method::planner::{IterationRecord, Run, RunSpec};
 use endoplan_core::model::{ControlSystem, SpeedHooks};
 use endoplan_core::report::status_word;
 use endoplan_core::session::{self, Recorder};
-use endoplan_core::systems::{self, Visit};
 use rerun::external::re_log_types::{ApplicationId, StoreId};
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::parking_lot::Mutex;
@@ -121,7 +121,7 @@ impl Plan {
             let system = request.system;
             let shared = job.shared.clone();
             let ctx = job.ctx.clone();
-            let outcome = systems::with_system(system, JobFor { job, request });
+            let outcome = presentation::with_system(system, JobFor { job, request });
             let mut s = shared.lock();
             s.error = outcome.err();
             s.finished_at = Some(Instant::now());
@@ -202,7 +202,7 @@ impl Visit for JobFor {
     type Output = Result<(), String>;
     fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
     where
-        S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
+        S: SpeedHooks<N, M, R> + Presentation<N, M, R> + Clone + Send + Sync + 'static,
     {
         let Self { job, request } = self;
         let config = request.validate_for(sys).map_err(|e| e.to_string())?;
@@ -238,7 +238,7 @@ fn open_stream<S, const N: usize, const M: usize, const R: usize>(
     config: &Config<S, N, M, R>,
 ) -> Result<RecordingStream, String>
 where
-    S: ControlSystem<N, M, R> + 'static,
+    S: Presentation<N, M, R> + 'static,
 {
     let app_id = application_id(config)?;
     let rec = RecordingStreamBuilder::new(app_id.clone())
@@ -385,7 +385,7 @@ mod tests {
         type Output = Vec<(String, &'static str, usize, f64, usize)>;
         fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
         where
-            S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
+            S: SpeedHooks<N, M, R> + Presentation<N, M, R> + Clone + Send + Sync + 'static,
         {
             let config = self.0.validate_for(sys).expect("valid");
             let runs = session::run(&config, &mut NoRecording).runs;
@@ -406,7 +406,7 @@ mod tests {
         assert!(s.store_id.is_some() && count.load(Ordering::SeqCst) > 10, "{} messages", count.load(Ordering::SeqCst));
         let shown: Vec<_> =
             s.rows.iter().map(|r| (r.run.clone(), r.status.as_str(), r.iteration, r.error_norm, r.crossings)).collect();
-        let want = systems::with_system(fields.system, Direct(fields.check().expect("valid").request));
+        let want = presentation::with_system(fields.system, Direct(fields.check().expect("valid").request));
         assert_eq!(shown, want);
     }
 

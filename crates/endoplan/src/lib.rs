@@ -3,7 +3,8 @@
 //!
 //! The layers, from the bottom up (a module uses only its own layer and the ones below it, and
 //! the core below them all):
-//! - [`output`]: files written atomically, the systems' drawings, the Rerun recording and its
+//! - [`output`]: files written atomically, the systems' presentation (curve panels, heading,
+//!   drawing), the Rerun recording and its
 //!   blueprint, the recording's sinks;
 //! - [`sweep`]: `endoplan sweep` and `endoplan merge` around the core's sweep: outputs, progress,
 //!   shards, files, the recording of the outcomes;

@@ -9,9 +9,9 @@ use std::path::Path;
 use assert_cmd::Command;
 use clap::CommandFactory;
 use endoplan::cli::args::Cli;
-use endoplan::output::drawing;
+use endoplan::output::presentation::{with_system, Presentation, Visit};
 use endoplan_core::model::SpeedHooks;
-use endoplan_core::systems::{with_system, SystemKey, Visit};
+use endoplan_core::systems::SystemKey;
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
 use serde_json::Value;
@@ -32,9 +32,9 @@ impl Visit for FactsOf {
     type Output = Facts;
     fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Facts
     where
-        S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
+        S: SpeedHooks<N, M, R> + Presentation<N, M, R> + Clone + Send + Sync + 'static,
     {
-        let parts = drawing::of(&sys).parts().iter().map(|p| p.name).collect();
+        let parts = sys.drawing().parts().iter().map(|p| p.name).collect();
         Facts { key: sys.info().key, parts, r: R, margin: sys.watch().map(|w| w.margin) }
     }
 }

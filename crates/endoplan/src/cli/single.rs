@@ -1,18 +1,19 @@
 //! The single run (`endoplan` without a subcommand): one problem of the chosen system, every
 //! requested algorithm on it, the Rerun recording of every iteration (unless asked not to) and
-//! the summary for people or as JSON. Generic over the system through [`endoplan_core::systems::Visit`].
+//! the summary for people or as JSON. Generic over the system through
+//! [`crate::output::presentation::Visit`] (the core's `Visit` with the system's presentation).
 
 use std::sync::atomic::AtomicBool;
 
 use thiserror::Error;
 
 use endoplan_core::config::{Config, ConfigError, RecordEvery, Request};
-use endoplan_core::model::{ControlSystem, SpeedHooks};
+use endoplan_core::model::SpeedHooks;
 use endoplan_core::session::{self, Recorder};
-use endoplan_core::systems::{with_system, Visit};
 
 use crate::cli::exit::{Exit, Failure};
 use crate::cli::progress::Progress;
+use crate::output::presentation::{with_system, Presentation, Visit};
 use crate::output::recording::{self, RerunRecorder};
 use crate::output::sinks::{self, SinkError, SinkRequest};
 
@@ -96,7 +97,7 @@ impl Visit for SingleRun<'_> {
     type Output = Result<Finished, SingleRunError>;
     fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
     where
-        S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
+        S: SpeedHooks<N, M, R> + Presentation<N, M, R> + Clone + Send + Sync + 'static,
     {
         let config = self.request.validate_for(sys)?;
         let record_every = self.record_every;
@@ -137,7 +138,7 @@ fn open_recording<S, const N: usize, const M: usize, const R: usize>(
     record_every: RecordEvery,
 ) -> Result<Opened<S, N, M, R>, SinkError>
 where
-    S: ControlSystem<N, M, R> + Clone + 'static,
+    S: Presentation<N, M, R> + Clone + 'static,
 {
     let blueprint = recording::blueprint::default_blueprint(config);
     let sinks = sinks::open(request, json, blueprint)?;
@@ -156,7 +157,7 @@ fn close_recording<S, const N: usize, const M: usize, const R: usize>(
     recorder: RerunRecorder<S, N, M, R>,
 ) -> Result<(), SinkError>
 where
-    S: ControlSystem<N, M, R> + Clone + 'static,
+    S: Presentation<N, M, R> + Clone + 'static,
 {
     if let Some(e) = recorder.into_error() {
         eprintln!("warning: the recording may be incomplete: {e}");

@@ -1,9 +1,30 @@
 //! The planar 3R arm, drawn: three links with their joints, and the base.
 
-use endoplan_core::systems::arm3::Arm3;
+use endoplan_core::systems::arm3::{Arm3, M, N, R};
 use nalgebra::SVector;
 
-use crate::output::drawing::{rectangle, Drawing, Part, Pose, Shape};
+use crate::output::presentation::{CurvePanel, Presentation};
+use crate::output::presentation::drawing::{rectangle, Drawing, Part, Pose, Shape};
+
+impl Presentation<N, M, R> for Arm3 {
+    fn panels(&self) -> &'static [CurvePanel] {
+        &[CurvePanel {
+            frame: "joints",
+            title: "q1 (red), q2 (blue), q3 (yellow) [rad]",
+            coordinates: &[0, 1, 2],
+            marks_pi: false,
+        }]
+    }
+
+    /// None: the output is the end effector's position only.
+    fn heading(&self) -> Option<usize> {
+        None
+    }
+
+    fn drawing(&self) -> &dyn Drawing {
+        self
+    }
+}
 
 impl Drawing for Arm3 {
     /// Three links, each a segment from its joint (the part's origin) along its x axis to the

@@ -1,15 +1,36 @@
-//! The car with a trailer, drawn: the car's box and the trailer's box with its hitch bar.
+//! How the car with a trailer is shown: its position, heading and hitch angle against t, and
+//! the car's box and the trailer's box with its hitch bar.
 
-use endoplan_core::systems::car_trailer::CarTrailer;
+use endoplan_core::systems::car_trailer::{CarTrailer, M, N, R};
 use nalgebra::SVector;
 
-use crate::output::drawing::{rectangle, Drawing, Part, Pose, Shape};
+use crate::output::presentation::{CurvePanel, Presentation};
+use crate::output::presentation::drawing::{rectangle, Drawing, Part, Pose, Shape};
 
 /// The drawn car: a box 0.4 m × 0.2 m from 0.1 m behind its rear axle (the reference point) to
 /// 0.3 m ahead of it.
 const CAR_BOX: (f32, f32, f32) = (-0.1, 0.3, 0.1);
 /// The drawn trailer: a box 0.3 m × 0.2 m centred on its axle.
 const TRAILER_BOX: (f32, f32) = (0.15, 0.1);
+
+impl Presentation<N, M, R> for CarTrailer {
+    fn panels(&self) -> &'static [CurvePanel] {
+        &[
+            CurvePanel { frame: "position", title: "x (red), y (blue) [m]", coordinates: &[0, 1], marks_pi: false },
+            CurvePanel { frame: "heading", title: "θ [rad]", coordinates: &[2], marks_pi: false },
+            CurvePanel { frame: "hitch", title: "β [rad]; jackknife at ±π/2", coordinates: &[3], marks_pi: false },
+        ]
+    }
+
+    /// The car's θ, the output's third coordinate.
+    fn heading(&self) -> Option<usize> {
+        Some(2)
+    }
+
+    fn drawing(&self) -> &dyn Drawing {
+        self
+    }
+}
 
 impl Drawing for CarTrailer {
     /// The car's box (rear axle at the part's origin) and the trailer's box (centred on its

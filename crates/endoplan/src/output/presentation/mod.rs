@@ -1,174 +1,112 @@
-//! What a system's body looks like, without the recording's types: rigid parts with their
-//! geometry in their own frames ([`Part`]), and where each part is in a state ([`Pose`]). The
-//! recording logs the parts once and the poses per iteration and per time step.
+//! How each registered system is shown — the presentation the model does not hold: its curve
+//! panels, the output coordinate drawn as a heading arrow, and its body ([`drawing`]).
 //!
-//! A system's drawing is a [`Drawing`], found for the system's type by [`of`]; a system without
-//! one (a new system, a test system) is drawn as its path only ([`PathOnly`]), so a new system
-//! needs no change here to be planned, recorded and shown.
+//! The table is keyed by the core's system registry: the registry's lines
+//! ([`endoplan_core::for_each_system`]) declare one module here per system (this folder's file
+//! of the same name as the core's) and build this crate's dispatch, [`with_system`], which hands
+//! the work a system that implements [`Presentation`]. A registered system without an
+//! implementation is therefore a compile error here, not a silent fallback; one without a body
+//! of its own says so with [`drawing::PathOnly`].
 
-pub mod arm3;
-pub mod ball;
-pub mod car_trailer;
-pub mod unicycle;
+pub mod drawing;
 
-use std::any::Any;
+use endoplan_core::model::{ControlSystem, SpeedHooks};
+use endoplan_core::systems::SystemKey;
 
-use endoplan_core::systems::arm3::Arm3;
-use endoplan_core::systems::ball::RollingBall;
-use endoplan_core::systems::car_trailer::CarTrailer;
-use endoplan_core::systems::unicycle::Unicycle;
+use drawing::Drawing;
 
-/// How a system is drawn: its rigid parts and where they are in a state.
-pub trait Drawing {
-    /// The body's rigid parts, in their own frames, with their geometry (logged once; none by
-    /// default: only the path is drawn).
-    fn parts(&self) -> Vec<Part> {
-        Vec::new()
-    }
-
-    /// Where each of [`Self::parts`] is in state `q` (the n state coordinates), in the same order.
-    fn poses(&self, _q: &[f64]) -> Vec<Pose> {
-        Vec::new()
-    }
-
-    /// The height of the drawn path above the ground position (the ball's centre: R); 0 by
-    /// default.
-    fn lift(&self) -> f64 {
-        0.0
-    }
-}
-
-/// The drawing of a system without its own: the path of its ground position, nothing else.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PathOnly;
-
-impl Drawing for PathOnly {}
-
-/// The drawing of `system`: its own when its type has one here, else [`PathOnly`].
-pub fn of<S: Any>(system: &S) -> Box<dyn Drawing> {
-    let any: &dyn Any = system;
-    if let Some(s) = any.downcast_ref::<RollingBall>() {
-        return Box::new(*s);
-    }
-    if let Some(s) = any.downcast_ref::<Unicycle>() {
-        return Box::new(*s);
-    }
-    if let Some(s) = any.downcast_ref::<CarTrailer>() {
-        return Box::new(*s);
-    }
-    if let Some(s) = any.downcast_ref::<Arm3>() {
-        return Box::new(*s);
-    }
-    Box::new(PathOnly)
-}
-
-/// One rigid part of a body: a name (the entity under the run, e.g. `ball`, `car`) and its
-/// shapes, in the part's own frame.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Part {
-    /// Entity name under the run (`/ALG/NAME`).
-    pub name: &'static str,
-    /// Named shapes (`/ALG/NAME/SHAPE`).
-    pub shapes: Vec<(&'static str, Shape)>,
-}
-
-/// A triangle mesh: vertex positions, normals, colours and triangles.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Mesh {
-    /// Vertex positions in the part's frame.
-    pub positions: Vec<[f32; 3]>,
-    /// Unit outward normals.
-    pub normals: Vec<[f32; 3]>,
-    /// RGB per vertex.
-    pub colors: Vec<[u8; 3]>,
-    /// Triangles (indices into positions).
-    pub triangles: Vec<[u32; 3]>,
-}
-
-/// A shape in a part's frame.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Shape {
-    /// A triangle mesh with per-vertex normals and colours.
-    Mesh(Mesh),
-    /// Line strips with one colour each, `width` in UI points.
-    Lines { strips: Vec<Vec<[f32; 3]>>, colors: Vec<[u8; 3]>, width: f32 },
-    /// Arrows from `origins` along `vectors`.
-    Arrows { origins: Vec<[f32; 3]>, vectors: Vec<[f32; 3]>, color: [u8; 3] },
-    /// Points of one radius (m).
-    Points { positions: Vec<[f32; 3]>, radius: f32, color: [u8; 3] },
-}
-
-/// Where a part is: world-from-part translation and rotation (a unit quaternion x, y, z, w).
+/// One curve panel of the recording: some state coordinates against t.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Pose {
-    /// Translation (m).
-    pub translation: [f32; 3],
-    /// Rotation quaternion (x, y, z, w).
-    pub rotation: [f32; 4],
+pub struct CurvePanel {
+    /// The panel's name (its frame entity, e.g. `position`, `q4`).
+    pub frame: &'static str,
+    /// The title above the panel ("q4 = θ \[rad\]; poles at kπ").
+    pub title: &'static str,
+    /// The state coordinates drawn (indices into q; 1 to 3 curves, red, blue, yellow).
+    pub coordinates: &'static [usize],
+    /// Whether to mark the multiples of π (the ball's poles) and always include 0.
+    pub marks_pi: bool,
 }
 
-impl Pose {
-    /// A part at `(x, y, z)` turned by `yaw` about the vertical.
-    pub fn planar(x: f64, y: f64, z: f64, yaw: f64) -> Self {
-        let (s, c) = (0.5 * yaw).sin_cos();
-        Self { translation: [x as f32, y as f32, z as f32], rotation: [0.0, 0.0, s as f32, c as f32] }
-    }
+/// How a system is shown in the recording.
+pub trait Presentation<const N: usize, const M: usize, const R: usize>: ControlSystem<N, M, R> {
+    /// The curve panels of state coordinates against t (1 to 3; the controls get the panel
+    /// after them).
+    fn panels(&self) -> &'static [CurvePanel];
+
+    /// The output coordinate that is a heading angle, drawn as an arrow at the target.
+    fn heading(&self) -> Option<usize>;
+
+    /// The body: its parts and their poses ([`drawing::PathOnly`] for the path alone).
+    fn drawing(&self) -> &dyn Drawing;
 }
 
-/// The outline of an axis-aligned box of half sizes `(hx, hy)` at height `z`, as a closed strip.
-pub fn rectangle(hx: f32, hy: f32, z: f32) -> Vec<[f32; 3]> {
-    vec![[-hx, -hy, z], [hx, -hy, z], [hx, hy, z], [-hx, hy, z], [-hx, -hy, z]]
+/// Generic work to do with the chosen system and its presentation: the core's
+/// [`endoplan_core::systems::Visit`] with [`Presentation`] in the bound. [`with_system`] calls
+/// `visit` with the system of the key.
+pub trait Visit {
+    /// What the work gives.
+    type Output;
+    /// Does the work with `sys`.
+    fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
+    where
+        S: SpeedHooks<N, M, R> + Presentation<N, M, R> + Clone + Send + Sync + 'static;
 }
 
-/// A circle of radius `r` at height `z` around the part's origin, as a closed strip of `n` sides.
-pub fn circle(r: f32, z: f32, n: usize) -> Vec<[f32; 3]> {
-    (0..=n)
-        .map(|i| {
-            let a = i as f32 * std::f32::consts::TAU / n as f32;
-            [r * a.cos(), r * a.sin(), z]
-        })
-        .collect()
+/// Declares the presentation modules of the registered systems and [`with_system`], from the
+/// core's registry lines.
+macro_rules! presentation_registry {
+    ($($variant:ident => $key:literal, $module:ident :: $ty:ident;)*) => {
+        $(pub mod $module;)*
+
+        /// Runs `v` with the system `key` names (with its default parameters), as the core's
+        /// `with_system` does, with its presentation.
+        pub fn with_system<V: Visit>(key: SystemKey, v: V) -> V::Output {
+            match key {
+                $(SystemKey::$variant => v.visit(endoplan_core::systems::$module::$ty::default()),)*
+            }
+        }
+    };
 }
+
+endoplan_core::for_each_system!(presentation_registry);
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Every registered system has 1 to 3 panels of 1 to 3 of its state coordinates, a heading
+    /// that is one of its outputs, and one pose per part of its body.
     #[test]
-    fn every_registered_system_has_a_pose_per_part_and_others_the_path_only() {
-        struct Other;
-        assert!(of(&Other).parts().is_empty());
-        for &key in endoplan_core::SystemKey::ALL {
-            struct Parts;
-            impl endoplan_core::systems::Visit for Parts {
-                type Output = usize;
-
-                fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> usize
-                where
-                    S: endoplan_core::model::SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
-                {
-                    let d = of(&sys);
-                    d.parts().len() - d.poses(&[0.0; N]).len()
+    fn every_registered_system_is_shown_consistently() {
+        struct Check;
+        impl Visit for Check {
+            type Output = Result<(), String>;
+            fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
+            where
+                S: SpeedHooks<N, M, R> + Presentation<N, M, R> + Clone + Send + Sync + 'static,
+            {
+                let panels = sys.panels();
+                if !(1..=3).contains(&panels.len()) {
+                    return Err(format!("{} panels", panels.len()));
                 }
+                for p in panels {
+                    if !(1..=3).contains(&p.coordinates.len()) || p.coordinates.iter().any(|&c| c >= N) {
+                        return Err(format!("panel {}: coordinates {:?} of {N}", p.frame, p.coordinates));
+                    }
+                }
+                if sys.heading().is_some_and(|h| h >= R) {
+                    return Err(format!("heading {:?} of {R} outputs", sys.heading()));
+                }
+                let d = sys.drawing();
+                if d.parts().len() != d.poses(&[0.0; N]).len() {
+                    return Err("not one pose per part".into());
+                }
+                Ok(())
             }
-            assert_eq!(endoplan_core::systems::with_system(key, Parts), 0, "{key}: one pose per part");
         }
-    }
-
-    #[test]
-    fn a_planar_pose_turns_the_x_axis_to_the_heading() {
-        let p = Pose::planar(1.0, 2.0, 0.0, 0.7);
-        let q = glam::Quat::from_xyzw(p.rotation[0], p.rotation[1], p.rotation[2], p.rotation[3]);
-        let x = q * glam::Vec3::X;
-        assert!((x - glam::Vec3::new(0.7f32.cos(), 0.7f32.sin(), 0.0)).length() < 1e-6);
-    }
-
-    #[test]
-    fn outlines_close() {
-        let r = rectangle(1.0, 0.5, 0.0);
-        assert_eq!(r.first(), r.last());
-        let c = circle(0.2, 0.1, 12);
-        assert_eq!(c.len(), 13);
-        assert!((c[0][0] - c[12][0]).abs() < 1e-6 && (c[0][1] - c[12][1]).abs() < 1e-6);
+        for &key in SystemKey::ALL {
+            assert_eq!(with_system(key, Check), Ok(()), "{key}");
+        }
     }
 }

@@ -1,11 +1,31 @@
-//! The unicycle's drawing: a disc with a heading arrow.
+//! How the unicycle is shown: its position and heading against t, and a disc with a heading
+//! arrow.
 
-use endoplan_core::systems::unicycle::Unicycle;
+use endoplan_core::systems::unicycle::{Unicycle, M, N, R};
 
-use crate::output::drawing::{circle, Drawing, Part, Pose, Shape};
+use crate::output::presentation::{CurvePanel, Presentation};
+use crate::output::presentation::drawing::{circle, Drawing, Part, Pose, Shape};
 
 /// Radius of the drawn disc (m): drawing only, it does not enter the kinematics.
 const DRAWN_RADIUS: f32 = 0.1;
+
+impl Presentation<N, M, R> for Unicycle {
+    fn panels(&self) -> &'static [CurvePanel] {
+        &[
+            CurvePanel { frame: "position", title: "x (red), y (blue) [m]", coordinates: &[0, 1], marks_pi: false },
+            CurvePanel { frame: "heading", title: "θ [rad]", coordinates: &[2], marks_pi: false },
+        ]
+    }
+
+    /// θ, the output's third coordinate.
+    fn heading(&self) -> Option<usize> {
+        Some(2)
+    }
+
+    fn drawing(&self) -> &dyn Drawing {
+        self
+    }
+}
 
 impl Drawing for Unicycle {
     /// The disc of radius 0.1 m (a circle) with a heading arrow along its x axis.

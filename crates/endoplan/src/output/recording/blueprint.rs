@@ -13,13 +13,13 @@ use rerun::blueprint::{
 };
 use rerun::external::re_sdk_types::blueprint::archetypes::{EyeControls3D, VisualBounds2D};
 
-use super::panels;
+use super::metrics::Metric;
 use super::view_props::{BlueprintWithProperties, ViewProperty};
+use super::{entities, panels};
 use endoplan_core::config::Config;
 use endoplan_core::method::planner::RunSpec;
-use endoplan_core::model::{ControlSystem, SystemInfo};
 
-use crate::output::drawing;
+use crate::output::presentation::{CurvePanel, Presentation};
 
 /// The title of a run's 3D view (unique: run names are).
 pub fn scene_title(r: &RunSpec) -> String {
@@ -27,9 +27,8 @@ pub fn scene_title(r: &RunSpec) -> String {
 }
 
 /// The title of a run's curves view: its panels' curves ("q1, q2 | q4 | q5 | u1, u2").
-pub fn curves_title(r: &RunSpec, info: &SystemInfo, controls: usize) -> String {
-    let mut panels: Vec<String> = info
-        .panels
+pub fn curves_title(r: &RunSpec, state_panels: &[CurvePanel], controls: usize) -> String {
+    let mut panels: Vec<String> = state_panels
         .iter()
         .map(|p| p.coordinates.iter().map(|i| format!("q{}", i + 1)).collect::<Vec<_>>().join(", "))
         .collect();
@@ -43,11 +42,11 @@ fn scene(key: &str, title: &str) -> ContainerLike {
         .with_origin(format!("/{key}"))
         .with_contents([
             format!("+ /{key}/**"),
-            format!("- /{key}/curves/**"),
-            format!("- /{key}/controls/**"),
-            format!("- /{key}/metrics/**"),
-            format!("- /{key}/status"),
-            format!("- /{key}/events"),
+            format!("- {}", entities::all_under(key, entities::CURVES)),
+            format!("- {}", entities::all_under(key, entities::CONTROLS)),
+            format!("- {}", entities::all_under(key, entities::METRICS)),
+            format!("- {}", entities::of(key, entities::STATUS)),
+            format!("- {}", entities::of(key, entities::EVENTS)),
         ])
         .into()
 }
@@ -56,15 +55,23 @@ fn scene(key: &str, title: &str) -> ContainerLike {
 fn curves(key: &str, title: &str) -> ContainerLike {
     Spatial2DView::new(title)
         .with_origin(format!("/{key}"))
-        .with_contents([format!("+ /{key}/curves/**"), format!("+ /{key}/controls/**")])
+        .with_contents([
+            format!("+ {}", entities::all_under(key, entities::CURVES)),
+            format!("+ {}", entities::all_under(key, entities::CONTROLS)),
+        ])
         .into()
 }
 
 /// A time series view of some metrics of every run.
-fn metric(runs: &[RunSpec], names: &[&str], title: &str) -> ContainerLike {
+fn metric(runs: &[RunSpec], metrics: &[Metric], title: &str) -> ContainerLike {
     let contents: Vec<String> =
-        runs.iter().flat_map(|r| names.iter().map(move |n| format!("+ /{}/metrics/{n}", r.key()))).collect();
+        runs.iter().flat_map(|r| metrics.iter().map(move |m| format!("+ {}", m.path(&r.key())))).collect();
     TimeSeriesView::new(title).with_origin("/").with_contents(contents).into()
+}
+
+/// A time series view of one metric of every run, titled by its label.
+fn metric_tab(runs: &[RunSpec], m: Metric, margin: &str) -> ContainerLike {
+    metric(runs, &[m], &m.label(margin))
 }
 
 /// The camera of a 3D view: orbiting the centre of the box around `points` (start, target and
@@ -95,38 +102,40 @@ pub fn default_blueprint<S, const N: usize, const M: usize, const R: usize>(
     config: &Config<S, N, M, R>,
 ) -> BlueprintWithProperties
 where
-    S: ControlSystem<N, M, R> + 'static,
+    S: Presentation<N, M, R> + 'static,
 {
     let runs = &config.runs;
-    let info = config.system.info();
+    let state_panels = config.system.panels();
     let columns: Vec<ContainerLike> = runs
         .iter()
         .map(|r| {
-            Vertical::new([scene(&r.key(), &scene_title(r)), curves(&r.key(), &curves_title(r, &info, M))])
+            Vertical::new([scene(&r.key(), &scene_title(r)), curves(&r.key(), &curves_title(r, state_panels, M))])
                 .with_row_shares([0.58, 0.42])
                 .into()
         })
         .collect();
     let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
-    let mut tabs = Vec::new();
-    if let Some(w) = config.system.watch() {
-        tabs.push(metric(runs, &["log10_min_margin"], &format!("log10 min {}", w.margin)));
-    }
-    let diagnostics = Tabs::new(tabs.into_iter().chain([
-        metric(runs, &["log10_sigma_min"], "log10 σ_min(J)"),
-        metric(runs, &["log10_condition"], "log10 cond"),
-        metric(runs, &["step_norm"], "‖Δλ‖"),
-        metric(runs, &["log10_delta_theta"], "log10 Δθ"),
-        metric(runs, &["damping"], "damping μ"),
-        metric(runs, &["error_norm"], "‖e‖"),
-    ]));
-    let log_contents: Vec<String> =
-        runs.iter().flat_map(|r| [format!("+ /{}/status", r.key()), format!("+ /{}/events", r.key())]).collect();
+    let watch = config.system.watch();
+    let margin = watch.map_or("margin", |w| w.margin);
+    let tabs = watch.map(|_| Metric::Log10MinMargin).into_iter().chain([
+        Metric::Log10SigmaMin,
+        Metric::Log10Condition,
+        Metric::StepNorm,
+        Metric::Log10DeltaTheta,
+        Metric::Damping,
+        Metric::ErrorNorm,
+    ]);
+    let diagnostics = Tabs::new(tabs.map(|m| metric_tab(runs, m, margin)));
+    let log_contents: Vec<String> = runs
+        .iter()
+        .flat_map(|r| [entities::STATUS, entities::EVENTS].map(|sub| format!("+ {}", entities::of(&r.key(), sub))))
+        .collect();
+    let error_title = format!("{} — {}", Metric::Log10Error.label(margin), names.join(", "));
     let bottom = Horizontal::new([
-        metric(runs, &["log10_error", "stop"], &format!("log10 ‖e‖ — {}", names.join(", "))),
+        metric(runs, &[Metric::Log10Error, Metric::Stop], &error_title),
         diagnostics.into(),
         TextLogView::new("status and events").with_origin("/").with_contents(log_contents).into(),
-        TextDocumentView::new("summary").with_origin("/summary").into(),
+        TextDocumentView::new("summary").with_origin(entities::SUMMARY).into(),
     ])
     .with_column_shares([0.22, 0.22, 0.21, 0.35]);
     let root = Vertical::new([Horizontal::new(columns).into(), bottom.into()])
@@ -141,7 +150,9 @@ where
     let (q0, target) = (&config.problem.q0, &config.problem.target);
     let mut framed = vec![config.system.ground_position(q0), config.system.target_position(target)];
     framed.extend(
-        drawing::of(&config.system)
+        config
+            .system
+            .drawing()
             .poses(q0.as_slice())
             .iter()
             .map(|p| [f64::from(p.translation[0]), f64::from(p.translation[1])]),
@@ -155,7 +166,7 @@ where
     let mut properties = Vec::new();
     for r in runs {
         properties.push(ViewProperty::new(scene_title(r), "EyeControls3D", &eye));
-        properties.push(ViewProperty::new(curves_title(r, &info, M), "VisualBounds2D", &bounds));
+        properties.push(ViewProperty::new(curves_title(r, state_panels, M), "VisualBounds2D", &bounds));
     }
     BlueprintWithProperties { blueprint, properties }
 }

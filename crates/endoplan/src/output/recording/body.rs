@@ -1,12 +1,12 @@
 //! A system's body in the recording: its parts' shapes once (static), and their poses per kept
 //! iterate and along the final solution's `t` timeline. The system says what it looks like
-//! ([`crate::output::drawing`]); this file only turns that into Rerun archetypes.
+//! ([`crate::output::presentation`]); this file only turns that into Rerun archetypes.
 
 use rerun::{
     Arrows3D, Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, RecordingStreamError, TimeColumn, Transform3D,
 };
 
-use crate::output::drawing::{Part, Pose, Shape};
+use crate::output::presentation::drawing::{Part, Pose, Shape};
 
 fn rgb(c: [u8; 3]) -> Color {
     Color::from_rgb(c[0], c[1], c[2])

@@ -10,6 +10,8 @@
 //! a swept third output coordinate (the ball's ψ) or several horizons, each layer is drawn beside the previous one, titled.
 //! Outcome colours are never used for algorithms (run colours: [`run_color`]).
 
+mod summary;
+
 use std::path::Path;
 
 use rerun::blueprint::components::Eye3DKind;
@@ -30,6 +32,38 @@ use crate::output::recording::run_color;
 use crate::output::recording::view_props::{self, BlueprintWithProperties, ViewProperty};
 use crate::sweep::error::SweepError;
 use crate::sweep::results::SweepResults;
+use summary::{label, markdown, name, point};
+
+/// The recording's entity paths, which the layout and the logging share.
+mod entity {
+    /// The iterations-per-problem plot, one series per algorithm beneath.
+    pub const PLOTS: &str = "/plots";
+    /// The histograms, one per algorithm beneath.
+    pub const HISTOGRAMS: &str = "/histograms";
+    /// The summary document.
+    pub const SUMMARY: &str = "/summary";
+
+    /// Algorithm `key`'s map (its paths, targets, start, legend, layer titles and current
+    /// problem beneath).
+    pub fn map(key: &str) -> String {
+        format!("/{key}")
+    }
+
+    /// `sub` on algorithm `key`'s map.
+    pub fn on_map(key: &str, sub: &str) -> String {
+        format!("/{key}/{sub}")
+    }
+
+    /// Algorithm `key`'s series of iterations per problem.
+    pub fn plot(key: &str) -> String {
+        format!("{PLOTS}/{key}")
+    }
+
+    /// Algorithm `key`'s histogram.
+    pub fn histogram(key: &str) -> String {
+        format!("{HISTOGRAMS}/{key}")
+    }
+}
 
 /// Colour of an outcome (never a run colour, [`run_color`]).
 pub fn colour(o: Outcome) -> Color {
@@ -53,40 +87,6 @@ pub const OUTCOMES: [(Outcome, &str); 4] = [
 fn path_colour(o: Outcome) -> Color {
     let [r, g, b, _] = colour(o).to_array();
     Color::from_rgb(r / 2, g / 2, b / 2)
-}
-
-const LEGEND: &str =
-    "green: converged, path without a crossing of the watched set (the ball's poles) · orange: converged through it · \
-red: failed · dark red: not converged (iteration cap)";
-
-/// The label of one target for one algorithm: the figures of the run.
-fn label(i: usize, p: &ProblemResult, a: usize) -> String {
-    let Some(r) = p.runs.get(a) else { return String::new() };
-    let j = &r.json;
-    let labels: Vec<&str> = j.crossings.iter().map(|c| c.label.as_str()).collect();
-    let mut s = format!(
-        "#{i} target {} T {}: {} after {} it, ‖e‖ {}, {} crossing(s) ({}), min margin {}, path {:.3}, energy {:.3}",
-        point(&p.target),
-        p.horizon,
-        r.outcome.word(),
-        j.iterations,
-        j.final_error.map_or("–".into(), |e| format!("{e:.2e}")),
-        j.crossings.len(),
-        labels.join(" "),
-        j.min_margin.map_or("–".into(), |v| format!("{v:.2e}")),
-        j.path_length,
-        j.control_energy
-    );
-    if let Some(reason) = &j.reason {
-        s.push_str(" — ");
-        s.push_str(reason);
-    }
-    s
-}
-
-/// A target as "(1.000, 1.000, -0.785)".
-fn point(t: &[f64]) -> String {
-    format!("({})", t.iter().map(|v| format!("{v:.3}")).collect::<Vec<_>>().join(", "))
 }
 
 /// Distinct layers — the target's coordinates after the first two (the ball's ψ) and T — in
@@ -168,10 +168,6 @@ impl MapGeometry {
     }
 }
 
-fn name(results: &SweepResults, a: usize) -> String {
-    results.summary.algorithms.get(a).map_or_else(String::new, |s| format!("{} ({})", s.name, s.variant))
-}
-
 /// The run's entity path segment (its name with `+` as `-`, as in the single run).
 fn key(results: &SweepResults, a: usize) -> String {
     results.summary.algorithms.get(a).map_or_else(|| "run".to_string(), |s| s.name.replace('+', "-"))
@@ -187,18 +183,18 @@ fn map_title(results: &SweepResults, a: usize) -> String {
 fn blueprint(results: &SweepResults, geometry: &MapGeometry, layers: usize) -> BlueprintWithProperties {
     let n = results.summary.algorithms.len();
     let maps: Vec<ContainerLike> = (0..n)
-        .map(|a| Spatial3DView::new(map_title(results, a)).with_origin(format!("/{}", key(results, a))).into())
+        .map(|a| Spatial3DView::new(map_title(results, a)).with_origin(entity::map(&key(results, a))).into())
         .collect();
     let mut below: Vec<ContainerLike> =
-        vec![TimeSeriesView::new("iterations per problem").with_origin("/plots").into()];
+        vec![TimeSeriesView::new("iterations per problem").with_origin(entity::PLOTS).into()];
     for a in 0..n {
         below.push(
             BarChartView::new(format!("iterations of converged runs: {}", name(results, a)))
-                .with_origin(format!("/histograms/{}", key(results, a)))
+                .with_origin(entity::histogram(&key(results, a)))
                 .into(),
         );
     }
-    below.push(TextDocumentView::new("summary").with_origin("/summary").into());
+    below.push(TextDocumentView::new("summary").with_origin(entity::SUMMARY).into());
     // The summary gets as much width as the plots together.
     let mut shares = vec![1.0f32; below.len() - 1];
     shares.push(below.len() as f32 - 1.0);
@@ -257,59 +253,6 @@ pub fn histograms(results: &SweepResults) -> Option<Histogram> {
     Some(Histogram { starts, width: width as f64, counts })
 }
 
-/// The summary as Markdown tables (the text tables wrap in a narrow view).
-fn markdown(results: &SweepResults) -> String {
-    use std::fmt::Write as _;
-    let sm = &results.summary;
-    let opt = |v: Option<f64>, d: usize| v.map_or_else(|| "–".to_string(), |v| format!("{v:.d$}"));
-    let sci = |v: Option<f64>| v.map_or_else(|| "–".to_string(), |v| format!("{v:.2e}"));
-    let mut s = format!(
-        "# endoplan sweep\n\n{} problems{}, {} threads, {:.1} s ({:.2} problems/s).\n\n{LEGEND}. \
-         Select a target for its figures.\n\n\
-         | algorithm | converged | through the watched set (of converged) | cap | failed | iterations median / p90 | path median | energy median | min margin, all iterates: median / p10 | rejected median |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n",
-        results.problems.len(),
-        if results.interrupted { " (interrupted: partial)" } else { "" },
-        results.threads,
-        results.elapsed.as_secs_f64(),
-        results.problems_per_second()
-    );
-    for a in &sm.algorithms {
-        let _ = writeln!(
-            s,
-            "| {} ({}) | {}/{} | {} ({}) | {} | {} | {} / {} | {} | {} | {} / {} | {} |",
-            a.algorithm,
-            a.variant,
-            a.converged,
-            a.runs,
-            a.through_watched_share.map_or_else(|| "–".to_string(), |v| format!("{:.1} %", 100.0 * v)),
-            a.converged_through_watched,
-            a.not_converged,
-            a.failed,
-            opt(a.median_iterations, 1),
-            opt(a.p90_iterations, 0),
-            opt(a.median_path_length, 4),
-            opt(a.median_control_energy, 2),
-            sci(a.median_min_margin_all),
-            sci(a.p10_min_margin_all),
-            opt(a.median_rejected_steps, 1),
-        );
-    }
-    if !sm.disagreements.is_empty() {
-        let _ = write!(
-            s,
-            "\n## Largest disagreements\n\n| # | target | T | {} | {} |\n|---|---|---|---|---|\n",
-            name(results, 0),
-            name(results, 1)
-        );
-        for d in &sm.disagreements {
-            let cell = |k: usize| d.describe(k);
-            let _ = writeln!(s, "| {} | {} | {} | {} | {} |", d.problem, point(&d.target), d.horizon, cell(0), cell(1));
-        }
-    }
-    s
-}
-
 /// The static map of algorithm `a`: paths (thin, darker), targets, start, legend, layer titles.
 fn log_map(
     rec: &RecordingStream,
@@ -322,7 +265,7 @@ fn log_map(
     let rows: Vec<(usize, &ProblemResult, &RunRow)> =
         results.problems.iter().enumerate().filter_map(|(i, p)| p.runs.get(a).map(|r| (i, p, r))).collect();
     rec.log_static(
-        format!("{k}/paths"),
+        entity::on_map(&k, "paths"),
         &LineStrips3D::new(rows.iter().map(|(i, _, r)| {
             let l = layer[*i];
             r.ground_path.iter().map(move |&[x, y]| g.at(l, f64::from(x), f64::from(y))).collect::<Vec<_>>()
@@ -331,7 +274,7 @@ fn log_map(
         .with_radii([rerun::Radius::new_ui_points(0.6)]),
     )?;
     rec.log_static(
-        format!("{k}/targets"),
+        entity::on_map(&k, "targets"),
         &Points3D::new(rows.iter().map(|(i, p, _)| g.at(layer[*i], p.target[0], p.target[1])))
             .with_colors(rows.iter().map(|(_, _, r)| colour(r.outcome)))
             .with_radii([g.radius])
@@ -341,7 +284,7 @@ fn log_map(
     let mut starts: Vec<[f32; 3]> = rows.iter().map(|(i, p, _)| g.at(layer[*i], p.q0[0], p.q0[1])).collect();
     starts.dedup();
     rec.log_static(
-        format!("{k}/start"),
+        entity::on_map(&k, "start"),
         &Points3D::new(starts)
             .with_colors([Color::from_rgb(230, 230, 230)])
             .with_radii([1.5 * g.radius])
@@ -354,7 +297,7 @@ fn log_map(
     let legend: Vec<[f32; 3]> =
         (0..OUTCOMES.len()).map(|j| [legend_x, (y1 - 0.2 * g.size - j as f64 * step) as f32, 0.0]).collect();
     rec.log_static(
-        format!("{k}/legend"),
+        entity::on_map(&k, "legend"),
         &Points3D::new(legend)
             .with_colors(OUTCOMES.iter().map(|(o, _)| colour(*o)))
             .with_labels(OUTCOMES.iter().map(|(_, t)| *t))
@@ -388,7 +331,7 @@ fn log_layer_titles(
         return Ok(());
     }
     rec.log_static(
-        format!("{k}/layers"),
+        entity::on_map(k, "layers"),
         &Points3D::new(titles.iter().map(|(l, _)| g.at(*l, g.lo[0] + 0.5 * g.size, g.lo[1] + g.size + 0.22 * g.size)))
             .with_labels(titles.iter().map(|(_, t)| t.clone()))
             .with_radii([rerun::Radius::new_ui_points(0.5)])
@@ -403,22 +346,22 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     let g = MapGeometry::of(problems, n_layers);
     let n_alg = results.summary.algorithms.len();
     for a in 0..n_alg {
-        rec.log_static(key(results, a), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        rec.log_static(entity::map(&key(results, a)), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
         log_map(rec, results, a, &g, &layer)?;
     }
     for a in 0..n_alg {
         rec.log_static(
-            format!("plots/{}", key(results, a)),
+            entity::plot(&key(results, a)),
             &SeriesLines::new().with_colors([run_color(a)]).with_names([name(results, a)]),
         )?;
     }
     for (i, p) in problems.iter().enumerate() {
         rec.set_time_sequence("problem", i as i64);
         for (a, r) in p.runs.iter().enumerate() {
-            rec.log(format!("plots/{}", key(results, a)), &Scalars::new([r.json.iterations as f64]))?;
+            rec.log(entity::plot(&key(results, a)), &Scalars::new([r.json.iterations as f64]))?;
             // The current problem, highlighted on its map.
             rec.log(
-                format!("{}/current", key(results, a)),
+                entity::on_map(&key(results, a), "current"),
                 &Points3D::new([{
                     let [x, y, _] = g.at(layer[i], p.target[0], p.target[1]);
                     [x, y, -2.3 * g.radius]
@@ -434,7 +377,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     if let Some(h) = histograms(results) {
         for (a, c) in h.counts.iter().enumerate() {
             rec.log_static(
-                format!("histograms/{}", key(results, a)),
+                entity::histogram(&key(results, a)),
                 &BarChart::new(c.as_slice())
                     .with_abscissa(h.starts.as_slice())
                     .with_widths(vec![h.width as f32; c.len()])
@@ -442,7 +385,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
             )?;
         }
     }
-    rec.log_static("summary", &TextDocument::from_markdown(markdown(results)))?;
+    rec.log_static(entity::SUMMARY, &TextDocument::from_markdown(markdown(results)))?;
     Ok(())
 }
 

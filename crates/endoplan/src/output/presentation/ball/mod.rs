@@ -1,12 +1,33 @@
-//! The rolling ball's drawing: a solid core with the octant pattern and the red North and blue
+//! How the rolling ball is shown: the paper's Fig. 2 curves, and its drawing, a solid core with the octant pattern and the red North and blue
 //! South caps, inside a see-through wire sphere, at the ball's centre and orientation.
 
 pub mod orientation;
 pub mod sphere;
 
-use endoplan_core::systems::ball::RollingBall;
+use endoplan_core::systems::ball::{RollingBall, M, N, R};
 
-use crate::output::drawing::{Drawing, Part, Pose, Shape};
+use crate::output::presentation::{CurvePanel, Presentation};
+use crate::output::presentation::drawing::{Drawing, Part, Pose, Shape};
+
+impl Presentation<N, M, R> for RollingBall {
+    /// The curves of the paper's Fig. 2: q1 and q2, q4 (with the poles), q5.
+    fn panels(&self) -> &'static [CurvePanel] {
+        &[
+            CurvePanel { frame: "position", title: "q1 (red), q2 (blue) [m]", coordinates: &[0, 1], marks_pi: false },
+            CurvePanel { frame: "q4", title: "q4 = θ [rad]; poles at kπ", coordinates: &[3], marks_pi: true },
+            CurvePanel { frame: "q5", title: "q5 = ψ [rad]", coordinates: &[4], marks_pi: false },
+        ]
+    }
+
+    /// ψ, the output's third coordinate.
+    fn heading(&self) -> Option<usize> {
+        Some(2)
+    }
+
+    fn drawing(&self) -> &dyn Drawing {
+        self
+    }
+}
 
 impl Drawing for RollingBall {
     /// The ball: a solid core (radius 0.4 R, octants, red North and blue South caps) and a

@@ -4,8 +4,8 @@
 
 use glam::Vec3;
 
-use crate::output::drawing::ball::orientation::{NORTH_POLE_BODY, SOUTH_POLE_BODY};
-use crate::output::drawing::Mesh;
+use crate::output::presentation::ball::orientation::{NORTH_POLE_BODY, SOUTH_POLE_BODY};
+use crate::output::presentation::drawing::Mesh;
 
 /// Radius of the ball's solid core, as a fraction of R: the ball is drawn as a wire sphere of
 /// radius R (see-through, so that a short path under it stays visible) around a small solid core
