@@ -1,48 +1,173 @@
-//! The architecture, checked on the sources of both crates: the module import graph has no
-//! circle, and no arrow runs from a lower layer up to a higher one.
+//! The architecture, checked on the sources of the workspace's four crates: inside each crate the
+//! module import graph has no circle and no arrow runs from a lower layer up to a higher one;
+//! between the crates, arrows only run down (the core ← the application ← the explorer; Python →
+//! the core), and the core depends on no Rerun, clap or indicatif.
 //!
-//! How: every `.rs` file under `crates/endoplan-core/src` and `crates/endoplan/src` is a node
-//! (its module path: `method/planner.rs` is `method::planner`, `sweep/mod.rs` is `sweep`); test
-//! code is left out (the files `tests.rs` and `testing.rs`, and everything from a file's first
-//! `#[cfg(test)]` on: the crates keep their tests at the end of a file). Comments and string
-//! literals are removed, then every path that names a module of the same crate is an arrow from
-//! the file to the longest module prefix of the path: `crate::a::b::Item`, `super::…`, `self::…`,
-//! a child module's `child::…`, and the paths of `use` trees with their braces expanded. `mod`
-//! declarations are not arrows (they are the tree itself). The core cannot name the application
-//! (Cargo forbids it), so each crate's graph is checked on its own.
+//! How: every `.rs` file under a crate's `src` is a node (its module path: `method/planner.rs` is
+//! `method::planner`, `sweep/mod.rs` is `sweep`); test code is left out (the files `tests.rs` and
+//! `testing.rs`, and everything from a file's first `#[cfg(test)]` on: the crates keep their tests
+//! at the end of a file). Comments and string literals are removed, then every path that names a
+//! module of the same crate is an arrow from the file to the longest module prefix of the path:
+//! `crate::a::b::Item`, `super::…`, `self::…`, a child module's `child::…`, and the paths of `use`
+//! trees with their braces expanded. `mod` declarations are not arrows (they are the tree itself).
+//! A path whose first segment is another workspace crate's library name is an arrow to that
+//! crate, as is a dependency in the crate's `Cargo.toml` (`[dependencies]`; the binaries'
+//! `main.rs` count here too).
 //!
-//! The layers, from the bottom up ([`CORE_LAYERS`], [`APP_LAYERS`]; a module's layer is that of
-//! its first path segment, the crate root is the top): an arrow may stay in its layer or go down.
+//! The layers, from the bottom up ([`CRATES`]; a module's layer is that of its first path
+//! segment, the crate root is the top, and every top-level module must have one): an arrow may
+//! stay in its layer or go down.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+/// A layer: the top-level modules in it.
+type Layer = &'static [&'static str];
+
 /// The core's layers, bottom first.
-const CORE_LAYERS: &[&str] =
-    &["numerics", "model", "watch", "method", "systems", "config", "report", "session", "sweep"];
+const CORE_LAYERS: &[Layer] = &[
+    &["numerics"],
+    &["model"],
+    &["watch"],
+    &["method"],
+    &["systems"],
+    &["config"],
+    &["report"],
+    &["session"],
+    &["sweep"],
+];
 /// The application's layers, bottom first (the core is below all of them).
-const APP_LAYERS: &[&str] = &["output", "sweep", "cli"];
+const APP_LAYERS: &[Layer] = &[&["output"], &["sweep"], &["cli"]];
+/// The explorer's layers, bottom first: the viewer's log channel and frame timing; the panel's
+/// logic without UI; a plan or a sweep on a thread; the window; the headless harness.
+const EXPLORER_LAYERS: &[Layer] =
+    &[&["sink", "frame_stats"], &["fields"], &["worker", "sweep_tab"], &["app"], &["headless"]];
+/// The Python module's layers, bottom first: the conversions of arguments and results and
+/// Ctrl-C; the functions Python calls.
+const PYTHON_LAYERS: &[Layer] = &[&["args", "convert", "interrupt"], &["plan", "sweep", "systems"]];
+
+/// A crate of the workspace.
+struct Crate {
+    /// Its package name (`Cargo.toml`).
+    package: &'static str,
+    /// Its library's name in paths (`endoplan_core::…`).
+    lib: &'static str,
+    /// Its folder, from the workspace root.
+    dir: &'static str,
+    /// Its layers, bottom first.
+    layers: &'static [Layer],
+    /// The workspace crates it may use (all of them listed before it in [`CRATES`]).
+    uses: &'static [&'static str],
+    /// Problems known and left to an issue: each must still be found (remove it once fixed),
+    /// and no other.
+    known: &'static [&'static str],
+}
+
+/// The workspace's crates, bottom first. Python may use the application too if it ever needs
+/// to: add it to its `uses`.
+const CRATES: &[Crate] = &[
+    Crate {
+        package: "endoplan-core",
+        lib: "endoplan_core",
+        dir: "crates/endoplan-core",
+        layers: CORE_LAYERS,
+        uses: &[],
+        known: &[],
+    },
+    Crate {
+        package: "endoplan",
+        lib: "endoplan",
+        dir: "crates/endoplan",
+        layers: APP_LAYERS,
+        uses: &["endoplan-core"],
+        known: &[],
+    },
+    Crate {
+        package: "endoplan-explorer",
+        lib: "endoplan_explorer",
+        dir: "crates/endoplan-explorer",
+        layers: EXPLORER_LAYERS,
+        uses: &["endoplan-core", "endoplan"],
+        // The window's panel is drawn by a child of the app that reads the app's state; issue 23
+        // (item 5) splits the app into a UI-free controller and one file per panel.
+        known: &["circle: app → app::panel_view → app"],
+    },
+    Crate {
+        package: "endoplan-py",
+        lib: "_endoplan",
+        dir: "python",
+        layers: PYTHON_LAYERS,
+        uses: &["endoplan-core"],
+        known: &[],
+    },
+];
+
+/// Crates the core must not depend on (it builds without them).
+const NOT_IN_THE_CORE: &[&str] = &["rerun", "clap", "indicatif"];
 
 /// A crate's sources: module path (segments) → the file's text with test code, comments and
 /// strings removed.
 type Sources = BTreeMap<Vec<String>, String>;
 
+fn check_crate(package: &str) {
+    let c = CRATES.iter().find(|c| c.package == package).expect("a crate of CRATES");
+    let sources = read_crate(&workspace().join(c.dir).join("src"));
+    let mut problems = check(&sources, c.layers);
+    problems.extend(unlayered(&sources, c.layers));
+    let fixed: Vec<&&str> = c.known.iter().filter(|k| !problems.iter().any(|p| p == *k)).collect();
+    problems.retain(|p| !c.known.contains(&p.as_str()));
+    assert!(problems.is_empty(), "{package}:\n{}", problems.join("\n"));
+    assert!(fixed.is_empty(), "{package}: fixed, remove from its known problems: {fixed:?}");
+}
+
 #[test]
 fn the_core_has_no_circle_and_no_arrow_up() {
-    let problems = check(&read_crate(&crate_dir("endoplan-core")), CORE_LAYERS);
-    assert!(problems.is_empty(), "endoplan-core:\n{}", problems.join("\n"));
+    check_crate("endoplan-core");
 }
 
 #[test]
 fn the_application_has_no_circle_and_no_arrow_up() {
-    let problems = check(&read_crate(&crate_dir("endoplan")), APP_LAYERS);
-    assert!(problems.is_empty(), "endoplan:\n{}", problems.join("\n"));
+    check_crate("endoplan");
+}
+
+#[test]
+fn the_explorer_has_no_circle_and_no_arrow_up() {
+    check_crate("endoplan-explorer");
+}
+
+#[test]
+fn the_python_module_has_no_circle_and_no_arrow_up() {
+    check_crate("endoplan-py");
+}
+
+/// Every workspace crate the manifest or the sources of a crate name is one it may use, and
+/// each crate may use only crates below it; the core depends on none of [`NOT_IN_THE_CORE`].
+#[test]
+fn arrows_between_the_crates_only_run_down() {
+    let members = workspace_members();
+    let listed: BTreeSet<String> = CRATES.iter().map(|c| c.dir.to_string()).collect();
+    assert_eq!(members, listed, "CRATES lists the workspace's members");
+    let mut problems = Vec::new();
+    for (i, c) in CRATES.iter().enumerate() {
+        let below: Vec<&str> = CRATES[..i].iter().map(|b| b.package).collect();
+        problems.extend(c.uses.iter().filter(|u| !below.contains(u)).map(|u| format!("{} may not use {u}", c.package)));
+        let mut named = crate_arrows(c);
+        named.extend(manifest_dependencies(&workspace().join(c.dir).join("Cargo.toml")));
+        for other in CRATES.iter().filter(|o| o.package != c.package && named.contains(o.package)) {
+            if !c.uses.contains(&other.package) {
+                problems.push(format!("arrow between crates: {} → {}", c.package, other.package));
+            }
+        }
+    }
+    let core = manifest_dependencies(&workspace().join("crates/endoplan-core/Cargo.toml"));
+    problems.extend(NOT_IN_THE_CORE.iter().filter(|d| core.contains(**d)).map(|d| format!("the core depends on {d}")));
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
 /// The checker finds what it is for: a circle, an arrow up, and not the allowed arrows.
 #[test]
 fn the_checker_finds_a_circle_and_an_arrow_up() {
-    let layers = &["low", "high"];
+    let layers: &[Layer] = &[&["low"], &["high"]];
     let src = |pairs: &[(&str, &str)]| -> Sources { pairs.iter().map(|(m, t)| (module(m), strip(t))).collect() };
     let fine = src(&[
         ("", "pub mod low; pub mod high;"),
@@ -52,6 +177,7 @@ fn the_checker_finds_a_circle_and_an_arrow_up() {
         ("high", "use crate::low::{a::X, b::{self, Y}};"),
     ]);
     assert_eq!(check(&fine, layers), Vec::<String>::new());
+    assert_eq!(unlayered(&fine, layers), Vec::<String>::new());
     let up =
         src(&[("", "pub mod low; pub mod high;"), ("low", "fn f() { crate::high::g() }"), ("high", "pub fn g() {}")]);
     let found = check(&up, layers);
@@ -64,10 +190,70 @@ fn the_checker_finds_a_circle_and_an_arrow_up() {
     ]);
     let found = check(&circle, layers);
     assert!(found.len() == 1 && found[0].contains("circle: low::a → low::b → low::a"), "{found:?}");
+    let stray = src(&[("", "pub mod low; pub mod other;"), ("low", ""), ("other", "")]);
+    assert_eq!(unlayered(&stray, layers), ["module other has no layer"]);
+    let manifest = "[package]\nname = \"x\"\n[dependencies]\nendoplan = { path = \"../endoplan\" }\n\
+                    rerun.workspace = true\n[dev-dependencies]\nclap = \"4\"\n";
+    assert_eq!(dependencies_of(manifest), BTreeSet::from(["endoplan".to_string(), "rerun".to_string()]));
 }
 
-fn crate_dir(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(name).join("src")
+/// The workspace's root folder.
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("..")
+}
+
+/// The `members` of the workspace's `Cargo.toml` (written on one line).
+fn workspace_members() -> BTreeSet<String> {
+    let text = std::fs::read_to_string(workspace().join("Cargo.toml")).unwrap();
+    let line = text.lines().find(|l| l.trim_start().starts_with("members")).expect("members = [...]");
+    line.split('"').skip(1).step_by(2).map(String::from).collect()
+}
+
+/// The packages of a manifest's `[dependencies]` (and `[build-dependencies]`), not its
+/// dev-dependencies.
+fn manifest_dependencies(path: &Path) -> BTreeSet<String> {
+    dependencies_of(&std::fs::read_to_string(path).unwrap())
+}
+
+fn dependencies_of(manifest: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    let mut inside = false;
+    for line in manifest.lines().map(str::trim) {
+        if line.starts_with('[') {
+            inside = line == "[dependencies]" || line == "[build-dependencies]";
+        } else if inside {
+            let key = line.split(['=', '.']).next().unwrap_or("").trim();
+            if !key.is_empty() && !key.starts_with('#') {
+                out.insert(key.to_string());
+            }
+        }
+    }
+    out
+}
+
+/// The workspace crates (packages) whose library `c`'s sources, its binaries' included, name.
+fn crate_arrows(c: &Crate) -> BTreeSet<String> {
+    let mut files = Vec::new();
+    collect(&workspace().join(c.dir).join("src"), &mut files);
+    let mut out = BTreeSet::new();
+    for f in files {
+        for path in paths(&strip(&std::fs::read_to_string(&f).unwrap())) {
+            let first = path.first().map(String::as_str);
+            if let Some(other) = CRATES.iter().find(|o| Some(o.lib) == first && o.package != c.package) {
+                out.insert(other.package.to_string());
+            }
+        }
+    }
+    out
+}
+
+/// The top-level modules that no layer lists, one line each.
+fn unlayered(sources: &Sources, layers: &[Layer]) -> Vec<String> {
+    let tops: BTreeSet<&String> = sources.keys().filter_map(|m| m.first()).collect();
+    tops.into_iter()
+        .filter(|t| !layers.iter().any(|l| l.contains(&t.as_str())))
+        .map(|t| format!("module {t} has no layer"))
+        .collect()
 }
 
 fn module(path: &str) -> Vec<String> {
@@ -201,13 +387,13 @@ fn skip_char(c: &[char], mut i: usize) -> usize {
 }
 
 /// The arrows of every module, then the circles and the arrows up, one line each.
-fn check(sources: &Sources, layers: &[&str]) -> Vec<String> {
+fn check(sources: &Sources, layers: &[Layer]) -> Vec<String> {
     let modules: BTreeSet<Vec<String>> = sources.keys().cloned().collect();
     let graph: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> =
         sources.iter().map(|(m, text)| (m.clone(), arrows(m, text, &modules))).collect();
     let mut problems = Vec::new();
     let layer = |m: &Vec<String>| {
-        m.first().map_or(layers.len(), |s| layers.iter().position(|l| l == s).unwrap_or(layers.len()))
+        m.first().map_or(layers.len(), |s| layers.iter().position(|l| l.contains(&s.as_str())).unwrap_or(layers.len()))
     };
     for (from, tos) in &graph {
         for to in tos {
