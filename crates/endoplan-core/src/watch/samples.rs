@@ -22,9 +22,10 @@ where
 }
 
 /// [`path_samples`] from rates q'(t_j) that the integrator already has: m(q) with its rate
-/// ∇m·q' (`margin(w, j, q)` gives m and ∇m of the watched set `w` at sample j), and the ground position p(q) with its
-/// rate, the directional derivative of p along q' (a central difference: p is a system's
-/// closed-form map, and the rate only shapes the Hermite interpolant between two samples).
+/// ∇m·q' (`margin(w, j, q)` gives m and ∇m of the watched set `w` at sample j), and the ground
+/// position p(q) with its rate, the directional derivative of p along q' (a central difference:
+/// p is a system's closed-form map, and the rate only shapes the Hermite interpolant between
+/// two samples).
 pub(crate) fn samples_with_rates<S, const N: usize, const M: usize, const R: usize>(
     sys: &S,
     dt: f64,

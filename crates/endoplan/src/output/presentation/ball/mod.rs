@@ -1,5 +1,6 @@
-//! How the rolling ball is shown: the paper's Fig. 2 curves, and its drawing, a solid core with the octant pattern and the red North and blue
-//! South caps, inside a see-through wire sphere, at the ball's centre and orientation.
+//! How the rolling ball is shown: the paper's Fig. 2 curves, and its drawing, a solid core with
+//! the octant pattern and the red North and blue South caps, inside a see-through wire sphere,
+//! at the ball's centre and orientation.
 
 pub mod orientation;
 pub mod sphere;
