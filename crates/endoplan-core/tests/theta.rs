@@ -8,7 +8,7 @@ use std::ops::ControlFlow;
 use endoplan_core::config::Defaults;
 use endoplan_core::method::planner::{self, Algorithm, Problem, RunSpec, Settings, Status, StopKind};
 use endoplan_core::method::theta_step::{Pair, ThetaStep};
-use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo};
+use endoplan_core::model::{ControlSystem, SpeedHooks, SystemInfo, Unwatched};
 use endoplan_core::RollingBall;
 use nalgebra::{DVector, SMatrix, SVector};
 
@@ -18,6 +18,7 @@ use nalgebra::{DVector, SMatrix, SVector};
 struct Integrators;
 
 impl ControlSystem<2, 2, 2> for Integrators {
+    type Watched = Unwatched;
     fn g(&self, _: &SVector<f64, 2>) -> SMatrix<f64, 2, 2> {
         SMatrix::identity()
     }
@@ -43,14 +44,15 @@ impl ControlSystem<2, 2, 2> for Integrators {
             state: &["x", "y"],
             controls: &["u1", "u2"],
             output: &["x", "y"],
-            panels: &[],
-            heading: None,
             q0: vec![0.0, 0.0],
             target: vec![1.0, -0.5],
             horizon: 1.0,
             watched: "nothing",
             source: "a test",
         }
+    }
+    fn watched(&self) -> Option<&Unwatched> {
+        None
     }
 }
 
@@ -260,6 +262,7 @@ fn theta_step_values_are_parsed_written_back_and_bad_ones_refused() {
 struct Square;
 
 impl ControlSystem<1, 1, 1> for Square {
+    type Watched = Unwatched;
     fn g(&self, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
         SMatrix::identity()
     }
@@ -285,14 +288,15 @@ impl ControlSystem<1, 1, 1> for Square {
             state: &["q"],
             controls: &["u"],
             output: &["y"],
-            panels: &[],
-            heading: None,
             q0: vec![1.0],
             target: vec![-1.0],
             horizon: 1.0,
             watched: "nothing",
             source: "a test",
         }
+    }
+    fn watched(&self) -> Option<&Unwatched> {
+        None
     }
 }
 

@@ -15,7 +15,7 @@ use crate::method::integration::Integrator;
 use crate::method::inverse::{Quantities, Sharp, Singular};
 use crate::method::run::{IterationRecord, Run, Settings, Status, StopReason};
 use crate::method::theta_step::ThetaStats;
-use crate::model::SpeedHooks;
+use crate::model::{SpeedHooks, WatchedSet};
 use crate::numerics::norm::scaled_norm;
 use crate::numerics::spd::{smallest_singular_value, SpdFactor};
 use crate::watch::crossing::{self, Crossing, PathSample};
@@ -30,7 +30,7 @@ pub(crate) fn samples_of<S, const N: usize, const M: usize, const R: usize>(
 where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
-    samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates, |j, q| sys.margin_given_g(q, it.node_g(j)))
+    samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates, |w, j, q| w.margin_given_g(q, it.node_g(j)))
 }
 
 /// Ground path length: the polygon through the ground positions of the samples.

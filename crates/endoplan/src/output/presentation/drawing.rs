@@ -1,22 +1,7 @@
 //! What a system's body looks like, without the recording's types: rigid parts with their
 //! geometry in their own frames ([`Part`]), and where each part is in a state ([`Pose`]). The
-//! recording logs the parts once and the poses per iteration and per time step.
-//!
-//! A system's drawing is a [`Drawing`], found for the system's type by [`of`]; a system without
-//! one (a new system, a test system) is drawn as its path only ([`PathOnly`]), so a new system
-//! needs no change here to be planned, recorded and shown.
-
-pub mod arm3;
-pub mod ball;
-pub mod car_trailer;
-pub mod unicycle;
-
-use std::any::Any;
-
-use endoplan_core::systems::arm3::Arm3;
-use endoplan_core::systems::ball::RollingBall;
-use endoplan_core::systems::car_trailer::CarTrailer;
-use endoplan_core::systems::unicycle::Unicycle;
+//! recording logs the parts once and the poses per iteration and per time step. A system
+//! without a body of its own is drawn as its path only ([`PathOnly`]).
 
 /// How a system is drawn: its rigid parts and where they are in a state.
 pub trait Drawing {
@@ -43,24 +28,6 @@ pub trait Drawing {
 pub struct PathOnly;
 
 impl Drawing for PathOnly {}
-
-/// The drawing of `system`: its own when its type has one here, else [`PathOnly`].
-pub fn of<S: Any>(system: &S) -> Box<dyn Drawing> {
-    let any: &dyn Any = system;
-    if let Some(s) = any.downcast_ref::<RollingBall>() {
-        return Box::new(*s);
-    }
-    if let Some(s) = any.downcast_ref::<Unicycle>() {
-        return Box::new(*s);
-    }
-    if let Some(s) = any.downcast_ref::<CarTrailer>() {
-        return Box::new(*s);
-    }
-    if let Some(s) = any.downcast_ref::<Arm3>() {
-        return Box::new(*s);
-    }
-    Box::new(PathOnly)
-}
 
 /// One rigid part of a body: a name (the entity under the run, e.g. `ball`, `car`) and its
 /// shapes, in the part's own frame.
@@ -133,27 +100,6 @@ pub fn circle(r: f32, z: f32, n: usize) -> Vec<[f32; 3]> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn every_registered_system_has_a_pose_per_part_and_others_the_path_only() {
-        struct Other;
-        assert!(of(&Other).parts().is_empty());
-        for &key in endoplan_core::SystemKey::ALL {
-            struct Parts;
-            impl endoplan_core::systems::Visit for Parts {
-                type Output = usize;
-
-                fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> usize
-                where
-                    S: endoplan_core::model::SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
-                {
-                    let d = of(&sys);
-                    d.parts().len() - d.poses(&[0.0; N]).len()
-                }
-            }
-            assert_eq!(endoplan_core::systems::with_system(key, Parts), 0, "{key}: one pose per part");
-        }
-    }
 
     #[test]
     fn a_planar_pose_turns_the_x_axis_to_the_heading() {
