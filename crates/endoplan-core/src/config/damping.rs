@@ -6,11 +6,12 @@ use std::str::FromStr;
 
 use crate::config::defaults::Defaults;
 use crate::config::error::{ConfigError, ParseError};
+use crate::config::params::ParamId;
 use crate::config::ranges::DAMPING_MAX;
 use crate::method::inverse::Damping;
 
 /// The accepted forms of `--damping`, in words.
-fn damping_forms() -> String {
+pub fn damping_forms() -> String {
     format!(
         "none, adaptive, adaptive:EPS:MU_MAX with EPS in (0, 1] and MU_MAX in (0, {DAMPING_MAX:e}], or a number μ in [0, {DAMPING_MAX:e}]"
     )
@@ -34,7 +35,7 @@ pub fn check_damping(d: Damping) -> Result<(), ConfigError> {
     if ok {
         Ok(())
     } else {
-        Err(ConfigError::OutOfRange { flag: "damping", value: d.to_string(), range: damping_forms() })
+        Err(ConfigError::OutOfRange { flag: ParamId::Damping, value: d.to_string(), range: damping_forms() })
     }
 }
 

@@ -6,10 +6,8 @@ use nalgebra::{DVector, SVector};
 use crate::config::damping::check_damping;
 use crate::config::defaults::Defaults;
 use crate::config::error::ConfigError;
-use crate::config::ranges::{
-    check_coordinates, check_count, check_list, check_range, GAMMA_RANGE, HARMONICS_MAX, HORIZON_RANGE, KAPPA_RANGE,
-    MAX_ITER_MAX, STEPS_RANGE, TOL_RANGE,
-};
+use crate::config::params::{ParamId, ParamType, Value};
+use crate::config::ranges::{check_coordinates, check_list, check_range};
 use crate::config::runs::RunList;
 use crate::method::algorithm::{DcVariant, PinvVariant, RunSpec};
 use crate::method::basis::FourierBasis;
@@ -112,27 +110,28 @@ impl Request {
         let target = self.target.clone().unwrap_or(info.target);
         let q0 = self.q0.clone().unwrap_or(info.q0);
         let horizon = self.horizon.unwrap_or(info.horizon);
-        check_coordinates("target", &target, info.key, info.output)?;
-        check_coordinates("q0", &q0, info.key, info.state)?;
-        check_range("horizon", horizon, HORIZON_RANGE.0, HORIZON_RANGE.1, false)?;
-        check_count("harmonics", self.harmonics, 0, HARMONICS_MAX)?;
-        check_count("steps", self.steps, STEPS_RANGE.0, STEPS_RANGE.1)?;
-        check_range("gamma", self.gamma, GAMMA_RANGE.0, GAMMA_RANGE.1, true)?;
-        check_range("tol", self.tol, TOL_RANGE.0, TOL_RANGE.1, false)?;
-        check_count("max-iter", self.max_iter, 0, MAX_ITER_MAX)?;
+        use ParamId as P;
+        check_coordinates(P::Target, &target, info.key, info.output)?;
+        check_coordinates(P::Q0, &q0, info.key, info.state)?;
+        P::Horizon.check_number(horizon)?;
+        P::Harmonics.check_count(self.harmonics)?;
+        P::Steps.check_count(self.steps)?;
+        P::Gamma.check_number(self.gamma)?;
+        P::Tol.check_number(self.tol)?;
+        P::MaxIter.check_count(self.max_iter)?;
         let basis = FourierBasis::new(M, self.harmonics, horizon);
         let lambda0 = match &self.lambda0 {
             Some(l) => {
-                check_list("lambda0", l, basis.len())?;
+                check_list(P::Lambda0, l, basis.len())?;
                 DVector::from_column_slice(l)
             }
             None => basis.paper_lambda0(),
         };
         let runs = self.algorithm.resolve(self.pinv, self.dc, self.pole_guard)?;
-        check_range("pole-kappa", self.pole_kappa, KAPPA_RANGE.0, KAPPA_RANGE.1, true)?;
+        P::PoleKappa.check_number(self.pole_kappa)?;
         check_damping(self.damping)?;
         if let Some(rtol) = self.theta_step.rtol() {
-            check_range("theta-step", rtol, RTOL_RANGE.0, RTOL_RANGE.1, false)?;
+            check_range(P::ThetaStep, rtol, RTOL_RANGE.0, RTOL_RANGE.1, false)?;
         }
         let damping = self.damping;
         Ok(Config {
@@ -155,6 +154,67 @@ impl Request {
             runs,
             lambda0,
         })
+    }
+}
+
+impl Request {
+    /// The value of parameter `id` (`None` for a parameter a single plan does not hold: the
+    /// sweep's).
+    pub fn get(&self, id: ParamId) -> Option<Value> {
+        use ParamId as P;
+        Some(match id {
+            P::System => self.system.to_value(),
+            P::Algorithm => self.algorithm.to_value(),
+            P::PoleGuard => self.pole_guard.to_value(),
+            P::PoleKappa => self.pole_kappa.to_value(),
+            P::Damping => self.damping.to_value(),
+            P::Target => self.target.to_value(),
+            P::Q0 => self.q0.to_value(),
+            P::Horizon => self.horizon.to_value(),
+            P::Harmonics => self.harmonics.to_value(),
+            P::Steps => self.steps.to_value(),
+            P::Gamma => self.gamma.to_value(),
+            P::Tol => self.tol.to_value(),
+            P::MaxIter => self.max_iter.to_value(),
+            P::Pinv => self.pinv.to_value(),
+            P::Dc => self.dc.to_value(),
+            P::Lambda0 => self.lambda0.to_value(),
+            P::ThetaStep => self.theta_step.to_value(),
+            P::Grid | P::Random | P::Seed | P::Box | P::Horizons | P::Threads | P::Shard => return None,
+        })
+    }
+
+    /// Sets parameter `id` to `value`: a value of the right shape, a word or form its type reads
+    /// (ranges are checked by [`Request::validate_for`], against the system).
+    pub fn set(&mut self, id: ParamId, value: Value) -> Result<(), ConfigError> {
+        fn put<T: ParamType>(field: &mut T, id: ParamId, value: &Value) -> Result<(), ConfigError> {
+            *field = T::from_value(value).map_err(|m| m.error(id, value))?;
+            Ok(())
+        }
+        use ParamId as P;
+        let v = &value;
+        match id {
+            P::System => put(&mut self.system, id, v),
+            P::Algorithm => put(&mut self.algorithm, id, v),
+            P::PoleGuard => put(&mut self.pole_guard, id, v),
+            P::PoleKappa => put(&mut self.pole_kappa, id, v),
+            P::Damping => put(&mut self.damping, id, v),
+            P::Target => put(&mut self.target, id, v),
+            P::Q0 => put(&mut self.q0, id, v),
+            P::Horizon => put(&mut self.horizon, id, v),
+            P::Harmonics => put(&mut self.harmonics, id, v),
+            P::Steps => put(&mut self.steps, id, v),
+            P::Gamma => put(&mut self.gamma, id, v),
+            P::Tol => put(&mut self.tol, id, v),
+            P::MaxIter => put(&mut self.max_iter, id, v),
+            P::Pinv => put(&mut self.pinv, id, v),
+            P::Dc => put(&mut self.dc, id, v),
+            P::Lambda0 => put(&mut self.lambda0, id, v),
+            P::ThetaStep => put(&mut self.theta_step, id, v),
+            P::Grid | P::Random | P::Seed | P::Box | P::Horizons | P::Threads | P::Shard => {
+                Err(ConfigError::NotHeld { flag: id, holder: "a single plan" })
+            }
+        }
     }
 }
 

@@ -7,6 +7,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::config::error::{ConfigError, ParseError};
+use crate::config::params::ParamId;
 use crate::config::ranges::RUNS_MAX;
 use crate::method::algorithm::{Algorithm, DcVariant, PinvVariant, RunSpec};
 
@@ -71,7 +72,7 @@ impl RunList {
     /// 1 to [`RUNS_MAX`] distinct runs.
     pub fn resolve(&self, pinv: PinvVariant, dc: DcVariant, guard_all: bool) -> Result<Vec<RunSpec>, ConfigError> {
         let bad = |problem: String| ConfigError::BadValue {
-            flag: "algorithm",
+            flag: ParamId::Algorithm,
             value: self.to_string(),
             problem,
             expected: RUN_NAMES.to_string(),

@@ -9,7 +9,7 @@ use crate::config::error::ParseError;
 use crate::method::theta_step::{Pair, ThetaStep, RTOL_RANGE};
 
 /// The accepted forms of `--theta-step`, in words.
-fn theta_step_forms() -> String {
+pub fn theta_step_forms() -> String {
     let (lo, hi) = RTOL_RANGE;
     format!(
         "fixed, adaptive, or adaptive:RTOL with RTOL in [{lo:e}, {hi}] (also adaptive-euler, adaptive-heun, adaptive-bs3)"

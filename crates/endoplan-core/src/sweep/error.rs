@@ -2,7 +2,7 @@
 
 use thiserror::Error;
 
-use crate::config::ConfigError;
+use crate::config::{ConfigError, ParamId};
 
 /// Why a sweep's problem set cannot be built or solved.
 #[derive(Debug, Error)]
@@ -11,7 +11,7 @@ pub enum SweepError {
     #[error("--{flag} '{spec}': {problem}; expected {expected}")]
     BadSpec {
         /// The flag.
-        flag: &'static str,
+        flag: ParamId,
         /// The value as given.
         spec: String,
         /// What is wrong with it.
@@ -23,7 +23,7 @@ pub enum SweepError {
     #[error("--{flag} {value} is out of range: expected {range}")]
     OutOfRange {
         /// The flag.
-        flag: &'static str,
+        flag: ParamId,
         /// The value as given.
         value: String,
         /// The accepted range.

@@ -11,7 +11,7 @@ use crate::sweep::problems::SweepProblem;
 use crate::sweep::rows::{ProblemResult, RunRow};
 
 /// Most worker threads a sweep accepts.
-pub const THREADS_MAX: usize = 256;
+pub use crate::config::ranges::THREADS_MAX;
 
 /// Solves one problem with every algorithm of its configuration, exactly as the single run does;
 /// None when `stop` was raised before or while it ran (the problem is then left out).

@@ -4,22 +4,11 @@
 //! horizons (`--horizons T1,T2,…`). Parsing and drawing are deterministic: the same strings and
 //! seed give the same targets in the same order.
 
-use crate::config::COMPONENT_MAX;
+use std::fmt;
+
+pub use crate::config::ranges::{BOX_FORM, GRID_AXIS_MAX, GRID_FORM, PROBLEMS_MAX, RANDOM_MAX};
+use crate::config::{ParamId, COMPONENT_MAX};
 use crate::sweep::error::SweepError;
-
-/// Most points along one axis of a grid.
-pub const GRID_AXIS_MAX: usize = 1000;
-/// Most problems in one sweep (targets × horizons).
-pub const PROBLEMS_MAX: usize = 100_000;
-/// Most random targets.
-pub const RANDOM_MAX: usize = PROBLEMS_MAX;
-
-/// The accepted form of `--grid`, for error messages.
-pub const GRID_FORM: &str =
-    "A0:A1:NA,B0:B1:NB[,…], one range per output coordinate in order, with finite A0 ≤ A1 (|value| ≤ 1e6) and NA in [1, 1000]";
-/// The accepted form of `--box`, for error messages.
-pub const BOX_FORM: &str =
-    "A0:A1,B0:B1[,…], one range per output coordinate in order, with finite A0 ≤ A1 (|value| ≤ 1e6)";
 
 /// `n` evenly spaced values from `lo` to `hi` inclusive (`n` = 1 gives `lo`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,11 +73,11 @@ pub struct TargetBox {
     pub intervals: Vec<Interval>,
 }
 
-fn bad(flag: &'static str, spec: &str, problem: String, expected: &str) -> SweepError {
+fn bad(flag: ParamId, spec: &str, problem: String, expected: &str) -> SweepError {
     SweepError::BadSpec { flag, spec: spec.to_string(), problem, expected: expected.to_string() }
 }
 
-fn number(flag: &'static str, spec: &str, expected: &str, axis: &str, text: &str) -> Result<f64, SweepError> {
+fn number(flag: ParamId, spec: &str, expected: &str, axis: &str, text: &str) -> Result<f64, SweepError> {
     let v: f64 = text
         .trim()
         .parse()
@@ -99,7 +88,7 @@ fn number(flag: &'static str, spec: &str, expected: &str, axis: &str, text: &str
     Ok(v)
 }
 
-fn ordered(flag: &'static str, spec: &str, expected: &str, axis: &str, lo: f64, hi: f64) -> Result<(), SweepError> {
+fn ordered(flag: ParamId, spec: &str, expected: &str, axis: &str, lo: f64, hi: f64) -> Result<(), SweepError> {
     if lo > hi {
         return Err(bad(flag, spec, format!("the {axis} range {lo}:{hi} is reversed"), expected));
     }
@@ -114,7 +103,7 @@ type Range<'s, 'n> = (&'n str, f64, f64, Vec<&'s str>);
 /// its coordinate's name, LO, HI and the extra fields. `shape` names the range's form in
 /// messages ("LO:HI:N").
 fn split_ranges<'s, 'n>(
-    flag: &'static str,
+    flag: ParamId,
     spec: &'s str,
     names: &[&'n str],
     form: &str,
@@ -142,7 +131,7 @@ fn split_ranges<'s, 'n>(
 
 /// Parses `--grid A0:A1:NA,B0:B1:NB[,…]` over the output coordinates `names`.
 pub fn parse_grid(spec: &str, names: &[&str]) -> Result<Grid, SweepError> {
-    let flag = "grid";
+    let flag = ParamId::Grid;
     let mut axes = Vec::with_capacity(names.len());
     for (axis, lo, hi, rest) in split_ranges(flag, spec, names, GRID_FORM, "LO:HI:N", 1)? {
         let count = rest[0].trim();
@@ -159,7 +148,7 @@ pub fn parse_grid(spec: &str, names: &[&str]) -> Result<Grid, SweepError> {
 
 /// Parses `--box A0:A1,B0:B1[,…]` over the output coordinates `names`.
 pub fn parse_box(spec: &str, names: &[&str]) -> Result<TargetBox, SweepError> {
-    let intervals = split_ranges("box", spec, names, BOX_FORM, "LO:HI", 0)?
+    let intervals = split_ranges(ParamId::Box, spec, names, BOX_FORM, "LO:HI", 0)?
         .into_iter()
         .map(|(_, lo, hi, _)| Interval { lo, hi })
         .collect();
@@ -193,6 +182,22 @@ impl Grid {
                 .collect();
         }
         out
+    }
+}
+
+impl fmt::Display for Grid {
+    /// The form `--grid` reads back to the same grid: `A0:A1:NA,B0:B1:NB`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let ranges: Vec<String> = self.axes.iter().map(|a| format!("{}:{}:{}", a.lo, a.hi, a.n)).collect();
+        f.write_str(&ranges.join(","))
+    }
+}
+
+impl fmt::Display for TargetBox {
+    /// The form `--box` reads back to the same box: `A0:A1,B0:B1`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let ranges: Vec<String> = self.intervals.iter().map(|i| format!("{}:{}", i.lo, i.hi)).collect();
+        f.write_str(&ranges.join(","))
     }
 }
 
@@ -301,6 +306,16 @@ mod tests {
             assert!(e.contains("[1, 1000]"), "{e}");
             assert!(!e.contains('\n'), "{e}");
         }
+    }
+
+    #[test]
+    fn grids_and_boxes_read_back_from_their_text() {
+        for spec in ["-1:2:4,0.5:0.5:1,-3.5:0:8", "0.1:2:20,0.1:2:20", "1e-3:0.30000000000000004:7,0:1:1"] {
+            let g = parse_grid(spec, &BALL).unwrap();
+            assert_eq!(parse_grid(&g.to_string(), &BALL).unwrap(), g, "{spec}");
+        }
+        let b = parse_box("-0.5:2,0:1e-9,-3:3", &BALL).unwrap();
+        assert_eq!(parse_box(&b.to_string(), &BALL).unwrap(), b);
     }
 
     #[test]

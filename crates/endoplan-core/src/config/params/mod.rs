@@ -1,0 +1,202 @@
+//! Every parameter a user can set, declared once ([`table`]): for each its id ([`ParamId`]),
+//! name, type and range ([`Kind`]), CLI flag, Python keyword, explorer label and help text. The
+//! front ends derive from this declaration: the CLI's flags and help, the explorer's fields, the
+//! Python signature's keywords and `defaults()`, the docs' flag table ([`text`]). Values cross
+//! the front ends as one small type ([`Value`]), read from and written into a
+//! [`Request`](crate::config::Request) (and the sweep's problem set) by id with `get` and `set`.
+//!
+//! The default of a parameter is the core's [`Defaults`](crate::config::Defaults), as
+//! `Request::default()` holds it ([`ParamId::default_value`]); its range is [`config::ranges`]'s
+//! (crate::config::ranges), which the table names.
+
+pub mod table;
+pub mod text;
+pub mod value;
+
+use std::fmt;
+
+use crate::config::defaults::Defaults;
+use crate::config::error::ConfigError;
+use crate::config::ranges::{check_count, check_range};
+use crate::config::request::Request;
+
+pub use table::ParamId;
+pub use value::{Mismatch, ParamType, Value};
+
+/// Which value holds a parameter: the single plan's request, or the sweep's problem set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Scope {
+    /// A planning parameter ([`Request`]): the single run, the sweep's base problem, the
+    /// explorer's plan, Python's `plan` and `sweep`.
+    Plan,
+    /// A sweep parameter (the sweep's problem set): which problems are solved, and on how many
+    /// threads.
+    Sweep,
+}
+
+/// An interval of numbers: [lo, hi], or (lo, hi] with `open_lo`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    /// The lower end.
+    pub lo: f64,
+    /// The upper end.
+    pub hi: f64,
+    /// Whether `lo` itself is excluded.
+    pub open_lo: bool,
+}
+
+impl Bounds {
+    /// [lo, hi].
+    pub const fn closed((lo, hi): (f64, f64)) -> Self {
+        Self { lo, hi, open_lo: false }
+    }
+
+    /// (lo, hi].
+    pub const fn open_lo((lo, hi): (f64, f64)) -> Self {
+        Self { lo, hi, open_lo: true }
+    }
+
+    /// Whether `v` is finite and inside.
+    pub fn contains(&self, v: f64) -> bool {
+        v.is_finite() && (if self.open_lo { v > self.lo } else { v >= self.lo }) && v <= self.hi
+    }
+
+    /// "(0, 1]", "[1e-13, 1000]".
+    pub fn interval(&self) -> String {
+        let (lo, hi) = (self.lo, self.hi);
+        if self.open_lo {
+            format!("({lo}, {hi}]")
+        } else {
+            format!("[{lo}, {hi}]")
+        }
+    }
+}
+
+/// How many numbers a list parameter takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Length {
+    /// r: the system's output.
+    Output,
+    /// n: the system's state.
+    State,
+    /// s = m(2h + 1): the controls' coefficients.
+    Lambda,
+    /// `lo` to `hi` numbers.
+    Between(usize, usize),
+}
+
+/// A parameter's type and accepted values.
+#[derive(Debug, Clone, Copy)]
+pub enum Kind {
+    /// One of a fixed set of words (a core enum's `FromStr`).
+    Word(&'static [&'static str]),
+    /// A text parsed by the core type's `FromStr`; the accepted forms in words.
+    Form(fn() -> String),
+    /// `on` or `off` on the command line, a boolean elsewhere.
+    OnOff,
+    /// A flag without a value on the command line (given: true), a boolean elsewhere.
+    Switch,
+    /// A whole number in [lo, hi].
+    Count(u64, u64),
+    /// A number.
+    Number(Bounds),
+    /// Comma-separated numbers on the command line, a sequence elsewhere; each inside `each`.
+    List(Length, Bounds),
+}
+
+/// One declared parameter.
+#[derive(Debug, Clone, Copy)]
+pub struct Param {
+    /// Its id.
+    pub id: ParamId,
+    /// Its name as documents (and plan files) spell it: `max_iter`, `algorithm`.
+    pub name: &'static str,
+    /// The CLI flag without its dashes: `max-iter`.
+    pub flag: &'static str,
+    /// The Python keyword (`runs` for `--algorithm`), or `None` where Python does not take it.
+    pub python: Option<&'static str>,
+    /// The explorer's label, or `None` where the explorer does not show it.
+    pub label: Option<&'static str>,
+    /// Which value holds it.
+    pub scope: Scope,
+    /// Its type and range.
+    pub kind: Kind,
+    /// The placeholder of its value in the CLI's help (`N`, `Y1,...,Yr`).
+    pub value_name: &'static str,
+    /// What it is, in one sentence without its range or default (the front ends add those).
+    pub help: &'static str,
+    /// What an unset value means (the default of an optional parameter: "the system's"), or ""
+    /// where the parameter always has a value.
+    pub unset: &'static str,
+}
+
+impl ParamId {
+    /// Its declaration.
+    pub fn param(self) -> &'static Param {
+        &table::PARAMS[self as usize]
+    }
+
+    /// The parameter of the CLI flag `flag` (without dashes).
+    pub fn of_flag(flag: &str) -> Option<ParamId> {
+        table::PARAMS.iter().find(|p| p.flag == flag).map(|p| p.id)
+    }
+
+    /// The parameter named `name` (as [`Param::name`] spells it).
+    pub fn of_name(name: &str) -> Option<ParamId> {
+        table::PARAMS.iter().find(|p| p.name == name).map(|p| p.id)
+    }
+
+    /// The parameters of `scope`, in declaration order.
+    pub fn of_scope(scope: Scope) -> impl Iterator<Item = ParamId> {
+        table::PARAMS.iter().filter(move |p| p.scope == scope).map(|p| p.id)
+    }
+
+    /// Its default: what `Request::default()` holds (the core's [`Defaults`]), and for the sweep's
+    /// parameters the seed [`Defaults::SEED`], the others unset.
+    pub fn default_value(self) -> Value {
+        match self.param().scope {
+            Scope::Plan => Request::default().get(self).unwrap_or(Value::Unset),
+            Scope::Sweep if self == ParamId::Seed => Defaults::SEED.to_value(),
+            Scope::Sweep => Value::Unset,
+        }
+    }
+
+    /// Whether `Value::Unset` is accepted (an optional parameter: its default is unset).
+    pub fn optional(self) -> bool {
+        self.default_value() == Value::Unset
+    }
+
+    /// `v` against a number parameter's declared range (one line naming the flag and the range).
+    pub fn check_number(self, v: f64) -> Result<(), ConfigError> {
+        match self.param().kind {
+            Kind::Number(b) => check_range(self, v, b.lo, b.hi, b.open_lo),
+            _ => Ok(()),
+        }
+    }
+
+    /// `v` against a count parameter's declared range.
+    pub fn check_count(self, v: usize) -> Result<(), ConfigError> {
+        match self.param().kind {
+            Kind::Count(lo, hi) => {
+                let clamp = |x: u64| usize::try_from(x).unwrap_or(usize::MAX);
+                check_count(self, v, clamp(lo), clamp(hi))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+impl fmt::Display for ParamId {
+    /// The CLI flag without its dashes (`max-iter`): the messages write `--{id}`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.param().flag)
+    }
+}
+
+/// Every declared parameter, in declaration order (the CLI's help order).
+pub fn params() -> &'static [Param] {
+    &table::PARAMS
+}
+
+#[cfg(test)]
+mod tests;
