@@ -18,14 +18,15 @@ from . import _endoplan
 from ._endoplan import Plan, Run, Sweep, __version__, defaults, systems
 
 
-def _with_the_cores_defaults(native):
-    """`native` with a signature whose defaults are the core's values (``defaults()``), for
-    ``help()``, ``inspect`` and IDEs: the compiled function's own signature shows them as ``...``
-    (its defaults are the core's constants, which Python cannot print)."""
-    values = _endoplan.defaults()
+def _with_the_declared_defaults(native):
+    """`native` with a signature whose defaults are the core's (its parameter declaration,
+    ``_endoplan.parameters()``: None where a parameter is unset by default), for ``help()``,
+    ``inspect`` and IDEs: the compiled function's own signature shows them as ``...`` (its
+    arguments are read by the declaration, which Python cannot print)."""
+    declared = {p["python"]: p["default"] for p in _endoplan.parameters() if p["python"]}
     signature = inspect.signature(native)
     parameters = [
-        p.replace(default=values.get(p.name, p.default)) if p.default is Ellipsis else p
+        p.replace(default=declared.get(p.name, p.default)) if p.default is Ellipsis else p
         for p in signature.parameters.values()
     ]
 
@@ -38,7 +39,7 @@ def _with_the_cores_defaults(native):
     return call
 
 
-plan = _with_the_cores_defaults(_endoplan.plan)
-sweep = _with_the_cores_defaults(_endoplan.sweep)
+plan = _with_the_declared_defaults(_endoplan.plan)
+sweep = _with_the_declared_defaults(_endoplan.sweep)
 
 __all__ = ["Plan", "Run", "Sweep", "__version__", "defaults", "plan", "sweep", "systems"]

@@ -1,7 +1,7 @@
 """Type stubs of endoplan (the extension module endoplan._endoplan, re-exported).
 
-The defaults written here are the core's (``endoplan.defaults()``); the tests check that they
-agree.
+The parameter lists of ``plan`` and ``sweep`` are generated from the core's parameter declaration
+(``python python/tools/stubs.py``); the tests check that they agree with it and with the module.
 """
 
 from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
@@ -195,24 +195,26 @@ class Sweep:
         """The CLI's summary table."""
 
 def plan(
+    # BEGIN generated from the parameter declaration: python python/tools/stubs.py
     system: str = "ball",
     *,
+    runs: Runs = ("pinv", "dc"),
+    pole_guard: bool = False,
+    pole_kappa: float = 1.0,
+    damping: Damping = "none",
     target: Optional[ArrayLike1] = None,
     q0: Optional[ArrayLike1] = None,
-    runs: Runs = ("pinv", "dc"),
     horizon: Optional[float] = None,
     harmonics: int = 2,
     steps: int = 1000,
     gamma: float = 0.02,
     tol: float = 0.0001,
     max_iter: int = 20000,
-    damping: Damping = "none",
-    pole_guard: bool = False,
-    pole_kappa: float = 1.0,
     pinv: str = "l2",
     dc: str = "projected",
     lambda0: Optional[ArrayLike1] = None,
     theta_step: str = "fixed",
+    # END generated
 ) -> Plan:
     """Plans a motion: solves one problem with every requested run, exactly as the CLI's single
     run does (``endoplan --json`` with the same flags gives the same numbers), with the GIL
@@ -224,6 +226,7 @@ def plan(
     raises ``KeyboardInterrupt`` after the current iteration."""
 
 def sweep(
+    # BEGIN generated from the parameter declaration: python python/tools/stubs.py
     system: str = "ball",
     *,
     grid: Optional[str] = None,
@@ -232,22 +235,23 @@ def sweep(
     box: Optional[str] = None,
     horizons: Optional[ArrayLike1] = None,
     threads: Optional[int] = None,
+    runs: Runs = ("pinv", "dc"),
+    pole_guard: bool = False,
+    pole_kappa: float = 1.0,
+    damping: Damping = "none",
     target: Optional[ArrayLike1] = None,
     q0: Optional[ArrayLike1] = None,
-    runs: Runs = ("pinv", "dc"),
     horizon: Optional[float] = None,
     harmonics: int = 2,
     steps: int = 1000,
     gamma: float = 0.02,
     tol: float = 0.0001,
     max_iter: int = 20000,
-    damping: Damping = "none",
-    pole_guard: bool = False,
-    pole_kappa: float = 1.0,
     pinv: str = "l2",
     dc: str = "projected",
     lambda0: Optional[ArrayLike1] = None,
     theta_step: str = "fixed",
+    # END generated
 ) -> Sweep:
     """Solves many problems, exactly as ``endoplan sweep`` does: a ``grid`` of targets
     ("A0:A1:NA,B0:B1:NB[,…]" over the output's coordinates) and/or ``random`` targets drawn from

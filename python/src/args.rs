@@ -1,194 +1,277 @@
-//! The Python arguments of `plan` and `sweep`, parsed into the core's request.
+//! The Python arguments of `plan` and `sweep`, read by the core's parameter declaration.
 //!
-//! Every word (system, runs, damping, pinv, dc, theta_step) is parsed by the core type's own `FromStr` and
-//! every number and count is checked by the core's range checks ([`Request::validate_for`],
-//! [`config::parse_count`]), so a bad value raises `ValueError` with the message the CLI prints
-//! for the same flag. Every default is the core's [`Defaults`] (the `#[pyo3(signature)]`s
-//! name them).
+//! Every keyword is a declared parameter (its `python` name: `runs` is `--algorithm`); its value
+//! becomes the core's [`Value`] by the parameter's kind, and the core's `set` reads it into the
+//! request or problem set, so a word is parsed by the core type's `FromStr` and a range is
+//! checked by the core's validation: a bad value raises `ValueError` with the message the CLI
+//! prints for the same flag. A value of the wrong type or shape (a string for a number, a 2-D
+//! sequence for a target) raises `TypeError` in one line that names the keyword. The keywords of
+//! the signatures are spelled out once ([`planning_keywords!`]); the tests compare them with the
+//! declaration (`_endoplan.parameters()`).
 
 use std::fmt::Display;
-use std::str::FromStr;
 
-use endoplan_core::config::{self, Defaults, Request, RunList};
-use endoplan_core::method::inverse::Damping;
-use endoplan_core::method::planner::{DcVariant, PinvVariant};
-use endoplan_core::method::theta_step::ThetaStep;
-use endoplan_core::systems::SystemKey;
-use numpy::{AllowTypeChange, PyArrayLike1};
-use pyo3::exceptions::PyValueError;
+use endoplan_core::config::params::{params, Kind, Param};
+use endoplan_core::config::{ConfigError, ParamId, Request, Scope, Value};
+use endoplan_core::sweep::{ProblemSet, SweepError};
+use numpy::{PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-
-/// A 1-D array argument: any sequence of numbers or a 1-D NumPy array.
-pub type Numbers<'py> = PyArrayLike1<'py, f64, AllowTypeChange>;
+use pyo3::types::{PyBool, PyBytes, PyFloat, PyInt, PyString};
 
 /// A core error as the `ValueError` Python sees.
 pub fn value_error(e: impl Display) -> PyErr {
     PyValueError::new_err(e.to_string())
 }
 
-/// A Python parameter and the CLI flag it mirrors, for the messages of words that do not parse.
-pub trait Param {
-    /// The Python parameter.
-    const NAME: &'static str;
-}
+/// A keyword's argument: the object given, or nothing (the declaration's default).
+#[derive(Debug, Default)]
+pub struct Arg<'py>(Option<Bound<'py, PyAny>>);
 
-impl Param for SystemKey {
-    const NAME: &'static str = "system";
-}
-impl Param for PinvVariant {
-    const NAME: &'static str = "pinv";
-}
-impl Param for DcVariant {
-    const NAME: &'static str = "dc";
-}
-impl Param for RunList {
-    const NAME: &'static str = "runs";
-}
-impl Param for Damping {
-    const NAME: &'static str = "damping";
-}
-impl Param for ThetaStep {
-    const NAME: &'static str = "theta_step";
-}
-
-/// The `ValueError` of `text` that the core's parser of `T` refused, as clap reports it for
-/// the flag ("invalid value 'X' for …: <the core's message>").
-fn parse<T>(text: &str) -> PyResult<T>
-where
-    T: FromStr + Param,
-    T::Err: Display,
-{
-    text.parse::<T>().map_err(|e| PyValueError::new_err(format!("invalid value '{text}' for {}: {e}", T::NAME)))
-}
-
-/// A word argument (`system="ball"`, `pinv="l2"`, `dc="projected"`), parsed by the core type.
-#[derive(Debug, Clone, Copy)]
-pub struct Word<T>(pub T);
-
-impl<'a, 'py, T> FromPyObject<'a, 'py> for Word<T>
-where
-    T: FromStr + Param,
-    T::Err: Display,
-{
-    type Error = PyErr;
-    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        let text: String = obj.extract()?;
-        parse(&text).map(Word)
+impl Arg<'_> {
+    /// No argument: the parameter keeps its default.
+    pub fn absent() -> Self {
+        Arg(None)
     }
 }
 
-/// `runs=("pinv", "dc")` or `runs="pinv,dc"`: the words of `--algorithm`, parsed by
-/// [`RunList`].
-#[derive(Debug, Clone)]
-pub struct Runs(pub RunList);
-
-impl<'a, 'py> FromPyObject<'a, 'py> for Runs {
+impl<'a, 'py> FromPyObject<'a, 'py> for Arg<'py> {
     type Error = PyErr;
     fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        let text = match obj.extract::<String>() {
-            Ok(s) => s,
-            Err(_) => {
-                let words: PyResult<Vec<String>> = obj.try_iter()?.map(|w| w?.extract::<String>()).collect();
-                words?.join(",")
+        Ok(Arg(Some(obj.to_owned())))
+    }
+}
+
+/// The signature's keywords as given, by name (`r#box` is `box`).
+pub struct Given<'py>(pub Vec<(&'static str, Arg<'py>)>);
+
+/// The Python keyword `name`'s parameter.
+fn param_of(name: &str) -> PyResult<&'static Param> {
+    let name = name.trim_start_matches("r#");
+    params()
+        .iter()
+        .find(|p| p.python == Some(name))
+        .ok_or_else(|| PyTypeError::new_err(format!("'{name}' is not a declared parameter")))
+}
+
+/// A short repr of `obj` for a message, on one line.
+fn shown(obj: &Bound<'_, PyAny>) -> String {
+    let r = obj.repr().map(|r| r.to_string()).unwrap_or_else(|_| "?".into());
+    let r = r.split_whitespace().collect::<Vec<_>>().join(" ");
+    if r.chars().count() > 60 {
+        format!("{}…", r.chars().take(59).collect::<String>())
+    } else {
+        r
+    }
+}
+
+/// The `TypeError` of `obj` given for `p`: "invalid value 'x' for gamma: expected a number, got str".
+fn wrong_type(p: &Param, obj: &Bound<'_, PyAny>, expected: &str, got: Option<String>) -> PyErr {
+    let got = got.unwrap_or_else(|| obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into()));
+    let keyword = p.python.unwrap_or(p.name);
+    PyTypeError::new_err(format!("invalid value {} for {keyword}: expected {expected}, got {got}", shown(obj)))
+}
+
+/// A NumPy shape as Python writes it: `(3, 1)`, `(3,)`.
+fn shape(dims: &[usize]) -> String {
+    match dims {
+        [one] => format!("({one},)"),
+        dims => format!("({})", dims.iter().map(usize::to_string).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// Whether `obj` is a number: an int or float (NumPy's scalars too), not a bool or a string.
+fn is_number(obj: &Bound<'_, PyAny>) -> bool {
+    !obj.is_instance_of::<PyBool>()
+        && !obj.is_instance_of::<PyString>()
+        && !obj.is_instance_of::<PyBytes>()
+        && (obj.is_instance_of::<PyFloat>()
+            || obj.is_instance_of::<PyInt>()
+            || obj.hasattr("__float__").unwrap_or(false))
+        && !obj.hasattr("__len__").unwrap_or(false)
+}
+
+/// `obj` as a 1-D sequence of numbers: a 1-D NumPy array of numbers, or a sequence of numbers.
+fn numbers(p: &Param, obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    const WANT: &str = "a 1-D sequence of numbers";
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
+        return Err(wrong_type(p, obj, WANT, None));
+    }
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        if a.ndim() != 1 {
+            return Err(wrong_type(
+                p,
+                obj,
+                WANT,
+                Some(format!("a {}-D array of shape {}", a.ndim(), shape(a.shape()))),
+            ));
+        }
+        return Ok(a.to_vec().unwrap_or_else(|_| a.to_owned_array().iter().copied().collect()));
+    }
+    if obj.hasattr("ndim")? && obj.hasattr("dtype")? {
+        let ndim: usize = obj.getattr("ndim")?.extract()?;
+        let kind: String = obj.getattr("dtype")?.getattr("kind")?.extract()?;
+        if ndim != 1 || !"biuf".contains(kind.as_str()) {
+            let got = format!("a {ndim}-D array of dtype {}", obj.getattr("dtype")?.str()?);
+            return Err(wrong_type(p, obj, WANT, Some(got)));
+        }
+        let floats = obj.call_method1("astype", ("float64",))?;
+        return numbers(p, &floats);
+    }
+    let Ok(items) = obj.try_iter() else { return Err(wrong_type(p, obj, WANT, None)) };
+    let mut out = Vec::new();
+    for item in items {
+        let item = item?;
+        if !is_number(&item) {
+            let nested = item.hasattr("__len__").unwrap_or(false) && !item.is_instance_of::<PyString>();
+            let got =
+                if nested { "a nested sequence (2-D)".to_string() } else { format!("an element {}", shown(&item)) };
+            return Err(wrong_type(p, obj, WANT, Some(got)));
+        }
+        out.push(item.extract::<f64>().map_err(|_| wrong_type(p, obj, WANT, None))?);
+    }
+    Ok(out)
+}
+
+/// `obj` as text: a string, for `runs` also a sequence of strings (joined by commas), for
+/// `damping` also a number (as Rust prints it, which reads back exactly).
+fn text(p: &Param, obj: &Bound<'_, PyAny>) -> PyResult<String> {
+    if let Ok(s) = obj.cast::<PyString>() {
+        return Ok(s.to_string());
+    }
+    match p.id {
+        ParamId::Damping if is_number(obj) => return Ok(obj.extract::<f64>()?.to_string()),
+        ParamId::Algorithm if obj.try_iter().is_ok() => {
+            let words: PyResult<Vec<String>> = obj
+                .try_iter()?
+                .map(|w| w?.cast_into::<PyString>().map(|s| s.to_string()).map_err(PyErr::from))
+                .collect();
+            return words
+                .map(|w| w.join(","))
+                .map_err(|_| wrong_type(p, obj, "a string or a sequence of strings", None));
+        }
+        _ => {}
+    }
+    let expected = match p.id {
+        ParamId::Algorithm => "a string or a sequence of strings".to_string(),
+        ParamId::Damping => "a string or a number".to_string(),
+        _ => match p.kind {
+            Kind::Word(words) => format!("a string, one of {}", words.join(", ")),
+            _ => "a string".to_string(),
+        },
+    };
+    Err(wrong_type(p, obj, &expected, None))
+}
+
+/// The core's value of `obj` given for `p`, by the parameter's kind (`None`: unset, for an
+/// optional parameter).
+pub fn value_of(p: &Param, obj: &Bound<'_, PyAny>) -> PyResult<Value> {
+    if obj.is_none() {
+        return if p.id.optional() { Ok(Value::Unset) } else { Err(wrong_type(p, obj, expected(p), None)) };
+    }
+    match p.kind {
+        Kind::OnOff | Kind::Switch => match obj.cast::<PyBool>() {
+            Ok(b) => Ok(Value::Bool(b.is_true())),
+            Err(_) => Err(wrong_type(p, obj, "True or False", None)),
+        },
+        Kind::Count(..) => {
+            if obj.is_instance_of::<PyBool>() || !(obj.is_instance_of::<PyInt>() || obj.hasattr("__index__")?) {
+                return Err(wrong_type(p, obj, "an integer", None));
             }
-        };
-        parse(&text).map(Runs)
+            // Its decimal text, read as the CLI reads the flag's (a negative or huge value gets its message).
+            let digits = obj.call_method0("__index__")?.str()?.to_string();
+            p.parse(&digits).map_err(|e| message(p, e))
+        }
+        Kind::Number(_) if is_number(obj) => Ok(Value::Number(obj.extract::<f64>()?)),
+        Kind::Number(_) => Err(wrong_type(p, obj, "a number", None)),
+        Kind::List(..) => numbers(p, obj).map(Value::Numbers),
+        Kind::Word(_) | Kind::Form(_) => text(p, obj).map(Value::Text),
     }
 }
 
-impl Default for Runs {
-    fn default() -> Self {
-        Runs(Defaults::runs())
+/// What `p` takes, for the message of `None`.
+fn expected(p: &Param) -> &'static str {
+    match p.kind {
+        Kind::OnOff | Kind::Switch => "True or False",
+        Kind::Count(..) => "an integer",
+        Kind::Number(_) => "a number",
+        Kind::List(..) => "a 1-D sequence of numbers",
+        Kind::Word(_) | Kind::Form(_) => "a string",
     }
 }
 
-/// `damping="none"`, `"adaptive"`, `"adaptive:EPS:MU_MAX"` or a number μ, parsed by
-/// [`Damping`]'s `FromStr` (a number as Rust prints it, which reads back exactly).
-#[derive(Debug, Clone, Copy)]
-pub struct DampingArg(pub Damping);
-
-impl<'a, 'py> FromPyObject<'a, 'py> for DampingArg {
-    type Error = PyErr;
-    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        let text = match obj.extract::<String>() {
-            Ok(s) => s,
-            Err(_) => obj.extract::<f64>()?.to_string(),
-        };
-        parse(&text).map(DampingArg)
+/// The `ValueError` of a value the core refused: the CLI's message, and for a word or form that
+/// does not parse the CLI's form of it with the Python keyword ("invalid value 'X' for runs: …").
+fn message(p: &Param, e: ConfigError) -> PyErr {
+    match e {
+        ConfigError::Unparsed { value, problem, .. } => {
+            PyValueError::new_err(format!("invalid value '{value}' for {}: {problem}", p.python.unwrap_or(p.name)))
+        }
+        e => value_error(e),
     }
 }
 
-/// A count argument as the CLI's count flags parse it: the core's [`config::parse_count`] of
-/// its decimal text, so a negative or out-of-range value gets the CLI's message.
-pub fn count(flag: &'static str, value: i64, lo: usize, hi: usize) -> PyResult<usize> {
-    config::parse_count(flag, &value.to_string(), lo, hi).map_err(value_error)
-}
-
-/// A 1-D array argument as a list of numbers (None stays None: the system's default).
-pub fn numbers(v: Option<Numbers<'_>>) -> Option<Vec<f64>> {
-    v.map(|a| a.as_array().iter().copied().collect())
-}
-
-/// The problem and algorithm arguments shared by `plan` and `sweep`, as Python gave them.
-pub struct PlanArgs<'py> {
-    /// `system`.
-    pub system: Word<SystemKey>,
-    /// `target` (y_d).
-    pub target: Option<Numbers<'py>>,
-    /// `q0`.
-    pub q0: Option<Numbers<'py>>,
-    /// `runs` (`--algorithm`).
-    pub runs: Runs,
-    /// `horizon` (T).
-    pub horizon: Option<f64>,
-    /// `harmonics` (h).
-    pub harmonics: i64,
-    /// `steps` (N).
-    pub steps: i64,
-    /// `gamma` (γ).
-    pub gamma: f64,
-    /// `tol`.
-    pub tol: f64,
-    /// `max_iter`.
-    pub max_iter: i64,
-    /// `damping`.
-    pub damping: DampingArg,
-    /// `pole_guard`.
-    pub pole_guard: bool,
-    /// `pole_kappa` (κ).
-    pub pole_kappa: f64,
-    /// `pinv`.
-    pub pinv: Word<PinvVariant>,
-    /// `dc`.
-    pub dc: Word<DcVariant>,
-    /// `lambda0` (λ0).
-    pub lambda0: Option<Numbers<'py>>,
-    /// `theta_step` (`--theta-step`).
-    pub theta_step: Word<ThetaStep>,
-}
-
-impl PlanArgs<'_> {
-    /// The core's request of these arguments, with the counts checked as the CLI parses them
-    /// (the other values are checked against the system by [`Request::validate_for`]).
-    pub fn request(self) -> PyResult<Request> {
-        Ok(Request {
-            algorithm: self.runs.0,
-            pole_guard: self.pole_guard,
-            pole_kappa: self.pole_kappa,
-            damping: self.damping.0,
-            pinv: self.pinv.0,
-            dc: self.dc.0,
-            system: self.system.0,
-            target: numbers(self.target),
-            q0: numbers(self.q0),
-            horizon: self.horizon,
-            harmonics: count("harmonics", self.harmonics, 0, config::HARMONICS_MAX)?,
-            steps: count("steps", self.steps, config::STEPS_RANGE.0, config::STEPS_RANGE.1)?,
-            gamma: self.gamma,
-            tol: self.tol,
-            max_iter: count("max-iter", self.max_iter, 0, config::MAX_ITER_MAX)?,
-            lambda0: numbers(self.lambda0),
-            theta_step: self.theta_step.0,
-        })
+/// The arguments given, as (parameter, value), planning parameters first (a grid is read over
+/// the system's coordinates).
+fn values(given: Given<'_>) -> PyResult<Vec<(&'static Param, Value)>> {
+    let mut out = Vec::new();
+    for (name, arg) in given.0 {
+        let p = param_of(name)?;
+        if let Some(obj) = arg.0 {
+            out.push((p, value_of(p, &obj)?));
+        }
     }
+    out.sort_by_key(|(p, _)| p.scope != Scope::Plan);
+    Ok(out)
 }
+
+/// The request of `plan`'s arguments.
+pub fn request(given: Given<'_>) -> PyResult<Request> {
+    let mut r = Request::default();
+    for (p, v) in values(given)? {
+        r.set(p.id, v).map_err(|e| message(p, e))?;
+    }
+    Ok(r)
+}
+
+/// The problem set of `sweep`'s arguments.
+pub fn problem_set(given: Given<'_>) -> PyResult<ProblemSet> {
+    let mut set = ProblemSet::default();
+    for (p, v) in values(given)? {
+        set.set(p.id, v).map_err(|e| match e {
+            SweepError::Config { source } => message(p, source),
+            e => value_error(e),
+        })?;
+    }
+    Ok(set)
+}
+
+/// Calls `$callback! { $($head)* ; system; <sweep keywords>, <planning keywords> }`: the
+/// keywords of `plan` (and, with `sweep`, of `sweep`) in the declaration's order, once for both
+/// signatures. A test compares them with `_endoplan.parameters()`.
+macro_rules! planning_keywords {
+    ($callback:ident { $($head:tt)* } $(, $extra:ident)*) => {
+        $callback! {
+            $($head)* ; system; $($extra,)* runs, pole_guard, pole_kappa, damping, target, q0, horizon, harmonics,
+            steps, gamma, tol, max_iter, pinv, dc, lambda0, theta_step
+        }
+    };
+}
+
+/// A `#[pyfunction]` named `$name` whose signature is `($first=…, *, $kw=…, …)`, every
+/// argument an [`Arg`] (absent: the declaration's default), and whose body sees them as
+/// [`Given`] `$given`.
+macro_rules! with_keywords {
+    ($(#[$meta:meta])* fn $name:ident($py:ident, $given:ident) -> $ret:ty $body:block ; $first:ident; $($kw:ident),*) => {
+        $(#[$meta])*
+        #[pyfunction]
+        #[pyo3(signature = ($first = Arg::absent(), *, $($kw = Arg::absent()),*))]
+        #[allow(clippy::too_many_arguments)]
+        pub fn $name<'py>($py: Python<'py>, $first: Arg<'py>, $($kw: Arg<'py>),*) -> $ret {
+            let $given = Given(vec![(stringify!($first), $first), $((stringify!($kw), $kw)),*]);
+            $body
+        }
+    };
+}
+
+pub(crate) use {planning_keywords, with_keywords};

@@ -20,6 +20,7 @@ use pyo3::prelude::*;
 fn _endoplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(systems::systems, m)?)?;
     m.add_function(wrap_pyfunction!(systems::defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(systems::parameters, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_class::<plan::Plan>()?;

@@ -5,20 +5,19 @@
 
 use std::ops::ControlFlow;
 
-use endoplan_core::config::{Defaults, Request};
-use endoplan_core::method::planner::{DcVariant, IterationRecord, PinvVariant, RunSpec, Status};
-use endoplan_core::method::theta_step::ThetaStep;
+use endoplan_core::config::Request;
+use endoplan_core::method::planner::{IterationRecord, RunSpec, Status};
 use endoplan_core::method::trajectory::Trajectory;
 use endoplan_core::model::SpeedHooks;
 use endoplan_core::report::{Document, RunJson, SingleRunJson, ThetaJson};
 use endoplan_core::session::{self, Recorder};
-use endoplan_core::systems::{with_system, SystemKey, Visit};
+use endoplan_core::systems::{with_system, Visit};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::{PyIndexError, PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
-use crate::args::{value_error, DampingArg, Numbers, PlanArgs, Runs, Word};
+use crate::args::{self, planning_keywords, value_error, with_keywords, Arg, Given};
 use crate::convert::{array1, array2, json, or_nan, word};
 use crate::interrupt;
 
@@ -460,72 +459,26 @@ impl Plan {
     }
 }
 
-/// Plans a motion: solves one problem with every requested run, exactly as the CLI's single
-/// run does (`endoplan --json` with the same flags gives the same numbers), with the GIL
-/// released.
-///
-/// Parameters mirror the CLI's flags (`runs` is `--algorithm`, `max_iter` is `--max-iter`, …)
-/// and default to the same values (`endoplan.defaults()`); `target`, `q0` and `horizon` default
-/// to the system's (`endoplan.systems()`). `target`, `q0` and `lambda0` take any 1-D sequence
-/// of numbers. `damping` is "none", "adaptive", "adaptive:EPS:MU_MAX" or a number μ;
-/// `theta_step` is "fixed" (the paper's step γ), "adaptive" or "adaptive:RTOL" (the flow (3.4)
-/// with error control on λ; "adaptive-euler", "adaptive-heun", "adaptive-bs3" force the pair).
-/// A bad value raises `ValueError` with the CLI's
-/// message (which names the flag). Ctrl-C on the main thread raises `KeyboardInterrupt` after
-/// the current iteration.
-///
-/// Returns a `Plan`: one `Run` per entry of `runs`.
-#[pyfunction]
-#[pyo3(signature = (
-    system = Word(Defaults::SYSTEM), *, target = None, q0 = None, runs = Runs::default(),
-    horizon = None, harmonics = Defaults::HARMONICS as i64, steps = Defaults::STEPS as i64,
-    gamma = Defaults::GAMMA, tol = Defaults::TOL, max_iter = Defaults::MAX_ITER as i64,
-    damping = DampingArg(Defaults::DAMPING), pole_guard = Defaults::POLE_GUARD,
-    pole_kappa = Defaults::POLE_KAPPA, pinv = Word(Defaults::PINV), dc = Word(Defaults::DC),
-    lambda0 = None, theta_step = Word(Defaults::THETA_STEP)
-))]
-#[allow(clippy::too_many_arguments)]
-pub fn plan<'py>(
-    py: Python<'py>,
-    system: Word<SystemKey>,
-    target: Option<Numbers<'py>>,
-    q0: Option<Numbers<'py>>,
-    runs: Runs,
-    horizon: Option<f64>,
-    harmonics: i64,
-    steps: i64,
-    gamma: f64,
-    tol: f64,
-    max_iter: i64,
-    damping: DampingArg,
-    pole_guard: bool,
-    pole_kappa: f64,
-    pinv: Word<PinvVariant>,
-    dc: Word<DcVariant>,
-    lambda0: Option<Numbers<'py>>,
-    theta_step: Word<ThetaStep>,
-) -> PyResult<Plan> {
-    let args = PlanArgs {
-        system,
-        target,
-        q0,
-        runs,
-        horizon,
-        harmonics,
-        steps,
-        gamma,
-        tol,
-        max_iter,
-        damping,
-        pole_guard,
-        pole_kappa,
-        pinv,
-        dc,
-        lambda0,
-        theta_step,
-    };
-    let request = args.request()?;
-    let check_signals = interrupt::on_main_thread(py)?;
-    let planned = py.detach(|| with_system(request.system, PlanJob { request: &request, check_signals }))?;
-    Plan::new(py, planned)
-}
+planning_keywords!(with_keywords {
+    /// Plans a motion: solves one problem with every requested run, exactly as the CLI's single
+    /// run does (`endoplan --json` with the same flags gives the same numbers), with the GIL
+    /// released.
+    ///
+    /// Parameters mirror the CLI's flags (`runs` is `--algorithm`, `max_iter` is `--max-iter`, …)
+    /// and default to the same values (`endoplan.defaults()`); `target`, `q0` and `horizon` default
+    /// to the system's (`endoplan.systems()`). `target`, `q0` and `lambda0` take any 1-D sequence
+    /// of numbers. `damping` is "none", "adaptive", "adaptive:EPS:MU_MAX" or a number μ;
+    /// `theta_step` is "fixed" (the paper's step γ), "adaptive" or "adaptive:RTOL" (the flow (3.4)
+    /// with error control on λ; "adaptive-euler", "adaptive-heun", "adaptive-bs3" force the pair).
+    /// A bad value raises `ValueError` with the CLI's message (which names the flag), a value
+    /// of the wrong type or shape `TypeError` naming the keyword. Ctrl-C on the main thread raises
+    /// `KeyboardInterrupt` after the current iteration.
+    ///
+    /// Returns a `Plan`: one `Run` per entry of `runs`.
+    fn plan(py, given) -> PyResult<Plan> {
+        let request = args::request(given)?;
+        let check_signals = interrupt::on_main_thread(py)?;
+        let planned = py.detach(|| with_system(request.system, PlanJob { request: &request, check_signals }))?;
+        Plan::new(py, planned)
+    }
+});

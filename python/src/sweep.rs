@@ -4,19 +4,16 @@
 
 use std::sync::atomic::AtomicBool;
 
-use endoplan_core::config::{parse_count, Defaults, Request};
-use endoplan_core::method::planner::{DcVariant, PinvVariant};
-use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::model::SpeedHooks;
-use endoplan_core::sweep::{self as core_sweep, ProblemResult, ProblemSet, Summary, THREADS_MAX};
-use endoplan_core::systems::{with_system, SystemKey, Visit};
+use endoplan_core::sweep::{self as core_sweep, ProblemResult, ProblemSet, Summary};
+use endoplan_core::systems::{with_system, Visit};
 use numpy::PyArray1;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use serde_json::Value;
 
-use crate::args::{count, numbers, value_error, DampingArg, Numbers, PlanArgs, Runs, Word};
+use crate::args::{self, planning_keywords, value_error, with_keywords, Arg, Given};
 use crate::convert::json;
 use crate::interrupt;
 
@@ -187,10 +184,9 @@ struct Swept {
     problems: usize,
 }
 
-/// The sweep of `set` for its system, on `threads` workers, stopped when `stop` is raised.
+/// The sweep of `set` for its system, on its threads, stopped when `stop` is raised.
 struct SweepJob<'a> {
     set: &'a ProblemSet,
-    threads: Option<i64>,
     stop: &'a AtomicBool,
 }
 
@@ -200,14 +196,11 @@ impl Visit for SweepJob<'_> {
     where
         S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
     {
-        // The CLI's order: the base problem's flags, then the sweep's own.
-        self.set.base.validate_for(sys.clone()).map_err(value_error)?;
-        let threads = self.threads.map(|t| parse_count("threads", &t.to_string(), 1, THREADS_MAX)).transpose();
-        let threads = threads.map_err(value_error)?;
+        // The CLI's order: the base problem's flags, then the sweep's own (`build` checks both).
         let names = sys.info().output;
         let problems = self.set.build(sys).map_err(value_error)?;
-        let solved =
-            core_sweep::solve_all(&problems.problems, threads, Some(self.stop), &|| {}).map_err(value_error)?;
+        let solved = core_sweep::solve_all(&problems.problems, self.set.threads, Some(self.stop), &|| {})
+            .map_err(value_error)?;
         let summary = core_sweep::summarize(&solved.problems);
         Ok(Swept {
             columns: columns(&solved.problems, names)?,
@@ -255,103 +248,33 @@ impl Sweep {
     }
 }
 
-/// The sweep's own arguments.
-struct SetArgs<'py> {
-    grid: Option<String>,
-    random: Option<i64>,
-    seed: u64,
-    random_box: Option<String>,
-    horizons: Option<Numbers<'py>>,
-}
-
-/// The problem set of `base` and the sweep's own arguments.
-fn problem_set(base: Request, a: SetArgs<'_>) -> PyResult<ProblemSet> {
-    let random = a.random.map(|n| count("random", n, 1, core_sweep::spec::RANDOM_MAX)).transpose()?;
-    Ok(ProblemSet { base, grid: a.grid, random, seed: a.seed, random_box: a.random_box, horizons: numbers(a.horizons) })
-}
-
-/// Solves many problems, exactly as `endoplan sweep` does: a grid of targets (`grid`,
-/// "A0:A1:NA,B0:B1:NB[,…]" over the output's coordinates in order) and/or `random` targets
-/// drawn from `box` ("A0:A1,B0:B1[,…]") with `seed`, each for every horizon of `horizons`,
-/// every problem with every run of `runs`, in parallel on `threads` workers (default:
-/// RAYON_NUM_THREADS, else one per core), with the GIL released. Without `grid` and `random`,
-/// the CLI's default grid. The problem parameters are `plan`'s, with the same defaults; a bad
-/// value raises `ValueError` with the CLI's message. Ctrl-C on the main thread raises
-/// `KeyboardInterrupt` (the problems being solved finish their current iteration).
-///
-/// Returns a `Sweep`: `rows` (a dict of equal-length arrays for `pandas.DataFrame`) and the
-/// `summary`.
-#[pyfunction]
-#[pyo3(signature = (
-    system = Word(Defaults::SYSTEM), *, grid = None, random = None, seed = Defaults::SEED,
-    r#box = None, horizons = None, threads = None, target = None, q0 = None,
-    runs = Runs::default(), horizon = None, harmonics = Defaults::HARMONICS as i64,
-    steps = Defaults::STEPS as i64, gamma = Defaults::GAMMA, tol = Defaults::TOL,
-    max_iter = Defaults::MAX_ITER as i64, damping = DampingArg(Defaults::DAMPING),
-    pole_guard = Defaults::POLE_GUARD, pole_kappa = Defaults::POLE_KAPPA,
-    pinv = Word(Defaults::PINV), dc = Word(Defaults::DC), lambda0 = None,
-    theta_step = Word(Defaults::THETA_STEP)
-))]
-#[allow(clippy::too_many_arguments)]
-pub fn sweep<'py>(
-    py: Python<'py>,
-    system: Word<SystemKey>,
-    grid: Option<String>,
-    random: Option<i64>,
-    seed: u64,
-    r#box: Option<String>,
-    horizons: Option<Numbers<'py>>,
-    threads: Option<i64>,
-    target: Option<Numbers<'py>>,
-    q0: Option<Numbers<'py>>,
-    runs: Runs,
-    horizon: Option<f64>,
-    harmonics: i64,
-    steps: i64,
-    gamma: f64,
-    tol: f64,
-    max_iter: i64,
-    damping: DampingArg,
-    pole_guard: bool,
-    pole_kappa: f64,
-    pinv: Word<PinvVariant>,
-    dc: Word<DcVariant>,
-    lambda0: Option<Numbers<'py>>,
-    theta_step: Word<ThetaStep>,
-) -> PyResult<Sweep> {
-    let base = PlanArgs {
-        system,
-        target,
-        q0,
-        runs,
-        horizon,
-        harmonics,
-        steps,
-        gamma,
-        tol,
-        max_iter,
-        damping,
-        pole_guard,
-        pole_kappa,
-        pinv,
-        dc,
-        lambda0,
-        theta_step,
+planning_keywords!(with_keywords {
+    /// Solves many problems, exactly as `endoplan sweep` does: a grid of targets (`grid`,
+    /// "A0:A1:NA,B0:B1:NB[,…]" over the output's coordinates in order) and/or `random` targets
+    /// drawn from `box` ("A0:A1,B0:B1[,…]") with `seed`, each for every horizon of `horizons`,
+    /// every problem with every run of `runs`, in parallel on `threads` workers (default:
+    /// RAYON_NUM_THREADS, else one per core), with the GIL released. Without `grid` and `random`,
+    /// the CLI's default grid. The problem parameters are `plan`'s, with the same defaults; a bad
+    /// value raises `ValueError` with the CLI's message. Ctrl-C on the main thread raises
+    /// `KeyboardInterrupt` (the problems being solved finish their current iteration).
+    ///
+    /// Returns a `Sweep`: `rows` (a dict of equal-length arrays for `pandas.DataFrame`) and the
+    /// `summary`.
+    fn sweep(py, given) -> PyResult<Sweep> {
+        let set = args::problem_set(given)?;
+        let key = set.base.system;
+        let swept = interrupt::detached(py, |stop| with_system(key, SweepJob { set: &set, stop }))??;
+        let rows = PyDict::new(py);
+        for (name, col) in swept.columns {
+            rows.set_item(name, col.into_py(py)?)?;
+        }
+        Ok(Sweep {
+            rows: rows.unbind(),
+            summary: json(py, &swept.summary)?.unbind(),
+            problems: swept.problems,
+            threads: swept.threads,
+            elapsed_s: swept.elapsed_s,
+            table: swept.summary.table(),
+        })
     }
-    .request()?;
-    let set = problem_set(base, SetArgs { grid, random, seed, random_box: r#box, horizons })?;
-    let key = set.base.system;
-    let swept = interrupt::detached(py, |stop| with_system(key, SweepJob { set: &set, threads, stop }))??;
-    let rows = PyDict::new(py);
-    for (name, col) in swept.columns {
-        rows.set_item(name, col.into_py(py)?)?;
-    }
-    Ok(Sweep {
-        rows: rows.unbind(),
-        summary: json(py, &swept.summary)?.unbind(),
-        problems: swept.problems,
-        threads: swept.threads,
-        elapsed_s: swept.elapsed_s,
-        table: swept.summary.table(),
-    })
-}
+}, grid, random, seed, r#box, horizons, threads);

@@ -1,10 +1,12 @@
-//! `endoplan.systems()` and `endoplan.defaults()`: the registry and every default, from the core.
+//! `endoplan.systems()`, `endoplan.defaults()` and `endoplan._endoplan.parameters()`: the
+//! registry, every default and the parameter declaration, from the core.
 
-use endoplan_core::config::Defaults;
+use endoplan_core::config::params::{params, Kind, Param};
+use endoplan_core::config::{Defaults, ParamId, Scope, Value};
 use endoplan_core::model::{SpeedHooks, SystemInfo, Watch};
 use endoplan_core::systems::{with_system, SystemKey, Visit};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyList, PyTuple};
 
 /// A system's description and its watched set.
 struct Described;
@@ -61,30 +63,83 @@ pub fn systems(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     Ok(list)
 }
 
-/// Every default of `plan` and `sweep`, from the core's one source of defaults (the CLI's
-/// flags read the same): `system`, `runs`, `harmonics`, `steps`, `gamma`, `tol`, `max_iter`,
-/// `damping`, `pole_guard`, `pole_kappa`, `pinv`, `dc`, `theta_step`, and the sweep's `seed`,
-/// `grid` (used without `grid` and `random`) and `box` (for `random` without `box`). The
-/// system's own `target`, `q0` and `horizon` are in `systems()`.
+/// The Python value of `v` given for `p` (`None` for unset; `runs` as a tuple of words).
+fn py_value<'py>(py: Python<'py>, p: &Param, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match v {
+        Value::Unset => py.None().into_bound(py),
+        Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),
+        Value::Int(i) => i.into_pyobject(py)?.into_any(),
+        Value::Number(x) => x.into_pyobject(py)?.into_any(),
+        Value::Numbers(x) => PyList::new(py, x)?.into_any(),
+        Value::Text(t) if p.id == ParamId::Algorithm => PyTuple::new(py, t.split(',').collect::<Vec<_>>())?.into_any(),
+        Value::Text(t) => t.into_pyobject(py)?.into_any(),
+    })
+}
+
+/// Every default of `plan` and `sweep`, from the core's declaration (the CLI's flags read the
+/// same): each keyword whose default is a value (`system`, `runs`, `harmonics`, `steps`,
+/// `gamma`, `tol`, `max_iter`, `damping`, `pole_guard`, `pole_kappa`, `pinv`, `dc`,
+/// `theta_step`, the sweep's `seed`), and the sweep's `grid` (used without `grid` and `random`)
+/// and `box` (for `random` without `box`). The system's own `target`, `q0` and `horizon` are in
+/// `systems()`.
 #[pyfunction]
 pub fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("system", Defaults::SYSTEM.as_str())?;
-    let runs: Vec<String> = Defaults::runs().to_string().split(',').map(String::from).collect();
-    d.set_item("runs", pyo3::types::PyTuple::new(py, runs)?)?;
-    d.set_item("harmonics", Defaults::HARMONICS)?;
-    d.set_item("steps", Defaults::STEPS)?;
-    d.set_item("gamma", Defaults::GAMMA)?;
-    d.set_item("tol", Defaults::TOL)?;
-    d.set_item("max_iter", Defaults::MAX_ITER)?;
-    d.set_item("damping", Defaults::DAMPING.to_string())?;
-    d.set_item("pole_guard", Defaults::POLE_GUARD)?;
-    d.set_item("pole_kappa", Defaults::POLE_KAPPA)?;
-    d.set_item("pinv", Defaults::PINV.as_str())?;
-    d.set_item("dc", Defaults::DC.as_str())?;
-    d.set_item("theta_step", Defaults::THETA_STEP.to_string())?;
-    d.set_item("seed", Defaults::SEED)?;
+    for p in params() {
+        let (Some(keyword), value) = (p.python, p.id.default_value()) else { continue };
+        if value != Value::Unset {
+            d.set_item(keyword, py_value(py, p, &value)?)?;
+        }
+    }
     d.set_item("grid", Defaults::GRID)?;
     d.set_item("box", Defaults::BOX)?;
     Ok(d)
+}
+
+/// The core's parameter declaration, one dict per parameter in declaration order: its `name`,
+/// CLI `flag`, Python keyword `python` (None where Python does not take it), explorer `label`,
+/// `scope` ("plan" or "sweep"), `kind` ("word", "form", "onoff", "switch", "count", "number",
+/// "list"), `choices` (of a word), `range` ((lo, hi) of a count or number, with `open_lo`),
+/// `default` (the Python value, None for unset), `optional`, `accepted` and `help` in words.
+/// The tests compare the signatures, `defaults()` and the stubs with it.
+#[pyfunction]
+pub fn parameters(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    let list = PyList::empty(py);
+    for p in params() {
+        let d = PyDict::new(py);
+        d.set_item("name", p.name)?;
+        d.set_item("flag", p.flag)?;
+        d.set_item("python", p.python)?;
+        d.set_item("label", p.label)?;
+        d.set_item(
+            "scope",
+            match p.scope {
+                Scope::Plan => "plan",
+                Scope::Sweep => "sweep",
+            },
+        )?;
+        let (kind, range): (&str, Option<(f64, f64)>) = match p.kind {
+            Kind::Word(words) => {
+                d.set_item("choices", words.to_vec())?;
+                ("word", None)
+            }
+            Kind::Form(_) => ("form", None),
+            Kind::OnOff => ("onoff", None),
+            Kind::Switch => ("switch", None),
+            Kind::Count(lo, hi) => ("count", Some((lo as f64, hi as f64))),
+            Kind::Number(b) => {
+                d.set_item("open_lo", b.open_lo)?;
+                ("number", Some((b.lo, b.hi)))
+            }
+            Kind::List(..) => ("list", None),
+        };
+        d.set_item("kind", kind)?;
+        d.set_item("range", range)?;
+        d.set_item("default", py_value(py, p, &p.id.default_value())?)?;
+        d.set_item("optional", p.id.optional())?;
+        d.set_item("accepted", p.accepted())?;
+        d.set_item("help", p.help)?;
+        list.append(d)?;
+    }
+    Ok(list)
 }
