@@ -39,7 +39,7 @@ impl fmt::Display for Shard {
     }
 }
 
-crate::text_param!(Shard);
+crate::config::params::value::text_param!(Shard);
 
 impl FromStr for Shard {
     type Err = ParseError;

@@ -61,9 +61,10 @@ impl Bounds {
         v.is_finite() && (if self.open_lo { v > self.lo } else { v >= self.lo }) && v <= self.hi
     }
 
-    /// "(0, 1]", "[1e-13, 1000]".
+    /// "(0, 1]", "[1e-13, 1000]" (a magnitude below 1e-3 in exponent form).
     pub fn interval(&self) -> String {
-        let (lo, hi) = (self.lo, self.hi);
+        let short = |x: f64| if x != 0.0 && x.abs() < 1e-3 { format!("{x:e}") } else { x.to_string() };
+        let (lo, hi) = (short(self.lo), short(self.hi));
         if self.open_lo {
             format!("({lo}, {hi}]")
         } else {

@@ -144,4 +144,5 @@ fn the_help_and_the_docs_say_the_declared_range_and_default() {
         "{table}"
     );
     assert!(table.contains("| `--algorithm` | `runs` |"), "{table}");
+    assert!(table.contains("| a number in [1e-13, 1000] |"), "{table}");
 }

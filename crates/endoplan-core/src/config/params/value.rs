@@ -162,8 +162,6 @@ where
 }
 
 /// [`ParamType`] of types read from text by their `FromStr` and written back by `Display`.
-#[macro_export]
-#[doc(hidden)]
 macro_rules! text_param {
     ($($ty:ty),*) => {$(
         impl $crate::config::params::ParamType for $ty {
@@ -176,6 +174,8 @@ macro_rules! text_param {
         }
     )*};
 }
+
+pub(crate) use text_param;
 
 text_param!(SystemKey, RunList, Damping, PinvVariant, DcVariant, ThetaStep, String);
 
