@@ -215,6 +215,64 @@ fn outputs_into_a_missing_directory_exit_1_before_computing() {
     }
 }
 
+/// `-` is standard output for `--json` and `--csv` of `sweep` and `merge`: the document (or the
+/// CSV) alone on stdout, the same as the file, the summary table on stderr, and no file named
+/// `-`; both on stdout at once is refused.
+#[test]
+fn a_dash_writes_the_json_or_the_csv_to_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let set = ["sweep", "--grid", "1:1.2:2,1:1:1", "--max-iter", "3", "--quiet"];
+    let file = |flag: &str, name: &str| {
+        endoplan().current_dir(d).args(set).args([flag, name]).assert().success();
+        std::fs::read(d.join(name)).unwrap()
+    };
+    let (json_file, csv_file) = (file("--json", "a.json"), file("--csv", "a.csv"));
+    for (flag, in_file) in [("--json", &json_file), ("--csv", &csv_file)] {
+        let out = endoplan().current_dir(d).args(set).args([flag, "-"]).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{flag}: {err}");
+        assert!(err.contains("pinv") && err.contains("converged"), "{flag}: the summary goes to stderr: {err}");
+        if flag == "--json" {
+            let (a, b): (Value, Value) =
+                (serde_json::from_slice(&out.stdout).unwrap(), serde_json::from_slice(in_file).unwrap());
+            assert_eq!(strip_timing(&a), strip_timing(&b));
+        } else {
+            let cut = |t: &[u8]| {
+                String::from_utf8_lossy(t)
+                    .lines()
+                    .map(|l| l.split(',').take(9).collect::<Vec<_>>().join(","))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(cut(&out.stdout), cut(in_file), "the CSV on stdout is the file's (up to the times)");
+        }
+        assert!(!d.join("-").exists(), "{flag}: no file named '-'");
+    }
+    // merge: the shards' document on stdout.
+    let shards: Vec<_> = (1..=2)
+        .map(|k| {
+            let name = format!("part-{k}.json");
+            endoplan()
+                .current_dir(d)
+                .args(set)
+                .args(["--shard", &format!("{k}/2"), "--json", &name])
+                .assert()
+                .success();
+            name
+        })
+        .collect();
+    let out = endoplan().current_dir(d).arg("merge").args(&shards).args(["--json", "-"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let merged: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(strip_timing(&merged), strip_timing(&serde_json::from_slice(&json_file).unwrap()));
+    // Both on stdout: one line, exit 2, nothing computed.
+    let out = endoplan().current_dir(d).args(set).args(["--json", "-", "--csv", "-"]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim(), "error: --csv -: standard output already carries --json");
+    assert!(out.stdout.is_empty());
+}
+
 #[test]
 fn ctrl_c_keeps_the_finished_problems_and_exits_130() {
     let dir = tempfile::tempdir().unwrap();

@@ -6,7 +6,7 @@ use std::str::FromStr;
 
 use crate::config::defaults::Defaults;
 use crate::config::error::{ConfigError, ParseError};
-use crate::config::params::ParamId;
+use crate::config::params::id::ParamId;
 use crate::config::ranges::DAMPING_MAX;
 use crate::method::inverse::Damping;
 

@@ -2,7 +2,7 @@
 
 use thiserror::Error;
 
-use crate::config::params::ParamId;
+use crate::config::params::id::ParamId;
 
 /// A value the user gave is not acceptable; every variant names its parameter by id (the
 /// message writes its CLI flag).

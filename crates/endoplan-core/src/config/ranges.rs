@@ -1,7 +1,8 @@
 //! Every accepted range, and the one range check of every number, count and list flag.
 
 use crate::config::error::ConfigError;
-use crate::config::params::{Bounds, ParamId};
+use crate::config::params::decl::Bounds;
+use crate::config::params::id::ParamId;
 
 /// Accepted range of the horizon T.
 pub const HORIZON_RANGE: (f64, f64) = (1e-3, 1e3);

@@ -7,7 +7,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::config::error::{ConfigError, ParseError};
-use crate::config::params::ParamId;
+use crate::config::params::id::ParamId;
 use crate::config::ranges::RUNS_MAX;
 use crate::method::algorithm::{Algorithm, DcVariant, PinvVariant, RunSpec};
 

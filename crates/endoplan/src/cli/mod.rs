@@ -1,10 +1,12 @@
-//! The `endoplan` command line: the flags and subcommands ([`args`]), the single run
-//! ([`single`]) with its progress line ([`progress`]), running a parsed command ([`run`]), and
-//! the exit codes ([`exit`]) with each error's row ([`failures`]).
+//! The `endoplan` command line: the flags and subcommands ([`args`]; the parameters' flags from
+//! the core's declaration, [`params`]), the single run ([`single`]) with its progress line
+//! ([`progress`]), running a parsed command ([`run`]), and the exit codes ([`exit`]) with each
+//! error's row ([`failures`]).
 
 pub mod args;
 pub mod exit;
 pub mod failures;
+pub mod params;
 pub mod progress;
 pub mod run;
 pub mod single;

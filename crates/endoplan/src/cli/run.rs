@@ -6,7 +6,6 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{CommandFactory, FromArgMatches};
-use endoplan_core::sweep::ProblemSet;
 use endoplan_core::systems::{registry, SystemKey};
 use thiserror::Error;
 
@@ -64,25 +63,15 @@ impl Failure for CliError {
 /// Runs `endoplan sweep` and prints its summary (also when an output could not be written, or
 /// Ctrl-C left problems out).
 fn run_sweep(args: &SweepArgs) -> Result<Exit, CliError> {
-    let problems = ProblemSet {
-        base: args.plan.request(),
-        grid: args.grid.clone(),
-        random: args.random,
-        seed: args.seed,
-        random_box: args.random_box.clone(),
-        horizons: args.horizons.as_ref().map(|h| h.0.clone()),
-    };
     let request = SweepRequest {
-        problems,
-        threads: args.threads,
+        problems: args.problems.set.clone(),
         quiet: args.quiet,
         json: args.outputs.json.clone(),
         csv: args.outputs.csv.clone(),
         save: args.outputs.save.clone(),
-        shard: args.shard.clone(),
     };
     let (results, written) = request.run(Some(interrupt_flag()))?;
-    print_stdout(&results.table())?;
+    print_table(&results.table(), request.to_stdout())?;
     written?;
     if results.interrupted {
         eprintln!("interrupted: the sweep above covers only the problems finished before Ctrl-C");
@@ -102,7 +91,7 @@ fn run_merge(args: &MergeArgs) -> Result<Exit, CliError> {
     };
     let (results, outputs) = request.run()?;
     outputs.write(&results)?;
-    print_stdout(&results.table())?;
+    print_table(&results.table(), outputs.to_stdout())?;
     Ok(Exit::Done)
 }
 
@@ -185,6 +174,16 @@ fn interrupt_flag() -> &'static AtomicBool {
         eprintln!("warning: Ctrl-C handler not installed: {e}");
     }
     &STOP
+}
+
+/// Prints a summary table: to stdout, or to stderr when stdout carries a file (`--json -`).
+fn print_table(table: &str, stdout_taken: bool) -> Result<(), std::io::Error> {
+    if stdout_taken {
+        eprint!("{table}");
+        Ok(())
+    } else {
+        print_stdout(table)
+    }
 }
 
 /// Prints to stdout; a closed pipe (`endoplan --json | head`) is not an error.

@@ -6,13 +6,12 @@ use std::io::IsTerminal as _;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use endoplan_core::config::check_count;
 use endoplan_core::model::{ControlSystem, SpeedHooks};
-use endoplan_core::sweep::{self as core_sweep, ProblemSet, SweepProblem, THREADS_MAX};
+use endoplan_core::sweep::{self as core_sweep, ProblemSet, SweepProblem};
 use endoplan_core::systems::{with_system, Visit};
 
 use crate::sweep::error::SweepError;
-use crate::sweep::files::Outputs;
+use crate::sweep::files::{self, Outputs};
 use crate::sweep::progress::progress_bar;
 use crate::sweep::results::{SweepMeta, SweepResults};
 use crate::sweep::shard::{self, Parameters};
@@ -21,21 +20,18 @@ use crate::sweep::shard::{self, Parameters};
 #[derive(Debug, Clone, Default)]
 pub struct SweepRequest {
     /// The problems: the single run's flags (the system, the target's coordinates that are not
-    /// swept, q0, horizon, algorithms, …) and what is swept (`--grid`, `--random`, `--seed`,
-    /// `--box`, `--horizons`).
+    /// swept, q0, horizon, algorithms, …), what is swept (`--grid`, `--random`, `--seed`,
+    /// `--box`, `--horizons`), the threads and the shard (`--shard K/N`: solve only the
+    /// problems with index i mod N = K − 1).
     pub problems: ProblemSet,
-    /// `--threads N` (else rayon's default, which honours `RAYON_NUM_THREADS`).
-    pub threads: Option<usize>,
     /// `--quiet`: no progress bar.
     pub quiet: bool,
-    /// `--json FILE`.
+    /// `--json FILE` (`-`: stdout).
     pub json: Option<PathBuf>,
-    /// `--csv FILE`.
+    /// `--csv FILE` (`-`: stdout).
     pub csv: Option<PathBuf>,
     /// `--save FILE.rrd`.
     pub save: Option<PathBuf>,
-    /// `--shard K/N`: solve only the problems with index i mod N = K − 1.
-    pub shard: Option<String>,
 }
 
 /// A validated sweep of system `S`.
@@ -65,12 +61,8 @@ impl SweepRequest {
         S: ControlSystem<N, M, R> + Clone,
     {
         // The base problem's flags first, then the sweep's own, as the messages' order.
-        self.problems.base.validate_for(system.clone())?;
-        if let Some(t) = self.threads {
-            check_count("threads", t, 1, THREADS_MAX)?;
-        }
-        let shard = self.shard.as_deref().map(shard::parse_shard).transpose()?;
         let core_sweep::Problems { base, mut problems } = self.problems.build(system)?;
+        let shard = self.problems.shard;
         let outputs = Outputs::validate(self.json.clone(), self.csv.clone(), self.save.clone())?;
         let count = problems.len();
         let parameters = Parameters::of(self.problems.base.system, &base);
@@ -79,7 +71,13 @@ impl SweepRequest {
             problems.retain(|p| s.contains(p.index));
         }
         let meta = SweepMeta { parameters, fingerprint, shard, problem_count: count };
-        Ok(SweepPlan { problems, threads: self.threads, quiet: self.quiet, outputs, meta })
+        Ok(SweepPlan { problems, threads: self.problems.threads, quiet: self.quiet, outputs, meta })
+    }
+
+    /// Whether an output goes to stdout (`--json -`, `--csv -`): the summary table then goes to
+    /// stderr.
+    pub fn to_stdout(&self) -> bool {
+        [&self.json, &self.csv].into_iter().flatten().any(|p| files::is_stdout(p))
     }
 }
 

@@ -50,16 +50,3 @@ impl From<ConfigError> for SweepError {
         SweepError::Problems { source: e.into() }
     }
 }
-
-impl SweepError {
-    /// A malformed or out-of-range specification of `flag`.
-    pub fn bad_spec(flag: &'static str, spec: &str, problem: String, expected: &str) -> Self {
-        let source = endoplan_core::sweep::SweepError::BadSpec {
-            flag,
-            spec: spec.to_string(),
-            problem,
-            expected: expected.to_string(),
-        };
-        SweepError::Problems { source }
-    }
-}

@@ -1,7 +1,8 @@
 //! The sweep's files: `--json FILE` (every problem's row and the summary), `--csv FILE` (one line
 //! per problem and algorithm) and `--save FILE.rrd`. Each path is checked before anything is
 //! computed, and each file is written atomically ([`crate::output::atomic_file`]: a uniquely named
-//! temporary file beside it, synced, then renamed). `endoplan merge` reads the JSON back.
+//! temporary file beside it, synced, then renamed). `-` for `--json` or `--csv` is standard
+//! output, written in one piece at the end. `endoplan merge` reads the JSON back.
 
 use std::path::{Path, PathBuf};
 
@@ -26,6 +27,11 @@ pub struct Outputs {
     pub csv: Option<PathBuf>,
     /// `--save`.
     pub save: Option<PathBuf>,
+}
+
+/// Whether `path` names standard output (`-`).
+pub fn is_stdout(path: &Path) -> bool {
+    path.as_os_str() == "-"
 }
 
 /// Checks that `path` can be written: a file name, not a directory, in an existing directory
@@ -58,7 +64,7 @@ impl Outputs {
             }
         }
         for (flag, p) in all {
-            if let Some(p) = p {
+            if let Some(p) = p.as_ref().filter(|p| !is_stdout(p)) {
                 check_path(flag, p)?;
             }
         }
@@ -66,11 +72,12 @@ impl Outputs {
             for (fb, b) in &all[i + 1..] {
                 if let (Some(a), Some(b)) = (a, b) {
                     if a == b {
-                        return Err(SweepError::BadOutput {
-                            flag: fb,
-                            path: b.display().to_string(),
-                            problem: format!("the same file as --{fa}"),
-                        });
+                        let problem = if is_stdout(b) {
+                            format!("standard output already carries --{fa}")
+                        } else {
+                            format!("the same file as --{fa}")
+                        };
+                        return Err(SweepError::BadOutput { flag: fb, path: b.display().to_string(), problem });
                     }
                 }
             }
@@ -81,6 +88,12 @@ impl Outputs {
     /// Whether any file is requested.
     pub fn any(&self) -> bool {
         self.json.is_some() || self.csv.is_some() || self.save.is_some()
+    }
+
+    /// Whether `--json -` or `--csv -` writes to standard output (the summary table then goes to
+    /// standard error).
+    pub fn to_stdout(&self) -> bool {
+        [&self.json, &self.csv].into_iter().flatten().any(|p| is_stdout(p))
     }
 
     /// Writes every requested file.
@@ -104,8 +117,19 @@ impl Outputs {
     }
 }
 
-/// Writes `bytes` to `path` atomically ([`atomic_file::write`]).
+/// Writes `bytes` to `path` atomically ([`atomic_file::write`]), or to standard output for `-`
+/// (a closed pipe, `--json - | head`, is not an error).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SweepError> {
+    if is_stdout(path) {
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
+        return match out.write_all(bytes).and_then(|()| out.flush()) {
+            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                Err(SweepError::Write { path: "standard output".into(), detail: e.to_string() })
+            }
+            _ => Ok(()),
+        };
+    }
     atomic_file::write(path, bytes)
         .map_err(|e| SweepError::Write { path: path.display().to_string(), detail: e.to_string() })
 }
@@ -335,6 +359,12 @@ mod tests {
         assert!(e.contains(".rrd"), "{e}");
         let e = Outputs::validate(Some(ok.clone()), Some(ok.clone()), None).unwrap_err().to_string();
         assert!(e.contains("the same file as --json"), "{e}");
+        let stdout = PathBuf::from("-");
+        let both = Outputs::validate(Some(ok.clone()), Some(stdout.clone()), None).unwrap();
+        assert!(both.to_stdout() && !Outputs::validate(Some(ok), None, None).unwrap().to_stdout());
+        assert!(!Path::new("-").exists(), "no file named '-' is probed or created");
+        let e = Outputs::validate(Some(stdout.clone()), Some(stdout), None).unwrap_err().to_string();
+        assert_eq!(e, "--csv -: standard output already carries --json");
     }
 
     #[test]

@@ -13,64 +13,8 @@ use endoplan_core::model::ControlSystem;
 use endoplan_core::sweep::SweepProblem;
 use endoplan_core::systems::SystemKey;
 
-use crate::sweep::error::SweepError;
-
-/// Most shards a sweep can be split into.
-pub const SHARDS_MAX: usize = 100_000;
-/// The accepted form of `--shard`, for error messages.
-pub const SHARD_FORM: &str = "K/N with whole numbers 1 ≤ K ≤ N ≤ 100000 (e.g. 2/8)";
-
-/// Shard K of N.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// K, 1-based.
-    pub k: usize,
-    /// N.
-    pub n: usize,
-}
-
-impl Shard {
-    /// Whether problem `index` (0-based, in the full list) belongs to this shard.
-    pub fn contains(&self, index: usize) -> bool {
-        index % self.n == self.k - 1
-    }
-
-    /// How many of `total` problems belong to this shard.
-    pub fn size(&self, total: usize) -> usize {
-        if total < self.k {
-            0
-        } else {
-            (total - self.k) / self.n + 1
-        }
-    }
-}
-
-impl std::fmt::Display for Shard {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}/{}", self.k, self.n)
-    }
-}
-
-/// Parses `--shard K/N`.
-pub fn parse_shard(spec: &str) -> Result<Shard, SweepError> {
-    let bad = |problem: String| SweepError::bad_spec("shard", spec, problem, SHARD_FORM);
-    let t = spec.trim();
-    if t.is_empty() {
-        return Err(bad("empty".into()));
-    }
-    let Some((k, n)) = t.split_once('/') else { return Err(bad("no '/' between K and N".into())) };
-    let whole = |name: &str, s: &str| -> Result<usize, SweepError> {
-        s.trim().parse::<usize>().map_err(|_| bad(format!("{name} '{}' is not a whole number", s.trim())))
-    };
-    let (k, n) = (whole("K", k)?, whole("N", n)?);
-    if !(1..=SHARDS_MAX).contains(&n) {
-        return Err(bad(format!("N = {n} is out of range")));
-    }
-    if !(1..=n).contains(&k) {
-        return Err(bad(format!("K = {k} is not in 1..={n}")));
-    }
-    Ok(Shard { k, n })
-}
+pub use endoplan_core::config::ranges::{SHARDS_MAX, SHARD_FORM};
+pub use endoplan_core::sweep::Shard;
 
 /// One run of the sweep, as the document records it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -200,48 +144,12 @@ mod tests {
     use super::*;
     use endoplan_core::sweep::ProblemSet;
 
-    #[test]
-    fn shards_parse_and_bad_ones_name_the_flag_and_form() {
-        assert_eq!(parse_shard("2/3").unwrap(), Shard { k: 2, n: 3 });
-        assert_eq!(parse_shard(" 1 / 1 ").unwrap(), Shard { k: 1, n: 1 });
-        assert_eq!(parse_shard("100000/100000").unwrap(), Shard { k: 100_000, n: 100_000 });
-        for (spec, needle) in [
-            ("0/3", "K = 0"),
-            ("4/3", "K = 4 is not in 1..=3"),
-            ("1/0", "N = 0"),
-            ("1/100001", "N = 100001"),
-            ("a/b", "K 'a' is not a whole number"),
-            ("1/b", "N 'b'"),
-            ("-1/3", "K '-1'"),
-            ("3", "no '/'"),
-            ("", "empty"),
-            ("1/2/3", "N '2/3'"),
-        ] {
-            let e = parse_shard(spec).unwrap_err().to_string();
-            assert!(e.starts_with("--shard ") && e.contains(needle) && e.contains(SHARD_FORM), "{spec}: {e}");
-            assert!(!e.contains('\n'));
-        }
-    }
-
-    #[test]
-    fn shards_partition_the_indices() {
-        let n = 4;
-        let total = 10;
-        let mut seen = vec![0; total];
-        for k in 1..=n {
-            let s = Shard { k, n };
-            let mine: Vec<usize> = (0..total).filter(|&i| s.contains(i)).collect();
-            assert_eq!(mine.len(), s.size(total));
-            for i in mine {
-                seen[i] += 1;
-            }
-        }
-        assert!(seen.iter().all(|&c| c == 1));
-        assert_eq!(Shard { k: 7, n: 10 }.size(5), 0);
+    fn grid(text: &str) -> Option<endoplan_core::sweep::Grid> {
+        endoplan_core::sweep::spec::parse_grid(text, &["x", "y", "ψ"]).ok()
     }
 
     fn fingerprint_of(f: impl FnOnce(&mut crate::sweep::SweepRequest)) -> String {
-        let problems = ProblemSet { grid: Some("0:1:2,0:1:2".into()), random: Some(3), seed: 5, ..Default::default() };
+        let problems = ProblemSet { grid: grid("0:1:2,0:1:2"), random: Some(3), seed: 5, ..Default::default() };
         let mut r = crate::sweep::SweepRequest { problems, ..Default::default() };
         r.problems.base.algorithm = "pinv".parse().unwrap();
         f(&mut r);
@@ -254,17 +162,17 @@ mod tests {
         let base = fingerprint_of(|_| {});
         assert_eq!(base.len(), 32);
         // Not: threads, outputs, progress bar, shard, spelling of the same runs.
-        assert_eq!(fingerprint_of(|r| r.threads = Some(3)), base);
+        assert_eq!(fingerprint_of(|r| r.problems.threads = Some(3)), base);
         assert_eq!(fingerprint_of(|r| r.json = Some(dir.path().join("x.json"))), base);
         assert_eq!(fingerprint_of(|r| r.quiet = true), base);
-        assert_eq!(fingerprint_of(|r| r.shard = Some("2/5".into())), base);
+        assert_eq!(fingerprint_of(|r| r.problems.shard = Some(Shard { k: 2, n: 5 })), base);
         assert_eq!(
             fingerprint_of(|r| r.problems.base.algorithm = "both".parse().unwrap()),
             fingerprint_of(|r| r.problems.base.algorithm = "pinv,dc".parse().unwrap())
         );
         // But every problem and setting.
         let changed = [
-            fingerprint_of(|r| r.problems.grid = Some("0:1:2,0:1:3".into())),
+            fingerprint_of(|r| r.problems.grid = grid("0:1:2,0:1:3")),
             fingerprint_of(|r| r.problems.seed = 6),
             fingerprint_of(|r| r.problems.random = Some(4)),
             fingerprint_of(|r| r.problems.horizons = Some(vec![2.0, 3.0])),
@@ -288,12 +196,12 @@ mod tests {
 
     #[test]
     fn a_shard_keeps_its_problems_with_their_global_indices() {
-        let problems = ProblemSet { grid: Some("0:1:3,0:1:3".into()), ..Default::default() };
+        let problems = ProblemSet { grid: grid("0:1:3,0:1:3"), ..Default::default() };
         let full = crate::sweep::SweepRequest { problems, ..Default::default() };
         let all = full.validate_for(endoplan_core::systems::ball::RollingBall::default()).unwrap();
-        let part = crate::sweep::SweepRequest { shard: Some("2/4".into()), ..full }
-            .validate_for(endoplan_core::systems::ball::RollingBall::default())
-            .unwrap();
+        let mut part = full.clone();
+        part.problems.shard = Some(Shard { k: 2, n: 4 });
+        let part = part.validate_for(endoplan_core::systems::ball::RollingBall::default()).unwrap();
         let idx: Vec<usize> = part.problems.iter().map(|p| p.index).collect();
         assert_eq!(idx, vec![1, 5]);
         for p in &part.problems {

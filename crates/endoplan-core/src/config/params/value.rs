@@ -6,7 +6,8 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::config::error::ConfigError;
-use crate::config::params::{Kind, Param, ParamId};
+use crate::config::params::decl::{Kind, Param};
+use crate::config::params::id::ParamId;
 use crate::config::ranges::parse_count;
 use crate::config::runs::RunList;
 use crate::method::algorithm::{DcVariant, PinvVariant};
@@ -164,11 +165,11 @@ where
 /// [`ParamType`] of types read from text by their `FromStr` and written back by `Display`.
 macro_rules! text_param {
     ($($ty:ty),*) => {$(
-        impl $crate::config::params::ParamType for $ty {
-            fn to_value(&self) -> $crate::config::params::Value {
-                $crate::config::params::Value::Text(self.to_string())
+        impl $crate::config::params::value::ParamType for $ty {
+            fn to_value(&self) -> $crate::config::params::value::Value {
+                $crate::config::params::value::Value::Text(self.to_string())
             }
-            fn from_value(value: &$crate::config::params::Value) -> Result<Self, $crate::config::params::Mismatch> {
+            fn from_value(value: &$crate::config::params::value::Value) -> Result<Self, $crate::config::params::value::Mismatch> {
                 $crate::config::params::value::from_text(value)
             }
         }
