@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use endoplan_core::config::params::{Kind, ParamId};
 use endoplan_core::config::{self, ConfigError, Defaults, RecordEvery, Request, RunList, RunName, RunWord};
 use endoplan_core::method::inverse::Damping;
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
@@ -47,25 +48,35 @@ pub enum Field {
     RecordEvery,
     /// `--theta-step`.
     ThetaStep,
+    /// The sweep tab's parameters (`--grid`, `--random`, `--box`, …).
+    Sweep,
 }
 
 impl Field {
-    /// The field a configuration error's flag belongs to (the target as a whole: coordinate 0).
-    fn of_flag(flag: &str) -> Field {
-        match flag {
-            "target" => Field::Target(0),
-            "q0" => Field::Q0,
-            "horizon" => Field::Horizon,
-            "harmonics" => Field::Harmonics,
-            "steps" => Field::Steps,
-            "gamma" => Field::Gamma,
-            "tol" => Field::Tol,
-            "max-iter" => Field::MaxIter,
-            "damping" => Field::Damping,
-            "pole-kappa" => Field::Kappa,
-            "lambda0" => Field::Lambda0,
-            "theta-step" => Field::ThetaStep,
-            _ => Field::Runs,
+    /// The field that shows parameter `id`'s errors (the target as a whole: coordinate 0). Every
+    /// parameter has one: the match is exhaustive, so a new parameter must be placed here.
+    pub fn of_param(id: ParamId) -> Field {
+        match id {
+            ParamId::System | ParamId::Algorithm | ParamId::PoleGuard | ParamId::Pinv | ParamId::Dc => Field::Runs,
+            ParamId::Target => Field::Target(0),
+            ParamId::Q0 => Field::Q0,
+            ParamId::Horizon => Field::Horizon,
+            ParamId::Harmonics => Field::Harmonics,
+            ParamId::Steps => Field::Steps,
+            ParamId::Gamma => Field::Gamma,
+            ParamId::Tol => Field::Tol,
+            ParamId::MaxIter => Field::MaxIter,
+            ParamId::Damping => Field::Damping,
+            ParamId::PoleKappa => Field::Kappa,
+            ParamId::Lambda0 => Field::Lambda0,
+            ParamId::ThetaStep => Field::ThetaStep,
+            ParamId::Grid
+            | ParamId::Random
+            | ParamId::Seed
+            | ParamId::Box
+            | ParamId::Horizons
+            | ParamId::Threads
+            | ParamId::Shard => Field::Sweep,
         }
     }
 }
@@ -226,7 +237,7 @@ impl Fields {
             return Err(errors);
         };
         if let Err(e) = with_system(request.system, Validate(&request)) {
-            errors.insert(Field::of_flag(flag_of(&e)), e.to_string());
+            errors.insert(Field::of_param(e.flag()), e.to_string());
             return Err(errors);
         }
         let name = self.recording_name(&request);
@@ -240,11 +251,11 @@ impl Fields {
             self.target.iter().enumerate().map(|(i, t)| e.number(Field::Target(i), "target", t)).collect();
         let q0 = e.numbers(Field::Q0, "q0", &self.q0);
         let horizon = e.number(Field::Horizon, "horizon", &self.horizon);
-        let harmonics = e.count(Field::Harmonics, "harmonics", &self.harmonics, 0, config::HARMONICS_MAX);
-        let steps = e.count(Field::Steps, "steps", &self.steps, config::STEPS_RANGE.0, config::STEPS_RANGE.1);
+        let harmonics = e.count(Field::Harmonics, ParamId::Harmonics, &self.harmonics);
+        let steps = e.count(Field::Steps, ParamId::Steps, &self.steps);
         let gamma = e.number(Field::Gamma, "gamma", &self.gamma);
         let tol = e.number(Field::Tol, "tol", &self.tol);
-        let max_iter = e.count(Field::MaxIter, "max-iter", &self.max_iter, 0, config::MAX_ITER_MAX);
+        let max_iter = e.count(Field::MaxIter, ParamId::MaxIter, &self.max_iter);
         let damping = e.parsed::<Damping>(Field::Damping, "damping", &self.damping);
         let kappa = e.number(Field::Kappa, "pole-kappa", &self.kappa);
         let theta_step = e.parsed::<ThetaStep>(Field::ThetaStep, "theta-step", &self.theta_step);
@@ -311,15 +322,6 @@ impl Fields {
     }
 }
 
-/// The flag a configuration error names.
-fn flag_of(e: &ConfigError) -> &'static str {
-    match e {
-        ConfigError::OutOfRange { flag, .. }
-        | ConfigError::BadValue { flag, .. }
-        | ConfigError::WrongLength { flag, .. } => flag,
-    }
-}
-
 /// Collects the parse errors of the fields.
 struct Note<'a>(&'a mut FieldErrors);
 
@@ -346,9 +348,17 @@ impl Note<'_> {
         parsed.map_or_else(|m| self.fail(field, m), Some)
     }
 
-    /// A count, with the core's range check (the CLI's `parse_count`).
-    fn count(&mut self, field: Field, flag: &'static str, text: &str, lo: usize, hi: usize) -> Option<usize> {
-        config::parse_count(flag, text.trim(), lo, hi).map_or_else(|e| self.fail(field, e.to_string()), Some)
+    /// A count, with the declared range (the CLI's `parse_count`).
+    fn count(&mut self, field: Field, id: ParamId, text: &str) -> Option<usize> {
+        let Kind::Count(lo, hi) = id.param().kind else {
+            return self.fail(field, format!("--{id} is not declared as a count"));
+        };
+        let parsed = config::parse_count(id, text.trim(), lo, hi).map(usize::try_from);
+        match parsed {
+            Ok(Ok(v)) => Some(v),
+            Ok(Err(_)) => self.fail(field, format!("--{id} '{}' is too large", text.trim())),
+            Err(e) => self.fail(field, e.to_string()),
+        }
     }
 
     /// A word parsed by the core's `FromStr` (the CLI parses the flag the same way).

@@ -8,7 +8,10 @@ use std::thread::JoinHandle;
 use std::time::Instant;
 
 use endoplan::sweep::{rrd, SweepRequest, SweepResults};
+use endoplan_core::config::params::ParamId;
+use endoplan_core::config::parse_count;
 use endoplan_core::config::Request;
+use endoplan_core::sweep::spec::{parse_box, parse_grid};
 use endoplan_core::sweep::ProblemSet;
 use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::egui;
@@ -49,16 +52,21 @@ impl SweepFields {
         let text = |s: &str| Some(s.trim().to_string()).filter(|s| !s.is_empty());
         let random = match text(&self.random) {
             Some(n) => {
-                Some(endoplan_core::config::parse_count("random", &n, 1, MAX_PROBLEMS).map_err(|e| e.to_string())?)
+                let n = parse_count(ParamId::Random, &n, 1, MAX_PROBLEMS as u64).map_err(|e| e.to_string())?;
+                Some(usize::try_from(n).map_err(|e| e.to_string())?)
             }
             None => None,
         };
         let names = endoplan_core::systems::registry::info(base.system).output;
         let grid = match text(&self.grid) {
-            Some(g) => endoplan_core::sweep::spec::parse_grid(&g, names).map_err(|e| e.to_string())?.len(),
-            None => 0,
+            Some(g) => Some(parse_grid(&g, names).map_err(|e| e.to_string())?),
+            None => None,
         };
-        let count = grid + random.unwrap_or(0);
+        let random_box = match (random, text(&self.random_box)) {
+            (Some(_), Some(b)) => Some(parse_box(&b, names).map_err(|e| e.to_string())?),
+            _ => None,
+        };
+        let count = grid.as_ref().map_or(0, |g| g.len()) + random.unwrap_or(0);
         if count == 0 || count > MAX_PROBLEMS {
             return Err(format!(
                 "{count} problems: the explorer's sweep takes 1 to {MAX_PROBLEMS} (a grid and/or random targets)"
@@ -66,11 +74,13 @@ impl SweepFields {
         }
         let problems = ProblemSet {
             base: base.clone(),
-            grid: text(&self.grid),
+            grid,
             random,
             seed: 0,
-            random_box: random.and_then(|_| text(&self.random_box)),
+            random_box,
             horizons: None,
+            threads: None,
+            shard: None,
         };
         Ok(SweepRequest { problems, quiet: true, ..SweepRequest::default() })
     }
@@ -172,7 +182,9 @@ mod tests {
     #[test]
     fn the_fields_make_the_clis_sweep_request_and_bad_ones_say_so() {
         let r = SweepFields::default().request(&Request::default()).unwrap();
-        assert_eq!(r.problems.grid.as_deref(), Some("0.2:2:6,0.2:2:6"));
+        let names = endoplan_core::systems::registry::info(Request::default().system).output;
+        assert_eq!(r.problems.grid, Some(parse_grid("0.2:2:6,0.2:2:6", names).unwrap()));
+        assert_eq!(r.problems.grid.as_ref().map(|g| g.len()), Some(36));
         assert_eq!(r.problems.random, None);
         let bad = SweepFields { random: "0".into(), ..SweepFields::default() };
         assert!(bad.request(&Request::default()).unwrap_err().contains("--random"));
