@@ -81,6 +81,16 @@ impl Field {
     }
 }
 
+/// The explorer's label of parameter `id`: the declaration's (its CLI flag where it has none).
+pub fn label(id: ParamId) -> &'static str {
+    id.param().label.unwrap_or(id.param().flag)
+}
+
+/// The run list's choices: an unused slot, then every inverse of the registry, in its order.
+pub fn run_choices() -> Vec<Option<RunName>> {
+    std::iter::once(None).chain(RunName::ALL.into_iter().map(Some)).collect()
+}
+
 /// One run of the plan: an inverse (none: the slot is unused) and its guard.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RunSlot {
@@ -200,6 +210,25 @@ impl Fields {
             lambda0: String::new(),
             ..self.clone()
         }
+    }
+
+    /// The text field of parameter `id`, for the parameters shown as one text field (the target
+    /// has one field per coordinate, the runs and variants are choices: `None`).
+    pub fn text_mut(&mut self, id: ParamId) -> Option<&mut String> {
+        Some(match id {
+            ParamId::Q0 => &mut self.q0,
+            ParamId::Horizon => &mut self.horizon,
+            ParamId::Harmonics => &mut self.harmonics,
+            ParamId::Steps => &mut self.steps,
+            ParamId::Gamma => &mut self.gamma,
+            ParamId::Tol => &mut self.tol,
+            ParamId::MaxIter => &mut self.max_iter,
+            ParamId::Damping => &mut self.damping,
+            ParamId::PoleKappa => &mut self.kappa,
+            ParamId::Lambda0 => &mut self.lambda0,
+            ParamId::ThetaStep => &mut self.theta_step,
+            _ => return None,
+        })
     }
 
     /// The run list as `--algorithm` writes it (unused slots left out).
@@ -386,6 +415,7 @@ impl Visit for Validate<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use endoplan_core::config::params::Value;
 
     #[test]
     fn defaults_are_the_papers_problem() {
@@ -454,5 +484,63 @@ mod tests {
         assert_eq!(Fields::default().target_range(0), (0.0, 2.0));
         let (lo, hi) = arm.target_range(0);
         assert!((lo + 1.1).abs() < 1e-12 && hi == 2.0, "the arm's default x = -0.6 lies outside the box: {lo}..{hi}");
+    }
+
+    /// The agreement of the panel with the core's declaration: every planning parameter has a
+    /// label and a field, the panel's defaults are the declared defaults, and each text field
+    /// accepts the ends of the declared range and rejects what lies just outside, in the CLI's
+    /// words, under its own field.
+    #[test]
+    fn the_panel_agrees_with_the_parameter_declaration() {
+        let base = Fields::default();
+        let checked = base.check().unwrap().request;
+        let info = registry::info(checked.system);
+        for id in ParamId::of_scope(config::Scope::Plan) {
+            let p = id.param();
+            assert!(p.label.is_some(), "--{id} has no explorer label in the declaration");
+            let expected = match id.default_value() {
+                Value::Unset => match id {
+                    ParamId::Target => Value::Numbers(info.target.clone()),
+                    ParamId::Q0 => Value::Numbers(info.q0.clone()),
+                    ParamId::Horizon => Value::Number(info.horizon),
+                    _ => Value::Unset,
+                },
+                v => v,
+            };
+            assert_eq!(checked.get(id).unwrap_or(Value::Unset), expected, "--{id}: the panel's default");
+            let mut f = base.clone();
+            if f.text_mut(id).is_none() {
+                continue;
+            }
+            let (inside, outside): (Vec<String>, Vec<String>) = match p.kind {
+                Kind::Count(lo, hi) => {
+                    let out = [lo.checked_sub(1), hi.checked_add(1)].into_iter().flatten().map(|v| v.to_string());
+                    (vec![lo.max(1).to_string(), hi.min(1000).to_string()], out.collect())
+                }
+                Kind::Number(b) => {
+                    let below = if b.open_lo { b.lo } else { b.lo - b.lo.abs().max(1.0) };
+                    (vec![b.hi.to_string()], vec![below.to_string(), (b.hi * 2.0 + 1.0).to_string()])
+                }
+                _ => (vec![], vec![]),
+            };
+            for text in inside {
+                *f.text_mut(id).unwrap() = text.clone();
+                assert!(f.check().is_ok(), "--{id} {text} is inside the declared range: {:?}", f.check());
+            }
+            for text in outside {
+                *f.text_mut(id).unwrap() = text.clone();
+                let errors = f.check().unwrap_err();
+                let message = &errors[&Field::of_param(id)];
+                assert!(message.starts_with(&format!("--{} ", p.flag)), "--{id} {text}: {message}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_run_list_is_the_inverse_registry() {
+        let choices = run_choices();
+        assert_eq!(choices[0], None);
+        assert_eq!(choices[1..].iter().flatten().copied().collect::<Vec<_>>(), RunName::ALL.to_vec());
+        assert!(choices.contains(&Some(endoplan_core::method::inverse::Algorithm::Transpose)));
     }
 }

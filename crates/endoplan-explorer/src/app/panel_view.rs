@@ -1,12 +1,12 @@
 //! The control panel's widgets: one per single-run CLI flag, the buttons, the results table.
 
-use endoplan_core::config::RunName;
+use endoplan_core::config::{ParamId, RunName};
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
 use endoplan_core::systems::{registry, SystemKey};
 use rerun::external::re_viewer::external::egui;
 
 use super::{ExplorerApp, Tab};
-use crate::fields::{Field, FieldErrors, Fields, RUN_SLOTS};
+use crate::fields::{label, run_choices, Field, FieldErrors, Fields, RUN_SLOTS};
 use crate::worker::Row;
 
 /// The results table's header (the UI test finds the table by it).
@@ -111,7 +111,7 @@ pub fn panel_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
 /// System, target (field + slider per output coordinate), q0, T.
 fn problem_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
     let mut system = f.system;
-    choice(ui, "system", &mut system, SystemKey::ALL, |k| k.as_str().to_string());
+    choice(ui, label(ParamId::System), &mut system, SystemKey::ALL, |k| k.as_str().to_string());
     if system != f.system {
         *f = f.with_system(system);
     }
@@ -132,42 +132,45 @@ fn problem_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
         });
         error_label(ui, errors, Field::Target(i));
     }
-    field(ui, "q0", &mut f.q0, errors, Field::Q0);
-    field(ui, "horizon T", &mut f.horizon, errors, Field::Horizon);
+    field(ui, label(ParamId::Q0), &mut f.q0, errors, Field::Q0);
+    field(ui, label(ParamId::Horizon), &mut f.horizon, errors, Field::Horizon);
 }
 
 /// The runs: up to four inverses, each with or without the guard, and the variants.
 fn runs_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
-    let names: Vec<Option<RunName>> = std::iter::once(None).chain(RunName::ALL.into_iter().map(Some)).collect();
+    let names = run_choices();
     for i in 0..RUN_SLOTS {
         ui.horizontal(|ui| {
             let slot = &mut f.runs[i];
-            choice(ui, &format!("run {}", i + 1), &mut slot.name, &names, |n| {
+            choice(ui, &format!("{} {}", label(ParamId::Algorithm), i + 1), &mut slot.name, &names, |n| {
                 n.map_or("—", RunName::as_str).to_string()
             });
             ui.add_enabled(slot.name.is_some(), egui::Checkbox::new(&mut slot.guard, "+guard"));
         });
     }
     error_label(ui, errors, Field::Runs);
-    ui.checkbox(&mut f.pole_guard, "guard every run (--pole-guard on)");
-    choice(ui, "pinv metric", &mut f.pinv, &PinvVariant::all(), |v| v.to_string());
-    choice(ui, "dc form", &mut f.dc, &DcVariant::all(), |v| v.to_string());
+    ui.checkbox(&mut f.pole_guard, format!("{} (--pole-guard on)", label(ParamId::PoleGuard)));
+    choice(ui, label(ParamId::Pinv), &mut f.pinv, &PinvVariant::all(), |v| v.to_string());
+    choice(ui, label(ParamId::Dc), &mut f.dc, &DcVariant::all(), |v| v.to_string());
 }
 
-/// The algorithm's settings.
+/// The algorithm's settings: the declaration's labels, in pairs, then the long fields.
 fn settings_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
+    use ParamId::{Damping, Gamma, Harmonics, Lambda0, MaxIter, PoleKappa, Steps, ThetaStep, Tol};
     let pairs = vec![
-        ("harmonics h", &mut f.harmonics, Field::Harmonics),
-        ("steps N", &mut f.steps, Field::Steps),
-        ("gamma γ", &mut f.gamma, Field::Gamma),
-        ("tol", &mut f.tol, Field::Tol),
-        ("max-iter", &mut f.max_iter, Field::MaxIter),
-        ("kappa κ", &mut f.kappa, Field::Kappa),
+        (label(Harmonics), &mut f.harmonics, Field::of_param(Harmonics)),
+        (label(Steps), &mut f.steps, Field::of_param(Steps)),
+        (label(Gamma), &mut f.gamma, Field::of_param(Gamma)),
+        (label(Tol), &mut f.tol, Field::of_param(Tol)),
+        (label(MaxIter), &mut f.max_iter, Field::of_param(MaxIter)),
+        (label(PoleKappa), &mut f.kappa, Field::of_param(PoleKappa)),
     ];
     field_pairs(ui, "settings", pairs, errors);
-    field(ui, "damping", &mut f.damping, errors, Field::Damping);
-    field(ui, "theta-step", &mut f.theta_step, errors, Field::ThetaStep);
-    field(ui, "lambda0", &mut f.lambda0, errors, Field::Lambda0);
+    for id in [Damping, ThetaStep, Lambda0] {
+        if let Some(text) = f.text_mut(id) {
+            field(ui, label(id), text, errors, Field::of_param(id));
+        }
+    }
     field(ui, "record-every", &mut f.record_every, errors, Field::RecordEvery);
 }
 
