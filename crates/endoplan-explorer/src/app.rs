@@ -2,7 +2,6 @@
 //! in the rest of the window.
 
 use std::cell::RefCell;
-use std::collections::VecDeque;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
@@ -19,10 +18,12 @@ use rerun::external::re_viewer::{
 };
 use rerun::external::tokio;
 
-use crate::fields::{Checked, FieldErrors, Fields};
+use crate::controller::Controller;
+pub use crate::controller::DEBOUNCE;
+use crate::fields::{FieldErrors, Fields};
 use crate::frame_stats::FrameStats;
 use crate::sweep_tab::{Sweep, SweepFields};
-use crate::worker::{Plan, PlanSpec, Row};
+use crate::worker::{Plan, Row};
 
 /// How the explorer starts.
 #[derive(Debug, Clone)]
@@ -72,7 +73,8 @@ pub struct Pick {
     pub position: Option<[f32; 3]>,
 }
 
-/// The explorer: panel state, plans, and the embedded viewer.
+/// The explorer's window: the embedded viewer, the controller ([`Controller`]: the fields, the
+/// plans, live mode, the history), the sweep tab and the frame timing.
 pub struct ExplorerApp {
     viewer: re_viewer::App,
     _runtime: tokio::runtime::Runtime,
@@ -80,45 +82,22 @@ pub struct ExplorerApp {
     commands: CommandSender,
     ctx: egui::Context,
     options: ExplorerOptions,
-    /// The fields as typed.
-    pub fields: Fields,
-    /// The current (running or last) plan.
-    pub plan: Option<Plan>,
-    retiring: Vec<Plan>,
-    history: VecDeque<Option<StoreId>>,
+    /// The fields, the plans, live mode and the history.
+    pub controller: Controller,
     picks: Rc<RefCell<Vec<Pick>>>,
     /// Every click reported so far.
     pub picked: Vec<Pick>,
-    /// Re-plan when a click sets the target.
-    pub replan_on_pick: bool,
     /// Frame times of the UI thread.
     pub stats: FrameStats,
-    /// Notes shown in the panel (dropped plans, cancel latencies).
-    pub notes: Vec<String>,
     logic_time: Duration,
     last_frame: Option<Instant>,
-    /// Live mode: re-plan when the fields change.
-    pub live: bool,
     /// The tab shown.
     pub tab: Tab,
     /// The sweep tab's fields.
     pub sweep_fields: SweepFields,
     /// The sweep tab's last sweep.
     pub sweep: Option<Sweep>,
-    /// The fields of the last plan started (live mode compares with them).
-    planned: Option<Fields>,
-    /// The fields as last seen by `poll` (a difference is a change).
-    last_seen: Option<Fields>,
-    /// When the fields last changed (live mode waits [`DEBOUNCE`] after it).
-    changed_at: Option<Instant>,
-    /// Live mode: time from a change of the fields to its plan's end, one per finished plan.
-    pub live_latencies: Vec<Duration>,
-    /// The change time of the plan in `plan`, when live mode started it.
-    plan_changed_at: Option<Instant>,
 }
-
-/// Live mode waits this long after the last change before it re-plans.
-pub const DEBOUNCE: Duration = Duration::from_millis(150);
 
 impl ExplorerApp {
     /// Creates the explorer in `cc` (after `re_viewer::customize_eframe_and_setup_renderer`).
@@ -152,34 +131,25 @@ impl ExplorerApp {
         );
         let (tx, rx) = crate::sink::channel();
         viewer.add_log_receiver(rx);
-        let live = options.live;
+        let o = &options;
+        let controller =
+            Controller::new(tx.clone(), cc.egui_ctx.clone(), o.fields.clone(), o.live, o.pick_plane, o.max_plans);
         Ok(Self {
             viewer,
             _runtime: runtime,
             tx,
             commands,
             ctx: cc.egui_ctx.clone(),
-            fields: options.fields.clone(),
             options,
-            plan: None,
-            retiring: Vec::new(),
-            history: VecDeque::new(),
+            controller,
             picks,
             picked: Vec::new(),
-            replan_on_pick: true,
             stats: FrameStats::default(),
-            notes: Vec::new(),
             logic_time: Duration::ZERO,
             last_frame: None,
-            live,
             tab: Tab::Plan,
             sweep_fields: SweepFields::default(),
             sweep: None,
-            planned: None,
-            last_seen: None,
-            changed_at: None,
-            live_latencies: Vec::new(),
-            plan_changed_at: None,
         })
     }
 
@@ -190,7 +160,7 @@ impl ExplorerApp {
 
     /// Whether a plan is running.
     pub fn is_planning(&self) -> bool {
-        self.plan.as_ref().is_some_and(|p| !p.is_finished())
+        self.controller.is_planning()
     }
 
     /// The store id of the last sweep's recording, once it exists.
@@ -205,29 +175,17 @@ impl ExplorerApp {
 
     /// Whether a plan has finished and its data has reached the viewer.
     pub fn is_idle_and_ingested(&self) -> bool {
-        !self.is_planning()
-            && !self.is_sweeping()
-            && self.retiring.is_empty()
-            && self.viewer.msg_receive_set().queue_len() == 0
+        self.controller.is_idle() && !self.is_sweeping() && self.viewer.msg_receive_set().queue_len() == 0
     }
 
     /// The results table of the current plan.
     pub fn rows(&self) -> Vec<Row> {
-        self.plan.as_ref().map(|p| p.shared.lock().rows.clone()).unwrap_or_default()
+        self.controller.rows()
     }
 
     /// Starts a plan of the fields (cancelling a running one); the fields' errors otherwise.
     pub fn start_plan(&mut self) -> Result<(), FieldErrors> {
-        let Checked { request, record_every, name } = self.fields.check()?;
-        self.stop();
-        if let Some(old) = self.plan.take() {
-            self.retiring.push(old);
-        }
-        let spec = PlanSpec { request, record_every, name, pick_plane: self.options.pick_plane };
-        self.plan = Some(Plan::start(spec, self.tx.clone(), self.ctx.clone()));
-        self.planned = Some(self.fields.clone());
-        self.plan_changed_at = if self.live { self.changed_at } else { None };
-        Ok(())
+        self.controller.start_plan()
     }
 
     /// Shows an earlier plan's recording in the viewer.
@@ -248,36 +206,25 @@ impl ExplorerApp {
 
     /// Cancels the running plan (it stops after its current iteration; never waits).
     pub fn stop(&mut self) {
-        if let Some(p) = self.plan.as_mut() {
-            p.cancel();
-        }
+        self.controller.stop();
     }
 
     /// A click in a view: on a sweep map's target marker it opens that problem as a single plan;
     /// elsewhere with a position (the pick plane) it sets the target's x and y (and re-plans).
     fn handle_pick(&mut self, pick: &Pick) {
         let Some([x, y, _]) = pick.position else { return };
-        if self.fields.target.len() < 2 {
-            return;
-        }
-        let in_sweep = self.tab == Tab::Sweep && pick.what.ends_with("/targets");
-        if in_sweep {
+        if self.tab == Tab::Sweep && pick.what.ends_with("/targets") {
             let Some(t) = self.sweep.as_ref().and_then(|s| s.target_near(f64::from(x), f64::from(y))) else { return };
-            self.fields.target = t.iter().map(|v| format!("{v}")).collect();
             self.tab = Tab::Plan;
-            let _ = self.start_plan();
+            self.controller.open_target(&t);
             return;
         }
-        self.fields.target[0] = format!("{x:.3}");
-        self.fields.target[1] = format!("{y:.3}");
-        if self.replan_on_pick {
-            let _ = self.start_plan();
-        }
+        self.controller.pick_ground(x, y);
     }
 
     /// Starts the sweep tab's sweep of the plan tab's problem (stopping a running one).
     pub fn start_sweep(&mut self) -> Result<(), String> {
-        let base = self.fields.check().map_err(|_| "fix the plan tab's red fields first".to_string())?;
+        let base = self.controller.fields.check().map_err(|_| "fix the plan tab's red fields first".to_string())?;
         let request = self.sweep_fields.request(&base.request)?;
         if let Some(old) = &self.sweep {
             old.stop();
@@ -295,71 +242,17 @@ impl ExplorerApp {
         Ok(())
     }
 
-    /// Per frame: picks from the viewer, live re-plans, ended plans, the bound on kept recordings.
+    /// Per frame: picks from the viewer, then the controller's poll; the recordings it drops
+    /// from the history are closed in the viewer.
     fn poll(&mut self) {
-        self.poll_live();
         let picks: Vec<Pick> = self.picks.borrow_mut().drain(..).collect();
         for pick in picks {
             self.handle_pick(&pick);
             self.picked.push(pick);
         }
-        for p in &mut self.retiring {
-            p.reap();
-            if let (Some(l), Some(c), true) = (p.cancel_latency(), p.cancel_compute_latency(), p.is_finished()) {
-                let ms = |d: Duration| d.as_secs_f64() * 1e3;
-                self.notes.push(format!(
-                    "stopped {}: computing ended {:.1} ms, the worker {:.1} ms after the cancel",
-                    p.name,
-                    ms(c),
-                    ms(l)
-                ));
-            }
-        }
-        self.retiring.retain(|p| !p.is_finished());
-        if let Some(p) = self.plan.as_mut() {
-            p.reap();
-            let id = p.shared.lock().store_id.clone();
-            if id.is_some() && !self.history.contains(&id) {
-                self.history.push_back(id);
-            }
-        }
-        while self.history.len() > self.options.max_plans {
-            if let Some(Some(old)) = self.history.pop_front() {
-                self.commands.send_system(SystemCommand::CloseRecordingOrTable(RecordingOrTable::Recording {
-                    store_id: old.clone(),
-                }));
-                self.notes.push(format!(
-                    "dropped the oldest plan (at most {} are kept): recording {}",
-                    self.options.max_plans,
-                    old.recording_id()
-                ));
-            }
-        }
-    }
-}
-
-impl ExplorerApp {
-    /// Live mode: notes each change of the fields, re-plans [`DEBOUNCE`] after the last one (a
-    /// running plan is cancelled by the new one), and keeps each live plan's change-to-end time.
-    fn poll_live(&mut self) {
-        if let (Some(at), Some(p)) = (self.plan_changed_at, self.plan.as_ref()) {
-            let end = p.shared.lock().finished_at;
-            if let Some(end) = end {
-                self.live_latencies.push(end.saturating_duration_since(at));
-                self.plan_changed_at = None;
-            }
-        }
-        let now = Instant::now();
-        if self.last_seen.as_ref() != Some(&self.fields) {
-            self.last_seen = Some(self.fields.clone());
-            self.changed_at = Some(now);
-        }
-        let stale = self.planned.as_ref() != Some(&self.fields);
-        let Some(at) = self.changed_at.filter(|_| self.live && stale) else { return };
-        if now.duration_since(at) < DEBOUNCE {
-            self.ctx.request_repaint_after(DEBOUNCE);
-        } else if self.fields.check().is_ok() {
-            let _ = self.start_plan();
+        for old in self.controller.poll(Instant::now()) {
+            self.commands
+                .send_system(SystemCommand::CloseRecordingOrTable(RecordingOrTable::Recording { store_id: old }));
         }
     }
 }
@@ -371,11 +264,11 @@ impl ExplorerApp {
             return;
         }
         ctx.request_repaint();
-        let end = self.plan.as_ref().and_then(|p| p.shared.lock().finished_at);
+        let end = self.controller.plan.as_ref().and_then(|p| p.shared.lock().finished_at);
         if end.is_some_and(|e| e.elapsed() > Duration::from_secs(2)) {
             let (planning, idle) = self.stats.summaries();
             let show = |s: Option<crate::frame_stats::Summary>| s.map_or("none".to_string(), |s| s.to_string());
-            eprintln!("plan: {:?}", self.plan.as_ref().and_then(Plan::duration));
+            eprintln!("plan: {:?}", self.controller.plan.as_ref().and_then(Plan::duration));
             eprintln!("UI frame (logic+ui) while planning: {}", show(planning));
             eprintln!("UI frame (logic+ui) idle: {}", show(idle));
             eprintln!("frame interval (all frames): {}", show(crate::frame_stats::summary(&self.stats.intervals)));

@@ -127,7 +127,7 @@ pub fn screenshot(
         idle: summary(&app.stats.idle),
         own: summary(&app.stats.own),
         render_ms,
-        plan: app.plan.as_ref().and_then(|p| p.duration()),
+        plan: app.controller.plan.as_ref().and_then(|p| p.duration()),
         table,
     })
 }

@@ -5,11 +5,13 @@
 //!
 //! Layers: [`fields`] (the panel's logic: fields → the CLI's validated request, no UI),
 //! [`worker`] (a plan on a thread: the CLI's recorder on a channel sink, the live table,
-//! cancelling), [`app`] (the window: the viewer, the panel, picks, live mode), [`headless`]
+//! cancelling), [`controller`] (no UI: the fields being edited, the plans, live mode, the history,
+//! clicks → target), [`app`] (the window: the viewer, the panel, the frame timing), [`headless`]
 //! (the same app in a kittest harness: `--screenshot-to`, the UI tests).
 #![warn(missing_docs)]
 
 pub mod app;
+pub mod controller;
 pub mod fields;
 pub mod frame_stats;
 pub mod headless;

@@ -88,11 +88,11 @@ fn a_typed_target_plans_and_fills_the_table_and_a_bad_field_disables_plan() {
     let mut h = new_harness(ExplorerOptions::default());
     type_into(&mut h, "target x", "1.2");
     type_into(&mut h, "target y", "0.7");
-    assert_eq!(&h.state().fields.target[..2], ["1.2", "0.7"]);
+    assert_eq!(&h.state().controller.fields.target[..2], ["1.2", "0.7"]);
     assert!(!h.get_by_label("Plan").accesskit_node().is_disabled());
     h.get_by_label("Plan").click();
     h.step();
-    assert!(h.state().plan.is_some(), "Plan started nothing");
+    assert!(h.state().controller.plan.is_some(), "Plan started nothing");
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
     h.step();
     let shown = table(&h);
@@ -121,7 +121,7 @@ const OFF_GRID: egui::Pos2 = egui::pos2(465.0, 81.0);
 /// picking needs rendered frames); the clicks reported.
 fn plan_then_click(options: ExplorerOptions, at: egui::Pos2) -> (Harness<'static, ExplorerApp>, usize) {
     let mut h = new_harness(options);
-    h.state_mut().replan_on_pick = true;
+    h.state_mut().controller.replan_on_pick = true;
     h.get_by_label("Plan").click();
     h.step();
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
@@ -161,9 +161,9 @@ fn a_click_on_the_ground_plane_gives_its_position_and_replans_there() {
     assert_eq!(hit.what, "/pinv/pick_plane", "{picked:?}");
     let [x, y, z] = hit.position.unwrap();
     assert!(z.abs() < 0.01, "the plane is at z = -0.002, got {z}");
-    assert_eq!(&h.state().fields.target[..2], [format!("{x:.3}"), format!("{y:.3}")]);
-    let name = h.state().plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
-    let typed: f64 = h.state().fields.target[0].parse().expect("a number");
+    assert_eq!(&h.state().controller.fields.target[..2], [format!("{x:.3}"), format!("{y:.3}")]);
+    let name = h.state().controller.plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
+    let typed: f64 = h.state().controller.fields.target[0].parse().expect("a number");
     assert!(name.contains(&format!("({typed:.2}, ")), "the re-plan targets the click: {name}");
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the re-plan did not finish");
     eprintln!("clicked {picked:?}; re-planned {name}");
@@ -209,7 +209,7 @@ fn stop_and_a_new_plan_cancel_the_running_plan_within_an_iteration() {
     assert_eq!((rows[0].status.as_str(), rows[1].status.as_str()), ("stopped", "stopped"), "{rows:?}");
     // The worker stops after the iteration it is in when the flag goes up (the UI saw at_stop
     // one frame earlier); the run after it stops at its first iteration.
-    let plan = h.state().plan.as_ref().expect("a plan");
+    let plan = h.state().controller.plan.as_ref().expect("a plan");
     let seen = plan.rows_at_cancel.clone().expect("the table at the cancel");
     assert!(rows[0].iteration <= seen[0].iteration + 1, "{rows:?} (flag raised at {})", seen[0].iteration);
     assert_eq!(rows[1].iteration, 0, "{rows:?}");
@@ -223,11 +223,11 @@ fn stop_and_a_new_plan_cancel_the_running_plan_within_an_iteration() {
     h.get_by_label("Plan").click();
     h.step();
     until_running(&mut h, 20);
-    let first = h.state().plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
+    let first = h.state().controller.plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
     h.get_by_label("Plan").click();
     h.step();
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the new plan did not finish");
-    let second = h.state().plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
+    let second = h.state().controller.plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
     assert!(first.is_some() && first != second, "a new plan is a new recording");
     assert_eq!(h.state().viewer().active_recording_id(), second.as_ref(), "the viewer shows the newest plan");
     let first = first.expect("checked");
@@ -235,7 +235,7 @@ fn stop_and_a_new_plan_cancel_the_running_plan_within_an_iteration() {
     h.step();
     h.step();
     assert_eq!(h.state().viewer().active_recording_id(), Some(&first), "the earlier plan is still in the viewer");
-    let notes = h.state().notes.clone();
+    let notes = h.state().controller.notes.clone();
     eprintln!("notes: {notes:?}");
     assert_eq!(
         notes.iter().filter(|n| n.contains("after the cancel")).count(),
@@ -253,21 +253,25 @@ fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency()
         let request = Request { algorithm: runs.parse::<RunList>().expect("runs"), theta_step, ..Request::default() };
         let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
         let mut h = new_harness(ExplorerOptions { fields, live: true, ..ExplorerOptions::default() });
-        let settled = |h: &Harness<'_, ExplorerApp>| h.state().plan.is_some() && h.state().is_idle_and_ingested();
+        let settled =
+            |h: &Harness<'_, ExplorerApp>| h.state().controller.plan.is_some() && h.state().is_idle_and_ingested();
         assert!(step_until(&mut h, TIMEOUT, settled), "live mode did not plan the first fields");
         // The frame after the end notes the first plan's latency.
-        assert!(step_until(&mut h, TIMEOUT, |h| !h.state().live_latencies.is_empty()), "no latency of the first plan");
+        assert!(
+            step_until(&mut h, TIMEOUT, |h| !h.state().controller.live_latencies.is_empty()),
+            "no latency of the first plan"
+        );
         let mut latencies = Vec::new();
         for k in 1..=3 {
-            let before = h.state().live_latencies.len();
-            h.state_mut().fields.target[0] = format!("{:.2}", 1.0 + 0.05 * k as f64);
+            let before = h.state().controller.live_latencies.len();
+            h.state_mut().controller.fields.target[0] = format!("{:.2}", 1.0 + 0.05 * k as f64);
             let done = |h: &Harness<'_, ExplorerApp>| {
-                h.state().live_latencies.len() > before && h.state().is_idle_and_ingested()
+                h.state().controller.live_latencies.len() > before && h.state().is_idle_and_ingested()
             };
             assert!(step_until(&mut h, TIMEOUT, done), "live mode did not re-plan after change {k}");
-            let name = h.state().plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
+            let name = h.state().controller.plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
             assert!(name.contains(&format!("target ({:.2}, ", 1.0 + 0.05 * k as f64)), "{name}");
-            latencies.push(*h.state().live_latencies.last().expect("a latency"));
+            latencies.push(*h.state().controller.live_latencies.last().expect("a latency"));
         }
         eprintln!(
             "live {runs}, θ-step {theta}: change → finished {:?} ms",
@@ -277,15 +281,20 @@ fn live_mode_replans_on_change_cancels_the_stale_plan_and_measures_the_latency()
             continue;
         }
         // A change while a (long, dc) plan runs: the stale plan is cancelled, the new one finishes.
-        h.state_mut().fields.target[0] = "1.5".into();
+        h.state_mut().controller.fields.target[0] = "1.5".into();
         assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_planning()), "no plan after the change");
-        h.state_mut().fields.target[0] = "1.6".into();
+        h.state_mut().controller.fields.target[0] = "1.6".into();
         assert!(
-            step_until(&mut h, TIMEOUT, |h| h.state().plan.as_ref().is_some_and(|p| p.name.contains("(1.60, "))
+            step_until(&mut h, TIMEOUT, |h| h
+                .state()
+                .controller
+                .plan
+                .as_ref()
+                .is_some_and(|p| p.name.contains("(1.60, "))
                 && h.state().is_idle_and_ingested()),
             "the last change was not planned"
         );
-        let notes = h.state().notes.clone();
+        let notes = h.state().controller.notes.clone();
         assert!(
             notes.iter().any(|n| n.contains("(1.50, ") && n.contains("after the cancel")),
             "the stale plan was not cancelled: {notes:?}"
@@ -320,7 +329,7 @@ fn the_sweep_tab_runs_a_grid_and_a_click_on_a_target_opens_it_as_a_plan() {
     h.state().push_pick(Pick { what: "/pinv/targets".into(), position: Some([1.004, 0.997, 0.01]) });
     h.step();
     assert_eq!(h.state().tab, Tab::Plan, "the click opens the single plan");
-    let name = h.state().plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
+    let name = h.state().controller.plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
     assert!(name.starts_with("ball · target (1.00, 1.00, -0.79)"), "{name}");
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
     if let Ok(p) = std::env::var("EXPLORER_SWEEP_SHOT") {
@@ -347,17 +356,19 @@ fn beyond_max_plans_the_oldest_plan_is_closed_with_a_note() {
     let mut h = new_harness(ExplorerOptions { fields, max_plans: 2, ..ExplorerOptions::default() });
     let mut stores = Vec::new();
     for k in 0..3 {
-        h.state_mut().fields.target[0] = format!("{}", 1.0 + 0.1 * f64::from(k));
+        h.state_mut().controller.fields.target[0] = format!("{}", 1.0 + 0.1 * f64::from(k));
         h.get_by_label("Plan").click();
         h.step();
         assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "plan {k} did not finish");
         h.step();
-        stores.push(h.state().plan.as_ref().and_then(|p| p.shared.lock().store_id.clone()).expect("a recording"));
+        stores.push(
+            h.state().controller.plan.as_ref().and_then(|p| p.shared.lock().store_id.clone()).expect("a recording"),
+        );
     }
     for _ in 0..3 {
         h.step();
     }
-    let notes = h.state().notes.clone();
+    let notes = h.state().controller.notes.clone();
     let dropped: Vec<&String> = notes.iter().filter(|n| n.starts_with("dropped the oldest plan")).collect();
     assert_eq!(dropped.len(), 1, "{notes:?}");
     assert!(dropped[0].contains(&stores[0].recording_id().to_string()), "{notes:?}");

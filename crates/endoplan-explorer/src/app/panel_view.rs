@@ -81,18 +81,18 @@ pub fn panel_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
         sweep_ui(app, ui);
         return;
     }
-    let check = app.fields.check();
+    let check = app.controller.fields.check();
     let errors = check.as_ref().err().cloned().unwrap_or_default();
     egui::ScrollArea::vertical().max_height(ui.available_height() * 0.66).show(ui, |ui| {
-        problem_ui(&mut app.fields, ui, &errors);
+        problem_ui(&mut app.controller.fields, ui, &errors);
         ui.separator();
-        runs_ui(&mut app.fields, ui, &errors);
+        runs_ui(&mut app.controller.fields, ui, &errors);
         ui.separator();
-        settings_ui(&mut app.fields, ui, &errors);
+        settings_ui(&mut app.controller.fields, ui, &errors);
     });
     ui.separator();
-    ui.checkbox(&mut app.replan_on_pick, "re-plan on a click on the ground");
-    ui.checkbox(&mut app.live, "re-plan on change (live)");
+    ui.checkbox(&mut app.controller.replan_on_pick, "re-plan on a click on the ground");
+    ui.checkbox(&mut app.controller.live, "re-plan on change (live)");
     buttons_ui(app, ui, check.is_ok());
     status_ui(app, ui);
     ui.separator();
@@ -103,7 +103,7 @@ pub fn panel_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
         let at = p.position.map_or_else(|| "no position".to_string(), |[x, y, z]| format!("({x:.3}, {y:.3}, {z:.3})"));
         ui.small(format!("last click: {} at {at}", p.what));
     }
-    for n in app.notes.iter().rev().take(4) {
+    for n in app.controller.notes.iter().rev().take(4) {
         ui.small(n);
     }
 }
@@ -184,19 +184,19 @@ fn buttons_ui(app: &mut ExplorerApp, ui: &mut egui::Ui, valid: bool) {
         if ui.add_enabled(planning, egui::Button::new("Stop")).clicked() {
             app.stop();
         }
-        let store = app.plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
+        let store = app.controller.plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
         let save = ui.add_enabled(store.is_some() && !planning, egui::Button::new("Save .rrd…"));
         if let (true, Some(id)) = (save.on_hover_text("save the shown plan's recording").clicked(), store) {
             app.save_plan(id);
         }
         if ui.button("Reset").on_hover_text("every field back to the CLI's defaults").clicked() {
-            app.fields = Fields::default();
+            app.controller.fields = Fields::default();
         }
     });
 }
 
 fn status_ui(app: &ExplorerApp, ui: &mut egui::Ui) {
-    let Some(p) = &app.plan else {
+    let Some(p) = &app.controller.plan else {
         ui.label("no plan yet");
         return;
     };
@@ -242,19 +242,23 @@ fn frames_ui(app: &ExplorerApp, ui: &mut egui::Ui) {
     if let Some(s) = idle {
         ui.small(format!("UI frame idle: {s}"));
     }
-    if let Some(l) = app.live_latencies.last() {
+    if let Some(l) = app.controller.live_latencies.last() {
         ui.small(format!("live: change → plan finished {:.0} ms", l.as_secs_f64() * 1e3));
     }
 }
 
 /// The sweep tab: grid, random targets, box, Run/Stop, the outcome and its summary.
 fn sweep_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
-    ui.label(format!("a sweep of the single plan's problem ({}, runs {})", app.fields.system, app.fields.run_list()));
+    ui.label(format!(
+        "a sweep of the single plan's problem ({}, runs {})",
+        app.controller.fields.system,
+        app.controller.fields.run_list()
+    ));
     let no_errors = FieldErrors::new();
     field(ui, "grid", &mut app.sweep_fields.grid, &no_errors, Field::Runs);
     field(ui, "random", &mut app.sweep_fields.random, &no_errors, Field::Runs);
     field(ui, "box", &mut app.sweep_fields.random_box, &no_errors, Field::Runs);
-    let base = app.fields.check().map_err(|_| "fix the single plan's red fields first".to_string());
+    let base = app.controller.fields.check().map_err(|_| "fix the single plan's red fields first".to_string());
     let request = base.and_then(|c| app.sweep_fields.request(&c.request));
     if let Err(e) = &request {
         ui.label(egui::RichText::new(e).color(ui.visuals().error_fg_color));
@@ -263,7 +267,7 @@ fn sweep_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         if ui.add_enabled(request.is_ok(), egui::Button::new("Run sweep")).clicked() {
             if let Err(e) = app.start_sweep() {
-                app.notes.push(e);
+                app.controller.notes.push(e);
             }
         }
         if ui.add_enabled(sweeping, egui::Button::new("Stop sweep")).clicked() {

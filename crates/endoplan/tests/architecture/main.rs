@@ -43,9 +43,10 @@ const CORE_LAYERS: &[Layer] = &[
 /// The application's layers, bottom first (the core is below all of them).
 const APP_LAYERS: &[Layer] = &[&["output"], &["sweep"], &["cli"]];
 /// The explorer's layers, bottom first: the viewer's log channel and frame timing; the panel's
-/// logic without UI; a plan or a sweep on a thread; the window; the headless harness.
+/// logic without UI; a plan or a sweep on a thread; the controller without UI (plans, live mode,
+/// history); the window; the headless harness.
 const EXPLORER_LAYERS: &[Layer] =
-    &[&["sink", "frame_stats"], &["fields"], &["worker", "sweep_tab"], &["app"], &["headless"]];
+    &[&["sink", "frame_stats"], &["fields"], &["worker", "sweep_tab"], &["controller"], &["app"], &["headless"]];
 /// The Python module's layers, bottom first: the conversions of arguments and results and
 /// Ctrl-C; the functions Python calls.
 const PYTHON_LAYERS: &[Layer] = &[&["args", "convert", "interrupt"], &["plan", "sweep", "systems"]];
