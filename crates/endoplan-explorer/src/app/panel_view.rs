@@ -1,12 +1,12 @@
 //! The control panel's widgets: one per single-run CLI flag, the buttons, the results table.
 
-use endoplan_core::config::RunName;
+use endoplan_core::config::{ParamId, RunName};
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
 use endoplan_core::systems::{registry, SystemKey};
 use rerun::external::re_viewer::external::egui;
 
 use super::{ExplorerApp, Tab};
-use crate::fields::{Field, FieldErrors, Fields, RUN_SLOTS};
+use crate::fields::{label, run_choices, Field, FieldErrors, Fields, RUN_SLOTS};
 use crate::worker::Row;
 
 /// The results table's header (the UI test finds the table by it).
@@ -81,18 +81,18 @@ pub fn panel_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
         sweep_ui(app, ui);
         return;
     }
-    let check = app.fields.check();
+    let check = app.controller.fields.check();
     let errors = check.as_ref().err().cloned().unwrap_or_default();
     egui::ScrollArea::vertical().max_height(ui.available_height() * 0.66).show(ui, |ui| {
-        problem_ui(&mut app.fields, ui, &errors);
+        problem_ui(&mut app.controller.fields, ui, &errors);
         ui.separator();
-        runs_ui(&mut app.fields, ui, &errors);
+        runs_ui(&mut app.controller.fields, ui, &errors);
         ui.separator();
-        settings_ui(&mut app.fields, ui, &errors);
+        settings_ui(&mut app.controller.fields, ui, &errors);
     });
     ui.separator();
-    ui.checkbox(&mut app.replan_on_pick, "re-plan on a click on the ground");
-    ui.checkbox(&mut app.live, "re-plan on change (live)");
+    ui.checkbox(&mut app.controller.replan_on_pick, "re-plan on a click on the ground");
+    ui.checkbox(&mut app.controller.live, "re-plan on change (live)");
     buttons_ui(app, ui, check.is_ok());
     status_ui(app, ui);
     ui.separator();
@@ -103,7 +103,7 @@ pub fn panel_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
         let at = p.position.map_or_else(|| "no position".to_string(), |[x, y, z]| format!("({x:.3}, {y:.3}, {z:.3})"));
         ui.small(format!("last click: {} at {at}", p.what));
     }
-    for n in app.notes.iter().rev().take(4) {
+    for n in app.controller.notes.iter().rev().take(4) {
         ui.small(n);
     }
 }
@@ -111,7 +111,7 @@ pub fn panel_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
 /// System, target (field + slider per output coordinate), q0, T.
 fn problem_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
     let mut system = f.system;
-    choice(ui, "system", &mut system, SystemKey::ALL, |k| k.as_str().to_string());
+    choice(ui, label(ParamId::System), &mut system, SystemKey::ALL, |k| k.as_str().to_string());
     if system != f.system {
         *f = f.with_system(system);
     }
@@ -132,42 +132,45 @@ fn problem_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
         });
         error_label(ui, errors, Field::Target(i));
     }
-    field(ui, "q0", &mut f.q0, errors, Field::Q0);
-    field(ui, "horizon T", &mut f.horizon, errors, Field::Horizon);
+    field(ui, label(ParamId::Q0), &mut f.q0, errors, Field::Q0);
+    field(ui, label(ParamId::Horizon), &mut f.horizon, errors, Field::Horizon);
 }
 
 /// The runs: up to four inverses, each with or without the guard, and the variants.
 fn runs_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
-    let names: Vec<Option<RunName>> = std::iter::once(None).chain(RunName::ALL.into_iter().map(Some)).collect();
+    let names = run_choices();
     for i in 0..RUN_SLOTS {
         ui.horizontal(|ui| {
             let slot = &mut f.runs[i];
-            choice(ui, &format!("run {}", i + 1), &mut slot.name, &names, |n| {
+            choice(ui, &format!("{} {}", label(ParamId::Algorithm), i + 1), &mut slot.name, &names, |n| {
                 n.map_or("—", RunName::as_str).to_string()
             });
             ui.add_enabled(slot.name.is_some(), egui::Checkbox::new(&mut slot.guard, "+guard"));
         });
     }
     error_label(ui, errors, Field::Runs);
-    ui.checkbox(&mut f.pole_guard, "guard every run (--pole-guard on)");
-    choice(ui, "pinv metric", &mut f.pinv, &PinvVariant::all(), |v| v.to_string());
-    choice(ui, "dc form", &mut f.dc, &DcVariant::all(), |v| v.to_string());
+    ui.checkbox(&mut f.pole_guard, format!("{} (--pole-guard on)", label(ParamId::PoleGuard)));
+    choice(ui, label(ParamId::Pinv), &mut f.pinv, &PinvVariant::all(), |v| v.to_string());
+    choice(ui, label(ParamId::Dc), &mut f.dc, &DcVariant::all(), |v| v.to_string());
 }
 
-/// The algorithm's settings.
+/// The algorithm's settings: the declaration's labels, in pairs, then the long fields.
 fn settings_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
+    use ParamId::{Damping, Gamma, Harmonics, Lambda0, MaxIter, PoleKappa, Steps, ThetaStep, Tol};
     let pairs = vec![
-        ("harmonics h", &mut f.harmonics, Field::Harmonics),
-        ("steps N", &mut f.steps, Field::Steps),
-        ("gamma γ", &mut f.gamma, Field::Gamma),
-        ("tol", &mut f.tol, Field::Tol),
-        ("max-iter", &mut f.max_iter, Field::MaxIter),
-        ("kappa κ", &mut f.kappa, Field::Kappa),
+        (label(Harmonics), &mut f.harmonics, Field::of_param(Harmonics)),
+        (label(Steps), &mut f.steps, Field::of_param(Steps)),
+        (label(Gamma), &mut f.gamma, Field::of_param(Gamma)),
+        (label(Tol), &mut f.tol, Field::of_param(Tol)),
+        (label(MaxIter), &mut f.max_iter, Field::of_param(MaxIter)),
+        (label(PoleKappa), &mut f.kappa, Field::of_param(PoleKappa)),
     ];
     field_pairs(ui, "settings", pairs, errors);
-    field(ui, "damping", &mut f.damping, errors, Field::Damping);
-    field(ui, "theta-step", &mut f.theta_step, errors, Field::ThetaStep);
-    field(ui, "lambda0", &mut f.lambda0, errors, Field::Lambda0);
+    for id in [Damping, ThetaStep, Lambda0] {
+        if let Some(text) = f.text_mut(id) {
+            field(ui, label(id), text, errors, Field::of_param(id));
+        }
+    }
     field(ui, "record-every", &mut f.record_every, errors, Field::RecordEvery);
 }
 
@@ -181,19 +184,19 @@ fn buttons_ui(app: &mut ExplorerApp, ui: &mut egui::Ui, valid: bool) {
         if ui.add_enabled(planning, egui::Button::new("Stop")).clicked() {
             app.stop();
         }
-        let store = app.plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
+        let store = app.controller.plan.as_ref().and_then(|p| p.shared.lock().store_id.clone());
         let save = ui.add_enabled(store.is_some() && !planning, egui::Button::new("Save .rrd…"));
         if let (true, Some(id)) = (save.on_hover_text("save the shown plan's recording").clicked(), store) {
             app.save_plan(id);
         }
         if ui.button("Reset").on_hover_text("every field back to the CLI's defaults").clicked() {
-            app.fields = Fields::default();
+            app.controller.fields = Fields::default();
         }
     });
 }
 
 fn status_ui(app: &ExplorerApp, ui: &mut egui::Ui) {
-    let Some(p) = &app.plan else {
+    let Some(p) = &app.controller.plan else {
         ui.label("no plan yet");
         return;
     };
@@ -239,19 +242,23 @@ fn frames_ui(app: &ExplorerApp, ui: &mut egui::Ui) {
     if let Some(s) = idle {
         ui.small(format!("UI frame idle: {s}"));
     }
-    if let Some(l) = app.live_latencies.last() {
+    if let Some(l) = app.controller.live_latencies.last() {
         ui.small(format!("live: change → plan finished {:.0} ms", l.as_secs_f64() * 1e3));
     }
 }
 
 /// The sweep tab: grid, random targets, box, Run/Stop, the outcome and its summary.
 fn sweep_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
-    ui.label(format!("a sweep of the single plan's problem ({}, runs {})", app.fields.system, app.fields.run_list()));
+    ui.label(format!(
+        "a sweep of the single plan's problem ({}, runs {})",
+        app.controller.fields.system,
+        app.controller.fields.run_list()
+    ));
     let no_errors = FieldErrors::new();
     field(ui, "grid", &mut app.sweep_fields.grid, &no_errors, Field::Runs);
     field(ui, "random", &mut app.sweep_fields.random, &no_errors, Field::Runs);
     field(ui, "box", &mut app.sweep_fields.random_box, &no_errors, Field::Runs);
-    let base = app.fields.check().map_err(|_| "fix the single plan's red fields first".to_string());
+    let base = app.controller.fields.check().map_err(|_| "fix the single plan's red fields first".to_string());
     let request = base.and_then(|c| app.sweep_fields.request(&c.request));
     if let Err(e) = &request {
         ui.label(egui::RichText::new(e).color(ui.visuals().error_fg_color));
@@ -260,7 +267,7 @@ fn sweep_ui(app: &mut ExplorerApp, ui: &mut egui::Ui) {
     ui.horizontal(|ui| {
         if ui.add_enabled(request.is_ok(), egui::Button::new("Run sweep")).clicked() {
             if let Err(e) = app.start_sweep() {
-                app.notes.push(e);
+                app.controller.notes.push(e);
             }
         }
         if ui.add_enabled(sweeping, egui::Button::new("Stop sweep")).clicked() {
