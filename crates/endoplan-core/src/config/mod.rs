@@ -9,6 +9,8 @@ pub mod damping;
 pub mod defaults;
 pub mod error;
 pub mod params;
+#[cfg(feature = "plan")]
+pub mod plan;
 pub mod ranges;
 pub mod record;
 pub mod request;
