@@ -17,6 +17,15 @@ pub struct Cli {
     pub command: Option<Command>,
     #[command(flatten)]
     pub plan: PlanArgs,
+    /// Run the plan in FILE: a plan document (TOML, docs/cli.md "Plan files"), or the plan that a
+    /// `--json` document or an .rrd recording of endoplan carries. Flags given beside it override
+    /// its values.
+    #[arg(long = "plan", value_name = "FILE")]
+    pub plan_file: Option<std::path::PathBuf>,
+    /// Write the effective plan of this command line (with --plan: the file's values and the
+    /// flags over them) to FILE as a plan document, and run nothing (`-`: standard output).
+    #[arg(long, value_name = "FILE")]
+    pub write_plan: Option<std::path::PathBuf>,
     /// Print the results as one JSON document on stdout instead of the tables (without a sink
     /// flag, nothing is recorded).
     #[arg(long)]
@@ -115,6 +124,14 @@ pub struct SweepArgs {
     /// `--horizons`, `--threads`, `--shard`).
     #[command(flatten)]
     pub problems: ProblemArgs,
+    /// Take the problem and the sweep's parameters from the plan in FILE (a plan document, a
+    /// `--json` document or an .rrd recording); flags given beside it override its values.
+    #[arg(long = "plan", value_name = "FILE")]
+    pub plan_file: Option<std::path::PathBuf>,
+    /// Write the effective plan of this command line to FILE and run nothing (`-`: standard
+    /// output).
+    #[arg(long, value_name = "FILE")]
+    pub write_plan: Option<std::path::PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,

@@ -5,12 +5,14 @@ use std::io::{IsTerminal as _, Write as _};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use clap::{CommandFactory, FromArgMatches};
+use clap::{ArgMatches, CommandFactory, FromArgMatches};
+use endoplan_core::config::plan::Plan;
 use endoplan_core::systems::{registry, SystemKey};
 use thiserror::Error;
 
 use crate::cli::args::{Cli, Command, MergeArgs, SinkArgs, SweepArgs, SystemsArgs};
 use crate::cli::exit::{Exit, Failure};
+use crate::cli::plan_file::{self, PlanFileError};
 use crate::cli::single::{SingleRun, SingleRunError};
 use crate::output::sinks;
 use crate::sweep::merge::{MergeError, MergeRequest};
@@ -40,6 +42,13 @@ pub enum CliError {
         #[from]
         source: MergeError,
     },
+    /// A plan file's (`--plan`, `--write-plan`).
+    #[error(transparent)]
+    PlanFile {
+        /// Its error.
+        #[from]
+        source: PlanFileError,
+    },
     /// Printing to stdout failed (other than a closed pipe).
     #[error("cannot write to stdout: {source}")]
     Stdout {
@@ -55,6 +64,7 @@ impl Failure for CliError {
             CliError::Single { source } => source.exit(),
             CliError::Sweep { source } => source.exit(),
             CliError::Merge { source } => source.exit(),
+            CliError::PlanFile { source } => source.exit(),
             CliError::Stdout { .. } => Exit::NotWritten,
         }
     }
@@ -63,6 +73,10 @@ impl Failure for CliError {
 /// Runs `endoplan sweep` and prints its summary (also when an output could not be written, or
 /// Ctrl-C left problems out).
 fn run_sweep(args: &SweepArgs) -> Result<Exit, CliError> {
+    if let Some(path) = &args.write_plan {
+        plan_file::write(path, &Plan::of_problems(&args.problems.set))?;
+        return Ok(Exit::Done);
+    }
     let request = SweepRequest {
         problems: args.problems.set.clone(),
         quiet: args.quiet,
@@ -126,6 +140,10 @@ impl SinkArgs {
 /// Runs the single run of `cli`'s flags and prints its tables or JSON document.
 fn run_single(cli: &Cli) -> Result<Exit, CliError> {
     let request = cli.plan.request();
+    if let Some(path) = &cli.write_plan {
+        plan_file::write(path, &Plan::of_request(&request))?;
+        return Ok(Exit::Done);
+    }
     let single = SingleRun {
         request: &request,
         record_every: cli.record_every,
@@ -158,6 +176,20 @@ pub fn run(cli: &Cli) -> Result<Exit, CliError> {
         Some(Command::Systems(args)) => run_systems(args),
         None => run_single(cli),
     }
+}
+
+/// With `--plan FILE`: the request (or the sweep's problem set) of the file's plan with the flags
+/// given beside it on top, in place of the flags' alone.
+fn resolve_plans(cli: &mut Cli, m: &ArgMatches) -> Result<(), PlanFileError> {
+    if let Some(path) = &cli.plan_file {
+        cli.plan.request = plan_file::request(&plan_file::read(path)?, m)?;
+    }
+    if let (Some(Command::Sweep(args)), Some(("sweep", sm))) = (&mut cli.command, m.subcommand()) {
+        if let Some(path) = &args.plan_file {
+            args.problems.set = plan_file::problems(&plan_file::read(path)?, sm)?;
+        }
+    }
+    Ok(())
 }
 
 /// The flag Ctrl-C raises: the first press stops after the current iteration, a second one
@@ -198,8 +230,8 @@ fn print_stdout(text: &str) -> Result<(), std::io::Error> {
 /// The `endoplan` command: parses the arguments, runs, and returns the exit code of the table
 /// ([`crate::cli::exit`]); every error is one line on stderr.
 pub fn main() -> ExitCode {
-    let parsed = Cli::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m));
-    let cli = match parsed {
+    let parsed = Cli::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
+    let (mut cli, matches) = match parsed {
         Ok(parsed) => parsed,
         Err(e) => {
             if !e.use_stderr() {
@@ -214,6 +246,10 @@ pub fn main() -> ExitCode {
             return Exit::BadInput.into();
         }
     };
+    if let Err(e) = resolve_plans(&mut cli, &matches) {
+        eprintln!("error: {e}");
+        return e.exit().into();
+    }
     match run(&cli) {
         Ok(exit) => exit.into(),
         Err(e) => {

@@ -7,11 +7,13 @@ use std::sync::atomic::AtomicBool;
 
 use thiserror::Error;
 
+use endoplan_core::config::plan::Plan;
 use endoplan_core::config::{Config, ConfigError, RecordEvery, Request};
 use endoplan_core::model::SpeedHooks;
 use endoplan_core::session::{self, Recorder};
 
 use crate::cli::exit::{Exit, Failure};
+use crate::cli::plan_file;
 use crate::cli::progress::Progress;
 use crate::output::presentation::{with_system, Presentation, Visit};
 use crate::output::recording::{self, RerunRecorder};
@@ -101,10 +103,11 @@ impl Visit for SingleRun<'_> {
     {
         let config = self.request.validate_for(sys)?;
         let record_every = self.record_every;
+        let plan = Plan::of_request(self.request);
         // The recording's sinks are checked (and a --save file created) before anything is
         // computed.
         let mut recording =
-            if self.record { open_recording(&self.sinks, self.json, &config, record_every)? } else { None };
+            if self.record { open_recording(&self.sinks, self.json, &config, record_every, &plan)? } else { None };
         let mut none = session::NoRecording;
         let recorder: &mut dyn Recorder<N, M, R> = match &mut recording {
             Some((_, r)) => r,
@@ -118,7 +121,12 @@ impl Visit for SingleRun<'_> {
             close_recording(sinks, recorder)?;
         }
         let text = if self.json {
-            serde_json::to_string_pretty(&outcome.document(&config))? + "\n"
+            // The document carries its plan: `endoplan --plan result.json` runs it again.
+            let mut doc = serde_json::to_value(outcome.document(&config))?;
+            if let Some(o) = doc.as_object_mut() {
+                o.insert("plan".into(), plan_file::json(&plan));
+            }
+            serde_json::to_string_pretty(&doc)? + "\n"
         } else {
             outcome.tables(config.system.watch())
         };
@@ -136,6 +144,7 @@ fn open_recording<S, const N: usize, const M: usize, const R: usize>(
     json: bool,
     config: &Config<S, N, M, R>,
     record_every: RecordEvery,
+    plan: &Plan,
 ) -> Result<Opened<S, N, M, R>, SinkError>
 where
     S: Presentation<N, M, R> + Clone + 'static,
@@ -146,6 +155,10 @@ where
         eprintln!("{w}");
     }
     let Some(stream) = sinks.stream().cloned() else { return Ok(None) };
+    // The recording carries its plan (`endoplan --plan out.rrd` runs it again).
+    if let Err(e) = stream.log_static(plan_file::PLAN_ENTITY, &rerun::TextDocument::new(plan.to_toml())) {
+        eprintln!("warning: the recording may lack its plan: {e}");
+    }
     let recorder = RerunRecorder::new(stream, config, record_every);
     Ok(Some((sinks, recorder)))
 }
