@@ -294,3 +294,78 @@ fn bad_shards_and_merge_input_get_one_line() {
         assert!(!d.join("out.json").exists(), "{args:?}: nothing written");
     }
 }
+
+/// Bad plan files (`--plan FILE`): the same one-line errors as bad flags, naming the key; exit 2,
+/// nothing on stdout, and nothing written (neither `--save` nor `--write-plan`).
+#[test]
+fn bad_plan_files_get_one_line_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let v1 = "format_version = 1\n";
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (format!("{v1}gama = 0.1"), vec!["unknown key 'gama'", "expected one of format_version, system"]),
+        (format!("{v1}[sweep]\ngamma = 0.1"), vec!["unknown key 'sweep.gamma'", "grid"]),
+        (format!("{v1}[solver]\ntol = 1"), vec!["unknown key 'solver'"]),
+        (format!("{v1}gamma = \"fast\""), vec!["key 'gamma'", "expected a number", "got a string"]),
+        (format!("{v1}max_iter = 1.5"), vec!["key 'max_iter'", "expected an integer", "got a float"]),
+        (format!("{v1}target = \"1,1,0\""), vec!["key 'target'", "an array of numbers"]),
+        (format!("{v1}target = [1, \"x\", 0]"), vec!["key 'target'", "an array of numbers"]),
+        (format!("{v1}pole_guard = \"on\""), vec!["key 'pole_guard'", "true or false"]),
+        (format!("{v1}sweep = 3"), vec!["key 'sweep'", "a table"]),
+        (format!("{v1}gamma = 0"), vec!["key 'gamma' = 0 is out of range", "(0, 1]"]),
+        (format!("{v1}gamma = nan"), vec!["key 'gamma' = NaN is out of range"]),
+        (format!("{v1}gamma = inf"), vec!["key 'gamma'", "out of range"]),
+        (format!("{v1}steps = 5"), vec!["key 'steps' = 5 is out of range", "[10, 100000]"]),
+        (format!("{v1}max_iter = -1"), vec!["key 'max_iter' = -1 is out of range"]),
+        (format!("{v1}target = [1, 1e300, 0]"), vec!["key 'target'", "out of range"]),
+        (format!("{v1}system = \"boat\""), vec!["key 'system'", "unknown system 'boat'"]),
+        (format!("{v1}pinv = \"l3\""), vec!["key 'pinv'"]),
+        (format!("{v1}algorithm = \"pinv,foo\""), vec!["key 'algorithm'"]),
+        (format!("{v1}[sweep]\ngrid = \"1:2\""), vec!["key 'sweep.grid'"]),
+        (format!("{v1}[sweep]\nshard = \"4/3\""), vec!["key 'sweep.shard'"]),
+        (format!("{v1}system = \"ball\"\ntarget = [1, 1]"), vec!["--target", "needs 3"]),
+        ("format_version = 2\ngamma = 0.1".into(), vec!["format_version' = 2", "reads format_version 1", "newer"]),
+        ("format_version = \"1\"".into(), vec!["format_version", "reads format_version 1"]),
+        ("gamma = 0.1".into(), vec!["key 'format_version' is missing"]),
+        (format!("{v1}gamma = "), vec!["not a plan document", "line 2"]),
+        ("".into(), vec!["format_version' is missing"]),
+        ("{\"runs\": []}".into(), vec!["without a 'plan' key"]),
+        ("{\"plan\": {\"format_version\": 1, \"gama\": 1}}".into(), vec!["unknown key 'gama'"]),
+        ("RRF2 not really a recording".into(), vec!["recording"]),
+    ];
+    for (i, (text, needles)) in cases.iter().enumerate() {
+        let file = d.join(format!("bad{i}.toml"));
+        std::fs::write(&file, text).unwrap();
+        for extra in [&["--save", "out.rrd"][..], &["--write-plan", "out.toml"][..], &["sweep", "--write-plan", "out.toml"]]
+        {
+            // A single-run check (the target's length against the system) is made when it runs.
+            if needles[0] == "--target" && extra[0] != "--save" {
+                continue;
+            }
+            let (sub, flags) = if extra[0] == "sweep" { (vec!["sweep"], &extra[1..]) } else { (vec![], extra) };
+            let out = Command::cargo_bin("endoplan")
+                .unwrap()
+                .current_dir(d)
+                .env("PATH", d)
+                .args(&sub)
+                .arg("--plan")
+                .arg(&file)
+                .args(flags)
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            let what = format!("{text:?} {extra:?}");
+            assert_eq!(out.status.code(), Some(2), "{what}: {stderr}");
+            assert_eq!(stderr.trim_end().lines().count(), 1, "{what}: {stderr}");
+            for n in needles {
+                assert!(stderr.contains(n), "{what}: should name {n:?}: {stderr}");
+            }
+            assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+            assert!(out.stdout.is_empty(), "{what}");
+            assert!(!d.join("out.rrd").exists() && !d.join("out.toml").exists(), "{what}: nothing written");
+        }
+    }
+    let missing = Command::cargo_bin("endoplan").unwrap().current_dir(d).args(["--plan", "nope.toml"]).output().unwrap();
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("--plan nope.toml: cannot read it"));
+}

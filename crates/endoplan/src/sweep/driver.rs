@@ -6,6 +6,7 @@ use std::io::IsTerminal as _;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
+use endoplan_core::config::plan::Plan;
 use endoplan_core::model::{ControlSystem, SpeedHooks};
 use endoplan_core::sweep::{self as core_sweep, ProblemSet, SweepProblem};
 use endoplan_core::systems::{with_system, Visit};
@@ -70,7 +71,8 @@ impl SweepRequest {
         if let Some(s) = shard {
             problems.retain(|p| s.contains(p.index));
         }
-        let meta = SweepMeta { parameters, fingerprint, shard, problem_count: count };
+        let plan = Some(Plan::of_problems(&self.problems).to_table());
+        let meta = SweepMeta { parameters, fingerprint, shard, problem_count: count, plan };
         Ok(SweepPlan { problems, threads: self.problems.threads, quiet: self.quiet, outputs, meta })
     }
 

@@ -191,6 +191,10 @@ pub struct Document {
     pub summary: Summary,
     /// Threads and time.
     pub timing: Timing,
+    /// The sweep's plan (`endoplan sweep --plan FILE.json` runs it again); absent in documents
+    /// written before plan files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan: Option<toml::Table>,
 }
 
 /// The JSON document of `results`.
@@ -221,6 +225,7 @@ pub fn document(results: &SweepResults) -> Document {
             elapsed_s: results.elapsed.as_secs_f64(),
             problems_per_s: results.problems_per_second(),
         },
+        plan: meta.plan.clone(),
     }
 }
 

@@ -332,6 +332,13 @@ pub fn merge_documents(docs: Vec<(PathBuf, Document)>, paths: bool) -> Result<Sw
         fingerprint: first.fingerprint.clone(),
         shard: None,
         problem_count: first.problem_count,
+        // The shards' plan without its shard: the plan of the unsharded sweep.
+        plan: first.plan.clone().map(|mut p| {
+            if let Some(toml::Value::Table(sweep)) = p.get_mut("sweep") {
+                sweep.remove("shard");
+            }
+            p
+        }),
     };
     let threads = docs.iter().map(|(_, d)| d.timing.threads).max().unwrap_or(1);
     let elapsed: f64 = docs.iter().map(|(_, d)| d.timing.elapsed_s).filter(|t| t.is_finite() && *t >= 0.0).sum();

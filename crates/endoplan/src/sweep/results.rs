@@ -19,6 +19,9 @@ pub struct SweepMeta {
     pub shard: Option<Shard>,
     /// Problems in the full list (all shards).
     pub problem_count: usize,
+    /// The plan of the sweep (a plan document's table; `None` for documents written before plan
+    /// files).
+    pub plan: Option<toml::Table>,
 }
 
 /// The results of a sweep.
