@@ -6,7 +6,8 @@ The planner is endoplan's Rust core; this package calls it on NumPy arrays:
 - ``systems()``: the registered systems (names, coordinates, default problems, watched sets);
 - ``defaults()``: every default of ``plan`` and ``sweep`` (the CLI's);
 - ``plan(...)``: one problem with every requested run, as ``endoplan --json`` solves it;
-- ``sweep(...)``: many problems, as ``endoplan sweep`` solves them, rows ready for pandas.
+- ``sweep(...)``: many problems, as ``endoplan sweep`` solves them, rows ready for pandas;
+- ``load_plan(path)``: a plan file's values as their keywords (``plan(plan=path)`` runs it).
 
 See docs/python.md in the repository for a walk-through.
 """
@@ -42,4 +43,10 @@ def _with_the_declared_defaults(native):
 plan = _with_the_declared_defaults(_endoplan.plan)
 sweep = _with_the_declared_defaults(_endoplan.sweep)
 
-__all__ = ["Plan", "Run", "Sweep", "__version__", "defaults", "plan", "sweep", "systems"]
+# Plan files: `plan(plan="FILE")`, `sweep(plan="FILE")` and `load_plan("FILE")`.
+from .plan_files import load_plan, with_plan_file  # noqa: E402
+
+plan = with_plan_file(plan)
+sweep = with_plan_file(sweep)
+
+__all__ = ["Plan", "Run", "Sweep", "__version__", "defaults", "load_plan", "plan", "sweep", "systems"]

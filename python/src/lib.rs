@@ -10,6 +10,7 @@ mod args;
 mod convert;
 mod interrupt;
 mod plan;
+mod plan_file;
 mod sweep;
 mod systems;
 
@@ -22,6 +23,7 @@ fn _endoplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(systems::defaults, m)?)?;
     m.add_function(wrap_pyfunction!(systems::parameters, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_file::load_plan, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_class::<plan::Plan>()?;
     m.add_class::<plan::Run>()?;

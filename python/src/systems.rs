@@ -64,7 +64,7 @@ pub fn systems(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 }
 
 /// The Python value of `v` given for `p` (`None` for unset; `runs` as a tuple of words).
-fn py_value<'py>(py: Python<'py>, p: &Param, v: &Value) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn py_value<'py>(py: Python<'py>, p: &Param, v: &Value) -> PyResult<Bound<'py, PyAny>> {
     Ok(match v {
         Value::Unset => py.None().into_bound(py),
         Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any(),

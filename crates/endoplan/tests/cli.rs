@@ -336,7 +336,8 @@ fn bad_plan_files_get_one_line_naming_the_key() {
     for (i, (text, needles)) in cases.iter().enumerate() {
         let file = d.join(format!("bad{i}.toml"));
         std::fs::write(&file, text).unwrap();
-        for extra in [&["--save", "out.rrd"][..], &["--write-plan", "out.toml"][..], &["sweep", "--write-plan", "out.toml"]]
+        for extra in
+            [&["--save", "out.rrd"][..], &["--write-plan", "out.toml"][..], &["sweep", "--write-plan", "out.toml"]]
         {
             // A single-run check (the target's length against the system) is made when it runs.
             if needles[0] == "--target" && extra[0] != "--save" {
@@ -365,7 +366,8 @@ fn bad_plan_files_get_one_line_naming_the_key() {
             assert!(!d.join("out.rrd").exists() && !d.join("out.toml").exists(), "{what}: nothing written");
         }
     }
-    let missing = Command::cargo_bin("endoplan").unwrap().current_dir(d).args(["--plan", "nope.toml"]).output().unwrap();
+    let missing =
+        Command::cargo_bin("endoplan").unwrap().current_dir(d).args(["--plan", "nope.toml"]).output().unwrap();
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("--plan nope.toml: cannot read it"));
 }

@@ -117,3 +117,14 @@ fn sweep_takes_its_problem_and_runs_from_a_plan() {
     write_plan(&flags[1..flags.len() - 1][2..], dir.path(), "single.toml");
     assert_eq!(sweep(&["sweep", "--plan", "single.toml", "--grid", "0.5:1:2,0.5:1:2", "-q"], "d.json"), direct);
 }
+
+#[test]
+fn the_docs_example_plan_is_what_write_plan_writes_and_runs() {
+    let docs = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/cli.md")).unwrap();
+    let section = &docs[docs.find("## Plan files").expect("docs/cli.md has a Plan files section")..];
+    let start = section.find("```toml\n").expect("an example plan") + "```toml\n".len();
+    let example = &section[start..start + section[start..].find("```").unwrap()];
+    let dir = tempfile::tempdir().unwrap();
+    write_plan(&["--pole-guard", "on", "--target", "1,1,-0.785"], dir.path(), "guarded.toml");
+    assert_eq!(std::fs::read_to_string(dir.path().join("guarded.toml")).unwrap(), example);
+}

@@ -149,9 +149,8 @@ impl Plan {
 
     /// The plan of a TOML document, every key checked.
     pub fn from_toml(text: &str) -> Result<Self, PlanError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| PlanError::Syntax {
-            problem: syntax_line(text, &e),
-        })?;
+        let table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| PlanError::Syntax { problem: syntax_line(text, &e) })?;
         Self::from_table(&table)
     }
 
