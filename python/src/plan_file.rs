@@ -1,9 +1,9 @@
 //! `load_plan(path)`: a plan file (a TOML plan document, or the `plan` of a `--json` document of
 //! the CLI) as the keywords of `plan` (or `sweep`), read and checked by the core
-//! ([`endoplan_core::config::plan`]): a bad file raises `ValueError` with the CLI's one-line
+//! ([`endoplan_core::plan`]): a bad file raises `ValueError` with the CLI's one-line
 //! message naming the key.
 
-use endoplan_core::config::plan::Plan;
+use endoplan_core::plan::Plan;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 

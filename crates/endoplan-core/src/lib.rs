@@ -24,6 +24,8 @@ pub mod config;
 pub mod method;
 pub mod model;
 pub mod numerics;
+#[cfg(feature = "plan")]
+pub mod plan;
 pub mod report;
 pub mod session;
 pub mod sweep;

@@ -9,8 +9,6 @@ pub mod damping;
 pub mod defaults;
 pub mod error;
 pub mod params;
-#[cfg(feature = "plan")]
-pub mod plan;
 pub mod ranges;
 pub mod record;
 pub mod request;

@@ -1,14 +1,14 @@
 //! Plan files on the command line: `--plan FILE` reads a plan (a TOML plan document, or the
 //! plan a `--json` document or an `.rrd` recording carries) and `--write-plan FILE` writes the
 //! effective plan of the command line. The document itself is the core's
-//! [`endoplan_core::config::plan`].
+//! [`endoplan_core::plan`].
 
 use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use clap::ArgMatches;
-use endoplan_core::config::plan::{Plan, PlanError};
 use endoplan_core::config::{Request, Scope};
+use endoplan_core::plan::{Plan, PlanError};
 use endoplan_core::sweep::ProblemSet;
 use rerun::external::re_log_encoding::DecoderApp;
 use rerun::log::{Chunk, LogMsg};
@@ -18,8 +18,7 @@ use crate::cli::exit::{Exit, Failure};
 use crate::cli::params::given;
 use crate::sweep::files::{is_stdout, write_atomically};
 
-/// The entity of a recording that holds its plan, as a text document (the TOML plan).
-pub const PLAN_ENTITY: &str = "plan";
+pub use crate::output::PLAN_ENTITY;
 
 /// Why a plan file could not be read or written.
 #[derive(Debug, Error)]

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{ArgMatches, CommandFactory, FromArgMatches};
-use endoplan_core::config::plan::Plan;
+use endoplan_core::plan::Plan;
 use endoplan_core::systems::{registry, SystemKey};
 use thiserror::Error;
 

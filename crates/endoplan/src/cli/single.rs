@@ -7,9 +7,9 @@ use std::sync::atomic::AtomicBool;
 
 use thiserror::Error;
 
-use endoplan_core::config::plan::Plan;
 use endoplan_core::config::{Config, ConfigError, RecordEvery, Request};
 use endoplan_core::model::SpeedHooks;
+use endoplan_core::plan::Plan;
 use endoplan_core::session::{self, Recorder};
 
 use crate::cli::exit::{Exit, Failure};

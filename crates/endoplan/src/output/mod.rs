@@ -7,3 +7,7 @@ pub mod atomic_file;
 pub mod presentation;
 pub mod recording;
 pub mod sinks;
+
+/// The entity of a recording (the single run's, the sweep's) that holds its plan, as a text
+/// document (the TOML plan document).
+pub const PLAN_ENTITY: &str = "plan";

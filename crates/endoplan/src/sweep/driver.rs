@@ -6,8 +6,8 @@ use std::io::IsTerminal as _;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use endoplan_core::config::plan::Plan;
 use endoplan_core::model::{ControlSystem, SpeedHooks};
+use endoplan_core::plan::Plan;
 use endoplan_core::sweep::{self as core_sweep, ProblemSet, SweepProblem};
 use endoplan_core::systems::{with_system, Visit};
 

@@ -39,6 +39,7 @@ const CORE_LAYERS: &[Layer] = &[
     &["report"],
     &["session"],
     &["sweep"],
+    &["plan"],
 ];
 /// The application's layers, bottom first (the core is below all of them).
 const APP_LAYERS: &[Layer] = &[&["output"], &["sweep"], &["cli"]];
@@ -48,7 +49,7 @@ const EXPLORER_LAYERS: &[Layer] =
     &[&["sink", "frame_stats"], &["fields"], &["worker", "sweep_tab"], &["app"], &["headless"]];
 /// The Python module's layers, bottom first: the conversions of arguments and results and
 /// Ctrl-C; the functions Python calls.
-const PYTHON_LAYERS: &[Layer] = &[&["args", "convert", "interrupt"], &["plan", "sweep", "systems"]];
+const PYTHON_LAYERS: &[Layer] = &[&["args", "convert", "interrupt"], &["plan", "plan_file", "sweep", "systems"]];
 
 /// A crate of the workspace.
 struct Crate {

@@ -388,10 +388,7 @@ fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::R
     rec.log_static(entity::SUMMARY, &TextDocument::from_markdown(markdown(results)))?;
     if let Some(plan) = &results.meta.plan {
         // The recording carries its plan (`endoplan sweep --plan out.rrd` runs it again).
-        rec.log_static(
-            crate::cli::plan_file::PLAN_ENTITY,
-            &TextDocument::new(toml::to_string(plan).unwrap_or_default()),
-        )?;
+        rec.log_static(crate::output::PLAN_ENTITY, &TextDocument::new(toml::to_string(plan).unwrap_or_default()))?;
     }
     Ok(())
 }
