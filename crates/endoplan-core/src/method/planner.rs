@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use nalgebra::DVector;
 
 use crate::method::basis::FourierBasis;
+use crate::method::events::{self, step::Watching};
 use crate::method::guard;
 use crate::method::integration::Integrator;
 use crate::method::run::{finish, iteration_record, observe, step_direction, stop_check, Iterate, Step, Tally};
@@ -82,6 +83,7 @@ where
     let mut tally = Tally::default();
     let mut iterations = 0;
     let mut current: Option<Iterate<N, M, R>> = None;
+    let mut locator = None;
 
     let (status, reason) = 'run: {
         let gram = match SpdFactor::new(&gram_matrix, "the Gram matrix G0") {
@@ -115,8 +117,10 @@ where
                     break 'run end;
                 }
             };
+            let theta0 = tally.theta.theta;
             match advance(sys, problem, settings, &spec, &mut it, &x, &step, k, &mut tally) {
                 Ok(next) => {
+                    report_events(sys, problem, (&mut locator, &it), (&x, &next), theta0, k, &mut tally);
                     x = next;
                     iterations += 1;
                 }
@@ -130,6 +134,36 @@ where
     };
     let wall_time = start.elapsed().saturating_sub(observer_time);
     finish(sys, spec, (status, reason, iterations), current, lambda0, &gram_matrix, it.dt(), tally, wall_time)
+}
+
+/// Where the fixed step locates its events: to this fraction of the step.
+pub const FIXED_EVENT_TOL: f64 = 1e-3;
+
+/// The events of the fixed step from λ_k (`x`, at θ = `theta0`) to λ_{k+1} (`next`), as a report:
+/// a change of the final path's crossing class located on the segment λ_k + s(λ_{k+1} − λ_k),
+/// which is the update itself at the fraction s of its γ, to [`FIXED_EVENT_TOL`] of the step. The
+/// iterates are not touched (the forward passes go to `locator`, and count as
+/// `event_evaluations` only, not as K evaluations).
+fn report_events<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    problem: &Problem<N, R>,
+    integrators: (&mut Option<Integrator<N, M, R>>, &Integrator<N, M, R>),
+    (x, next): (&Iterate<N, M, R>, &Iterate<N, M, R>),
+    theta0: f64,
+    k: usize,
+    tally: &mut Tally,
+) where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let delta = &next.lambda - &x.lambda;
+    let at = |s: f64| &x.lambda + &delta * s;
+    let (located, evaluations) =
+        events::step::locate(sys, &problem.q0, integrators, x, next, at, FIXED_EVENT_TOL, Watching::ClassChanges);
+    tally.theta.event_evaluations += evaluations;
+    if let Some(l) = located {
+        let delta_theta = tally.theta.theta - theta0;
+        tally.events.push(l.event(theta0, delta_theta, k));
+    }
 }
 
 /// From λ_k (`x`, evaluated in `it`), takes the step λ_{k+1} = λ_k − γ d and evaluates it.

@@ -11,6 +11,7 @@ use nalgebra::{DMatrix, DVector, SVector};
 use thiserror::Error;
 
 use crate::method::algorithm::{Algorithm, DcVariant, PinvVariant, RunSpec};
+use crate::method::events::Event;
 use crate::method::guard;
 use crate::method::integration::{IntegrationError, Integrator};
 use crate::method::inverse::{self, Damping, RightInverse, Weight};
@@ -139,6 +140,30 @@ pub enum StopReason {
         /// The last Δθ tried.
         delta_theta: f64,
     },
+    /// The flow reached the watched set at θ*, where the run's vector field is undefined (the
+    /// projected DC inverse needs F⁻¹ at every sample of the path, and F is singular there), so
+    /// it cannot be continued: located as an event of the flow ([`crate::method::events`]).
+    #[error(
+        "the flow ends on the watched {what} ({touched}) at θ* = {theta:.6} ± {tolerance:.1e} (iteration {k}; \
+         the path's crossings there: {labels}; smallest margin {margin:.1e})"
+    )]
+    EndsOnWatchedSet {
+        /// The iteration (the accepted steps up to θ*).
+        k: usize,
+        /// θ*: where a sample of the path reaches the set.
+        theta: f64,
+        /// The width of the bracket θ* was located to (the run's last iterate is at its near
+        /// end, θ* − tolerance, the last point where the field is defined).
+        tolerance: f64,
+        /// What is watched ("pole").
+        what: &'static str,
+        /// The label of the part of the set reached ("N", "S").
+        touched: &'static str,
+        /// The labels of the crossings of the run's last path ("S S"; "none" if it has none).
+        labels: String,
+        /// The smallest margin over the RK4 samples of that path.
+        margin: f64,
+    },
     /// Every candidate step down to the floor of γ crossed the watched set (pole guard).
     #[error("no crossing-free step at iteration {k} (correction and push halved down to γ = {gamma_floor:.1e})")]
     NoCrossingFreeStep {
@@ -173,6 +198,8 @@ pub enum StopKind {
     SingularMetric,
     /// [`StopReason::NoCrossingFreeStep`].
     NoCrossingFreeStep,
+    /// [`StopReason::EndsOnWatchedSet`].
+    EndsOnWatchedSet,
     /// [`StopReason::StepUnderflow`].
     StepUnderflow,
 }
@@ -190,6 +217,7 @@ impl StopKind {
             StopKind::SingularMobility => "singular_mobility",
             StopKind::SingularMetric => "singular_metric",
             StopKind::NoCrossingFreeStep => "no_crossing_free_step",
+            StopKind::EndsOnWatchedSet => "ends_on_watched_set",
             StopKind::StepUnderflow => "step_underflow",
         }
     }
@@ -214,6 +242,7 @@ impl StopReason {
             StopReason::SingularMobility { .. } => StopKind::SingularMobility,
             StopReason::SingularMetric { .. } => StopKind::SingularMetric,
             StopReason::NoCrossingFreeStep { .. } => StopKind::NoCrossingFreeStep,
+            StopReason::EndsOnWatchedSet { .. } => StopKind::EndsOnWatchedSet,
             StopReason::StepUnderflow { .. } => StopKind::StepUnderflow,
         }
     }
@@ -301,6 +330,8 @@ pub struct Run<const N: usize, const M: usize, const R: usize> {
     pub wall_time: Duration,
     /// The θ-stepping's counts: accepted and rejected steps, K and J evaluations, θ, Δθ.
     pub theta: ThetaStats,
+    /// The events of the flow located in its steps, in θ order.
+    pub events: Vec<Event>,
 }
 
 /// [`samples_with_rates`] for the integrator's last forward pass, with the margin and its
@@ -338,6 +369,11 @@ pub(crate) struct Iterate<const N: usize, const M: usize, const R: usize> {
     pub(crate) crossings: Vec<Crossing>,
     /// The smallest |m| along it.
     pub(crate) min_margin: Option<f64>,
+    /// Its samples of the watched margin (None for a system without a watched set).
+    pub(crate) samples: Option<Vec<PathSample>>,
+    /// The margin at every RK4 stage sample, 4 per step and the end (empty without a watched
+    /// set): where the projected DC inverse needs F⁻¹.
+    pub(crate) stage_margins: Vec<f64>,
 }
 
 impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
@@ -354,6 +390,8 @@ impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
             controls: it.controls.clone(),
             crossings: samples.as_deref().map(crossing::find_crossings).unwrap_or_default(),
             min_margin: samples.as_deref().map(crossing::min_abs_margin),
+            stage_margins: if samples.is_some() { it.stage_margins(sys) } else { Vec::new() },
+            samples,
         }
     }
 }
@@ -368,6 +406,9 @@ pub(crate) struct Step {
     pub(crate) condition: f64,
     /// The damping μ applied.
     pub(crate) mu: f64,
+    /// In the pole guard's sliding flow: what holds the margins
+    /// ([`crate::method::theta_step::slide::Hold`]).
+    pub(crate) slide: Option<crate::method::theta_step::slide::Hold>,
 }
 
 impl Step {
@@ -388,6 +429,8 @@ pub(crate) struct Tally {
     pub(crate) min_margin_all: Option<f64>,
     /// The θ-stepping's counts.
     pub(crate) theta: ThetaStats,
+    /// The events located so far.
+    pub(crate) events: Vec<Event>,
 }
 
 impl Tally {
@@ -503,7 +546,54 @@ pub(crate) fn step_direction<const N: usize, const M: usize, const R: usize>(
     if !correction.iter().chain(push.iter()).all(|v| v.is_finite()) {
         return Err(StopReason::Diverged { k, detail: "the step Δλ is not finite".into() });
     }
-    Ok(Step { correction, push, condition: inv.condition, mu: inv.mu })
+    Ok(Step { correction, push, condition: inv.condition, mu: inv.mu, slide: None })
+}
+
+/// The stop of a flow that reached the watched set at `event`, with the path `last` there, at
+/// iteration `k`.
+pub(crate) fn ends_on_watched_set<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    last: &Iterate<N, M, R>,
+    event: &Event,
+    k: usize,
+) -> StopReason
+where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let watch = sys.watch();
+    let labels: Vec<&str> = last.crossings.iter().map(|c| watch.map_or("", |w| w.label(c.kind))).collect();
+    StopReason::EndsOnWatchedSet {
+        k,
+        theta: event.theta,
+        tolerance: event.theta_tolerance,
+        what: watch.map_or("set", |w| w.name),
+        touched: watch.map_or("", |w| w.label(event.watched)),
+        labels: if labels.is_empty() { "none".into() } else { labels.join(" ") },
+        margin: last.stage_margins.iter().map(|m| m.abs()).fold(f64::INFINITY, f64::min),
+    }
+}
+
+/// n = (I − J#_W J)W⁻¹∇m: the direction in the null space of J, in the metric W of the guard's
+/// push for `spec`, that changes the margin m with gradient `gradient` most per W-norm: moving
+/// along it changes m and not the output (to first order).
+pub(crate) fn held_direction<const N: usize, const M: usize, const R: usize>(
+    spec: &RunSpec,
+    settings: &Settings,
+    it: &Integrator<N, M, R>,
+    gram: &SpdFactor,
+    gradient: &DVector<f64>,
+    k: usize,
+) -> Result<DVector<f64>, StopReason> {
+    let singular = |source: SingularMatrix| StopReason::SingularJacobian { k, source };
+    let metric = match spec.extras().dc_restricted {
+        true => Some(
+            SpdFactor::new(&it.metric, "the DC metric ∫PᵀFP")
+                .map_err(|source| StopReason::SingularMetric { k, source })?,
+        ),
+        false => None,
+    };
+    let w = null_space_metric(spec.algorithm, gram, metric.as_ref());
+    guard::null_space_barrier(&it.jacobian, &w, gradient, settings.damping).map_err(singular)
 }
 
 /// The metric W of the guard's null-space projector I − J#_W J: G0 for the L² pseudoinverse, I
@@ -542,6 +632,8 @@ where
         controls: Vec::new(),
         crossings: Vec::new(),
         min_margin: None,
+        samples: None,
+        stage_margins: Vec::new(),
     });
     let path_length = path_length(sys, &x.trajectory);
     let control_energy = (x.lambda.transpose() * gram * &x.lambda)[(0, 0)];
@@ -565,6 +657,7 @@ where
         control_energy,
         wall_time,
         theta: tally.theta,
+        events: tally.events,
     }
 }
 

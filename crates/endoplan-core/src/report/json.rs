@@ -2,6 +2,7 @@
 //! back by `endoplan merge`: the problem, and one object per run.
 
 use crate::config::Config;
+use crate::method::events::{Event, EventKind};
 use crate::method::planner::{Family, Run, Status, StopKind, StopReason, Variant};
 use crate::method::theta_step::{Pair, ThetaMode, ThetaStats};
 use crate::model::{ControlSystem, CrossingKind, Watch};
@@ -102,6 +103,65 @@ pub struct RunJson {
     pub j_evaluations: usize,
     /// θ reached: Σ Δθ over the accepted steps.
     pub theta_reached: f64,
+    /// Forward passes spent locating events (included in `k_evaluations` for adaptive runs, not
+    /// for fixed ones).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub event_evaluations: usize,
+    /// θ* where the flow ended on the watched set (`reason_kind` `ends_on_watched_set`), else
+    /// null.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub theta_star: Option<f64>,
+    /// The events of the flow located in its steps, in θ order.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub events: Vec<EventJson>,
+}
+
+/// A located event of the θ-flow, as it appears in the JSON document.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct EventJson {
+    /// θ*.
+    pub theta: f64,
+    /// The width of the bracket θ* was located to.
+    pub theta_tolerance: f64,
+    /// "touch", "crossing_appears", "crossing_disappears" or "singular_set".
+    pub kind: EventKind,
+    /// Where on the path at θ*: the time of the touching point, crossing or sample.
+    pub t: f64,
+    /// Ground position x there.
+    pub x: f64,
+    /// Ground position y there.
+    pub y: f64,
+    /// The watched set's kind there (0 or 1: the ball's North and South Pole) and its label.
+    pub watched: CrossingKind,
+    /// The label of `watched` ("N", "S").
+    pub label: String,
+    /// The event function at θ*: the signed margin that changed sign (near 0).
+    pub margin: Option<f64>,
+    /// The labels of the path's crossings at θ*, in order.
+    pub crossings: Vec<String>,
+    /// The accepted step the event lies in (0-based).
+    pub step: usize,
+}
+
+impl EventJson {
+    /// The JSON form of `e`, labelled by `watch`.
+    pub fn new(e: &Event, watch: Option<Watch>) -> Self {
+        let label = |k: CrossingKind| watch.map_or("", |w| w.label(k)).to_string();
+        Self {
+            theta: e.theta,
+            theta_tolerance: e.theta_tolerance,
+            kind: e.kind,
+            t: e.t,
+            x: e.x,
+            y: e.y,
+            watched: e.watched,
+            label: label(e.watched),
+            margin: finite(e.margin),
+            crossings: e.crossings.iter().map(|&k| label(k)).collect(),
+            step: e.step,
+        }
+    }
 }
 
 /// A crossing of the watched set, as it appears in the JSON document: its time, ground
@@ -255,6 +315,12 @@ impl RunJson {
             k_evaluations: run.theta.k_evaluations,
             j_evaluations: run.theta.j_evaluations,
             theta_reached: run.theta.theta,
+            event_evaluations: run.theta.event_evaluations,
+            theta_star: match run.reason {
+                Some(StopReason::EndsOnWatchedSet { theta, .. }) => Some(theta),
+                _ => None,
+            },
+            events: run.events.iter().map(|e| EventJson::new(e, watch)).collect(),
         }
     }
 }

@@ -2,6 +2,7 @@
 
 use std::fmt::Write as _;
 
+use crate::method::events::Event;
 use crate::method::planner::{Run, Status};
 use crate::method::theta_step::{ThetaStats, ThetaStep};
 use crate::model::Watch;
@@ -58,6 +59,9 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
             }
         }
         row(&mut s, "rejected steps", run.rejected_steps.to_string());
+        if let Some(value) = events_row(&run.events, watch) {
+            row(&mut s, "events", value);
+        }
         for (label, value) in theta_rows(&run.theta) {
             row(&mut s, label, value);
         }
@@ -66,6 +70,23 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
         row(&mut s, "wall time", format!("{:.3} s", run.wall_time.as_secs_f64()));
     }
     s
+}
+
+/// The events row: how many, and the first few with their θ* and place (None without events).
+pub fn events_row(events: &[Event], watch: Option<Watch>) -> Option<String> {
+    const SHOWN: usize = 3;
+    if events.is_empty() {
+        return None;
+    }
+    let mut v = format!("{} located", events.len());
+    for e in events.iter().take(SHOWN) {
+        let label = watch.map_or("", |w| w.label(e.watched));
+        let _ = write!(v, "; {} {label} at θ* = {:.6} (t* = {:.4})", e.kind.as_str().replace('_', " "), e.theta, e.t);
+    }
+    if events.len() > SHOWN {
+        let _ = write!(v, "; … {} more", events.len() - SHOWN);
+    }
+    Some(v)
 }
 
 /// The rows of an adaptive run's θ-stepping (none for the fixed step, whose table is the

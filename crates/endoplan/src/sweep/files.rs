@@ -367,6 +367,9 @@ mod tests {
             k_evaluations: 7,
             j_evaluations: 6,
             theta_reached: 12.5,
+            event_evaluations: 0,
+            theta_star: None,
+            events: Vec::new(),
         };
         let row = RunRow { json, outcome: endoplan_core::sweep::Outcome::Failed, ground_path: vec![] };
         let p =

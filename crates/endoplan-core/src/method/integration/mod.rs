@@ -22,6 +22,7 @@
 //! passes allocate nothing.
 
 pub mod forward;
+pub mod node_gradient;
 pub mod sqrt_mobility;
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};

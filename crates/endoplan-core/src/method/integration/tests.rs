@@ -223,3 +223,32 @@ fn the_avx2_backward_pass_gives_the_same_bits_as_the_plain_one() {
         assert_eq!(dispatched.4, it.barrier_gradient);
     }
 }
+
+#[test]
+fn the_node_margin_gradient_matches_central_differences() {
+    // ∂ sin q4(t_j)/∂λ at random λ and nodes, against central differences of the forward pass.
+    let ball = RollingBall::default();
+    let basis = FourierBasis::new(2, 2, 2.0);
+    let mut it = Integrator::<5, 2, 3>::new(basis, 300);
+    let mut seed = 11;
+    for node in [0, 1, 77, 150, 300] {
+        let lambda = DVector::from_fn(basis.len(), |_, _| lcg(&mut seed));
+        it.forward(&ball, &paper_q0(), &lambda).unwrap();
+        let grad = it.node_margin_gradient(&ball, node).unwrap();
+        let eps = 1e-6;
+        for c in 0..basis.len() {
+            let margin_at = |it: &mut Integrator<5, 2, 3>, l: &DVector<f64>| {
+                it.forward(&ball, &paper_q0(), l).unwrap();
+                it.trajectory[node][3].sin()
+            };
+            let (mut lp, mut lm) = (lambda.clone(), lambda.clone());
+            lp[c] += eps;
+            lm[c] -= eps;
+            let fd = (margin_at(&mut it, &lp) - margin_at(&mut it, &lm)) / (2.0 * eps);
+            assert!((grad[c] - fd).abs() < 1e-7 * (1.0 + fd.abs()), "node {node}, λ_{c}: {} vs {fd}", grad[c]);
+        }
+        if node == 0 {
+            assert!(grad.iter().all(|&g| g == 0.0), "q(0) = q0 does not depend on λ");
+        }
+    }
+}

@@ -9,15 +9,18 @@
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
-use crate::method::algorithm::RunSpec;
+use crate::method::algorithm::{Algorithm, DcVariant, RunSpec};
+use crate::method::events::step::Watching;
+use crate::method::events::{self, Event, EventKind};
+use crate::method::theta_step::slide::{self, Held, Hold, Slide};
 use crate::method::basis::FourierBasis;
 use crate::method::guard;
 use crate::method::integration::Integrator;
 use crate::method::run::{
-    finish, iteration_record, observe, step_direction, stop_check, Iterate, IterationRecord, Problem, Run, Settings,
-    Status, Step, StopReason, Tally, MAX_HALVINGS,
+    ends_on_watched_set, finish, held_direction, iteration_record, observe, step_direction, stop_check, Iterate, IterationRecord, Problem, Run,
+    Settings, Status, Step, StopReason, Tally, MAX_HALVINGS,
 };
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
 use crate::model::SpeedHooks;
@@ -34,6 +37,8 @@ struct Controller {
     err_prev: f64,
     after_rejection: bool,
     sigma: f64,
+    /// σ of the last accepted step (before [`Controller::accept`] let it grow back).
+    sigma_used: f64,
 }
 
 /// Halvings of the correction's weight σ a crossing rejection tries before the step itself is
@@ -42,6 +47,7 @@ const SIGMA_FLOOR: f64 = 1.0 / (1u64 << MAX_HALVINGS) as f64;
 
 impl Controller {
     fn accept(&mut self, err: f64) {
+        self.sigma_used = self.sigma;
         self.sigma = (2.0 * self.sigma).min(1.0);
         let err = err.max(1e-10);
         let fac = 0.9 * err.powf(-0.7 * self.exponent) * self.err_prev.powf(0.4 * self.exponent);
@@ -80,7 +86,20 @@ struct Flow<'a, S: ?Sized, const N: usize, const M: usize, const R: usize> {
     it: Integrator<N, M, R>,
     tally: Tally,
     rtol: f64,
+    pair: Pair,
     tableau: Tableau,
+    /// The integrator that evaluates paths inside a step to locate its events (so that `it`
+    /// keeps λ_{n+1}'s evaluation).
+    locator: Option<Integrator<N, M, R>>,
+    /// The margins the pole guard's sliding flow holds ([`slide`]; empty: the plain flow).
+    slide: Slide,
+}
+
+/// How an accepted step ends: at λ_{n+1} with its step, or at an event θ* where the flow cannot
+/// be continued (the path there, and why).
+enum Advanced<const N: usize, const M: usize, const R: usize> {
+    Next(Iterate<N, M, R>, Step),
+    Terminal(Iterate<N, M, R>, StopReason),
 }
 
 /// [`crate::method::planner::solve`] with `--theta-step adaptive` at `rtol` with `pair`: the
@@ -105,8 +124,20 @@ where
     let it = Integrator::<N, M, R>::new(basis, problem.steps);
     let mut tally = Tally::default();
     tally.theta.mode = settings.theta_step;
-    let mut flow =
-        Flow { initial_error: f64::NAN, sys, problem, settings, spec: &spec, it, tally, rtol, tableau: pair.tableau() };
+    let mut flow = Flow {
+        initial_error: f64::NAN,
+        sys,
+        problem,
+        settings,
+        spec: &spec,
+        it,
+        tally,
+        rtol,
+        pair,
+        tableau: pair.tableau(),
+        locator: None,
+        slide: Slide::default(),
+    };
     let mut current = None;
     let (status, reason) = 'run: {
         let gram = match SpdFactor::new(&gram_matrix, "the Gram matrix G0") {
@@ -121,13 +152,15 @@ where
         flow.initial_error = scaled_norm(x.error.as_slice());
         let mut step = step_direction(&spec, settings, &flow.it, &gram, &x.error, 0, 1.0);
         let mut ctl = None;
+        let mut end_here: Option<StopReason> = None;
         loop {
             let k = flow.tally.theta.accepted;
             flow.tally.add(&x);
             let error_norm = scaled_norm(x.error.as_slice());
-            let next = match stop_check(error_norm, k, settings) {
-                Some(end) => Err(end),
-                None => step.map_err(|r| (Status::Failed, Some(r))),
+            let next = match (end_here.take(), stop_check(error_norm, k, settings)) {
+                (Some(reason), _) => Err((Status::Failed, Some(reason))),
+                (None, Some(end)) => Err(end),
+                (None, None) => step.map_err(|r| (Status::Failed, Some(r))),
             };
             let ctl = ctl.get_or_insert_with(|| initial_controller(&flow, &x, next.as_ref().ok()));
             let shown = Settings { gamma: ctl.h, ..*settings };
@@ -141,9 +174,14 @@ where
                 }
             };
             match advance(&mut flow, &gram, &x, &d, ctl, k) {
-                Ok((next_x, next_step)) => {
+                Ok(Advanced::Next(next_x, next_step)) => {
                     x = next_x;
                     step = Ok(next_step);
+                }
+                Ok(Advanced::Terminal(last, reason)) => {
+                    x = last;
+                    step = Err(reason.clone());
+                    end_here = Some(reason);
                 }
                 Err(reason) => {
                     current = Some(x);
@@ -169,7 +207,14 @@ fn initial_controller<S: ?Sized, const N: usize, const M: usize, const R: usize>
     let size = step.map_or(1.0, |s| scaled_norm(s.direction().as_slice()));
     let h = if size > 0.0 { 0.5 * (2.0 * scale / size).powf(flow.tableau.exponent) } else { MAX_STEP };
     let exponent = flow.tableau.exponent;
-    Controller { h: h.clamp(MIN_STEP, MAX_STEP), exponent, err_prev: 1.0, after_rejection: false, sigma: 1.0 }
+    Controller {
+        h: h.clamp(MIN_STEP, MAX_STEP),
+        exponent,
+        err_prev: 1.0,
+        after_rejection: false,
+        sigma: 1.0,
+        sigma_used: 1.0,
+    }
 }
 
 /// From λ_n (`x`, with its step `d`) tries steps until one is accepted (λ_{n+1} and its step,
@@ -181,7 +226,7 @@ fn advance<S, const N: usize, const M: usize, const R: usize>(
     d: &Step,
     ctl: &mut Controller,
     k: usize,
-) -> Result<(Iterate<N, M, R>, Step), StopReason>
+) -> Result<Advanced<N, M, R>, StopReason>
 where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
@@ -194,15 +239,23 @@ where
             return Err(last.unwrap_or(StopReason::StepUnderflow { k, delta_theta }));
         }
         let attempt = attempt(flow, gram, x, d, (h, ctl.sigma), guard, k);
-        let theta = &mut flow.tally.theta;
         if !matches!(attempt, Attempt::Accepted(..)) {
             flow.tally.rejected_steps += 1;
         }
+        let theta = &mut flow.tally.theta;
         match attempt {
             Attempt::Accepted(next, step, err) => {
                 ctl.accept(err);
-                theta.accept(h / flow.settings.gamma);
-                return Ok((*next, step));
+                let sigma = ctl.sigma_used;
+                if let Some(end) = step_events(flow, x, d, (&next, &step), (h, sigma), k) {
+                    return Ok(end);
+                }
+                flow.tally.theta.accept(h / flow.settings.gamma);
+                let mut step = step;
+                if guard && next.crossings.is_empty() {
+                    slide_transition(flow, gram, (&next, &mut step), h, k);
+                }
+                return Ok(Advanced::Next(*next, step));
             }
             Attempt::Error(err) => {
                 theta.error_rejections += 1;
@@ -244,7 +297,7 @@ where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
     let (sys, problem, spec) = (flow.sys, flow.problem, flow.spec);
-    let slope = |s: &Step| &s.correction * sigma - &s.push;
+    let slope = |s: &Step| slide::slope(s, sigma);
     let mut slopes = vec![slope(d)];
     let stages = flow.tableau.a.len();
     let mut candidate = None;
@@ -277,7 +330,16 @@ where
         }
         let fade = guard::push_fade(scaled_norm(error.as_slice()), flow.initial_error, flow.settings.theta_step);
         match step_direction(spec, flow.settings, &flow.it, gram, &error, k + 1, fade) {
-            Ok(step) => {
+            Ok(mut step) => {
+                if !flow.slide.held.is_empty() {
+                    let margins = slide::node_margins(sys, &flow.it);
+                    let held: Vec<Held> =
+                        flow.slide.held.iter().map(|h| slide::follow(&margins, h).unwrap_or(*h)).collect();
+                    match hold_of(flow, gram, &held, &margins, k + 1) {
+                        Ok(hold) => step.slide = Some(hold),
+                        Err(reason) => return Attempt::Undefined(reason),
+                    }
+                }
                 slopes.push(slope(&step));
                 last_step = Some(step);
             }
@@ -295,10 +357,187 @@ where
         }
     }
     let size = scaled_norm(x.lambda.as_slice()).max(scaled_norm(next.lambda.as_slice()));
-    let err = scaled_norm(estimate.as_slice()) / (flow.rtol * (1.0 + size));
+    let mut rtol = flow.rtol;
+    if let Ok(v) = std::env::var("RTOL_SWITCH") {
+        // "THETA:RTOL_BEFORE:RTOL_AFTER"
+        let f: Vec<f64> = v.split(':').map(|x| x.parse().unwrap()).collect();
+        rtol = if flow.tally.theta.theta < f[0] { f[1] } else { f[2] };
+    }
+    let err = scaled_norm(estimate.as_slice()) / (rtol * (1.0 + size));
     if err <= 1.0 {
         Attempt::Accepted(Box::new(next), step, err)
     } else {
         Attempt::Error(err)
     }
+}
+
+/// λ(s), s ∈ [0, 1], on the accepted step from λ_n = `x` to λ_{n+1} = `next` of size Δη = `h`:
+/// the pair's dense output. Heun–Euler advances with Euler, whose step is linear in its size, so
+/// λ(s) is the Euler step of size sΔη; the other pairs take the cubic Hermite interpolant of
+/// λ_n, λ_{n+1} and the slopes −Δη·slope there (both evaluated: the pairs are FSAL), which is
+/// third-order accurate.
+fn dense_output(pair: Pair, x: &DVector<f64>, next: &DVector<f64>, slopes: (&DVector<f64>, &DVector<f64>), h: f64, s: f64) -> DVector<f64> {
+    if pair == Pair::HeunEuler {
+        return x + (next - x) * s;
+    }
+    let (s2, s3) = (s * s, s * s * s);
+    let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+    x * h00 + next * h01 - slopes.0 * (h * h10) - slopes.1 * (h * h11)
+}
+
+/// Whether `spec`'s vector field is undefined where a sample of the path lies on the watched
+/// set, so that the flow cannot be continued through it: the projected DC inverse, which needs
+/// F⁻¹ at every sample (and in the continuous limit its D = ∫ΛᵀBF⁻¹BᵀΛ dt diverges as the path
+/// touches the set).
+fn undefined_on_watched_set(spec: &RunSpec) -> bool {
+    spec.algorithm == Algorithm::Dc(DcVariant::Projected)
+}
+
+/// The events in the accepted step from λ_n = `x` (with its step `d`) to λ_{n+1} (`next` with its
+/// step), of size Δη = `h` with the correction's weight σ: located on the dense output to a
+/// bracket of width RTOL in the step's fraction, and recorded. For a run whose field is undefined
+/// on the watched set ([`undefined_on_watched_set`]), the first path sample reaching the set ends
+/// the flow there: the step ends at θ* and the run with [`StopReason::EndsOnWatchedSet`]
+/// (returned). Every other change of the final path's crossing class is recorded and the step
+/// kept: their vector fields are smooth across it, so ending the step there would change nothing
+/// but cost an evaluation.
+fn step_events<S, const N: usize, const M: usize, const R: usize>(
+    flow: &mut Flow<'_, S, N, M, R>,
+    x: &Iterate<N, M, R>,
+    d: &Step,
+    (next, step): (&Iterate<N, M, R>, &Step),
+    (h, sigma): (f64, f64),
+    k: usize,
+) -> Option<Advanced<N, M, R>>
+where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let terminal = undefined_on_watched_set(flow.spec);
+    let watching = if terminal { Watching::SingularSet } else { Watching::ClassChanges };
+    let slopes = (slide::slope(d, sigma), slide::slope(step, sigma));
+    let (sys, problem, pair) = (flow.sys, flow.problem, flow.pair);
+    let at = |s: f64| dense_output(pair, &x.lambda, &next.lambda, (&slopes.0, &slopes.1), h, s);
+    let tol = flow.rtol.clamp(1e-12, 0.1);
+    let (located, evaluations) =
+        events::step::locate(sys, &problem.q0, (&mut flow.locator, &flow.it), x, next, at, tol, watching);
+    let theta = &mut flow.tally.theta;
+    theta.k_evaluations += evaluations;
+    theta.event_evaluations += evaluations;
+    let located = located?;
+    let delta_theta = h / flow.settings.gamma;
+    let event = located.event(theta.theta, delta_theta, k);
+    if !terminal {
+        flow.tally.events.push(event);
+        return None;
+    }
+    // The flow ends at θ*: the last point of the bracket where its field is still defined is the
+    // run's last iterate.
+    let lambda = dense_output(pair, &x.lambda, &next.lambda, (&slopes.0, &slopes.1), h, located.s_lo);
+    theta.count_evaluation(true, false);
+    let last = match flow.locator.as_mut().map(|l| l.forward(sys, &problem.q0, &lambda)) {
+        Some(Ok(())) => flow.locator.as_ref().map(|l| Iterate::of(sys, l, &lambda, &problem.target)),
+        _ => None,
+    }?;
+    theta.accept(located.s_lo * delta_theta);
+    let reason = ends_on_watched_set(sys, &last, &event, k + 1);
+    flow.tally.events.push(event);
+    Some(Advanced::Terminal(last, reason))
+}
+
+/// The sliding flow's [`Hold`] of the margins `held` at the integrator's last evaluation (whose
+/// node margins are `margins`): per held margin ∇m_i, n_i = (I − J#_W J)W⁻¹∇m_i and
+/// r_i = target_i − m_i (see [`slide`]).
+fn hold_of<S, const N: usize, const M: usize, const R: usize>(
+    flow: &Flow<'_, S, N, M, R>,
+    gram: &SpdFactor,
+    held: &[Held],
+    margins: &[crate::watch::crossing::PathSample],
+    k: usize,
+) -> Result<Hold, StopReason>
+where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let s = flow.it.basis.len();
+    let (mut g, mut n) = (DMatrix::zeros(s, held.len()), DMatrix::zeros(s, held.len()));
+    let mut r = DVector::zeros(held.len());
+    for (i, h) in held.iter().enumerate() {
+        let undefined = || StopReason::Diverged { k, detail: "the held margin's gradient is not finite".into() };
+        let grad = flow.it.node_margin_gradient(flow.sys, h.node).ok_or_else(undefined)?;
+        n.set_column(i, &held_direction(flow.spec, flow.settings, &flow.it, gram, &grad, k)?);
+        g.set_column(i, &grad);
+        r[i] = h.target - margins.get(h.node).map_or(h.target, |p| p.value[0]);
+    }
+    Ok(Hold { g, n, r })
+}
+
+/// After an accepted guarded step to λ_{n+1} (`next`, whose `step` is evaluated in the
+/// integrator), of size Δη = `h`: the sliding flow lets go of the margins where the correction no
+/// longer points into the set, and takes hold of those next to the set where the last
+/// [`slide::STIFF_STEPS`] steps were stiff (Δη·μ in [[`slide::STIFF`], [`slide::STIFF_LIMIT`]]
+/// with μ = |∇m·push|/|m|, the barrier layer's rate) and the correction points into it, each a
+/// [`EventKind::Touch`] event at θ_{n+1}. `step` gets the [`Hold`] of the margins held.
+fn slide_transition<S, const N: usize, const M: usize, const R: usize>(
+    flow: &mut Flow<'_, S, N, M, R>,
+    gram: &SpdFactor,
+    (next, step): (&Iterate<N, M, R>, &mut Step),
+    h: f64,
+    k: usize,
+) where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let Some(samples) = next.samples.as_deref() else { return };
+    if flow.slide.held.is_empty() && !next.min_margin.is_some_and(|m| m < slide::NEAR) {
+        flow.slide.stiff_steps = 0;
+        return;
+    }
+    // The candidates: the held margins where they are now, and every stretch next to the set.
+    let mut candidates: Vec<(Held, bool)> =
+        flow.slide.held.iter().filter_map(|h| slide::follow(samples, h)).map(|h| (h, true)).collect();
+    for m in slide::near_minima(samples) {
+        if !candidates.iter().any(|(c, _)| c.node.abs_diff(m.node) <= 20) {
+            candidates.push((m, false));
+        }
+    }
+    let all: Vec<Held> = candidates.iter().map(|c| c.0).collect();
+    let Ok(hold) = hold_of(flow, gram, &all, samples, k + 1) else { return };
+    let mut keep = Vec::new();
+    let mut stiff = Vec::new();
+    for (i, (held, was_held)) in candidates.iter().enumerate() {
+        let grad = hold.g.column(i).into_owned();
+        if !slide::correction_into_set(&step.correction, &grad, held.sign) {
+            continue;
+        }
+        let mu = (grad.dot(&step.push) / samples[held.node].value[0]).abs();
+        if *was_held {
+            keep.push(i);
+        } else if (slide::STIFF..=slide::STIFF_LIMIT).contains(&(h * mu)) {
+            stiff.push(i);
+        }
+    }
+    flow.slide.stiff_steps = if stiff.is_empty() { 0 } else { flow.slide.stiff_steps + 1 };
+    if flow.slide.stiff_steps >= slide::STIFF_STEPS {
+        for &i in &stiff {
+            let p = &samples[candidates[i].0.node];
+            flow.tally.events.push(Event {
+                theta: flow.tally.theta.theta,
+                theta_tolerance: 0.0,
+                kind: EventKind::Touch,
+                t: p.t,
+                x: p.value[1],
+                y: p.value[2],
+                watched: p.kind,
+                margin: p.value[0].abs(),
+                crossings: Vec::new(),
+                step: k,
+            });
+        }
+        keep.extend(stiff);
+        flow.slide.stiff_steps = 0;
+    }
+    flow.slide.held = keep.iter().map(|&i| candidates[i].0).collect();
+    step.slide = (!keep.is_empty()).then(|| Hold {
+        g: hold.g.select_columns(&keep),
+        n: hold.n.select_columns(&keep),
+        r: DVector::from_iterator(keep.len(), keep.iter().map(|&i| hold.r[i])),
+    });
 }

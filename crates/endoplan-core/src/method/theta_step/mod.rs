@@ -24,6 +24,7 @@
 //! evaluated at λ_{n+1} and is the next step's first.
 
 pub mod adaptive;
+pub(crate) mod slide;
 
 /// The range `adaptive:RTOL` accepts.
 pub const RTOL_RANGE: (f64, f64) = (1e-13, 1.0);
@@ -187,6 +188,9 @@ pub struct ThetaStats {
     pub k_evaluations: usize,
     /// Evaluations of J (backward passes, with the run's extras), λ0's included.
     pub j_evaluations: usize,
+    /// Forward passes spent locating events (adaptive: included in `k_evaluations`; fixed: not,
+    /// the fixed step's iterates and counts are those without event location).
+    pub event_evaluations: usize,
     /// θ reached: Σ Δθ over the accepted steps.
     pub theta: f64,
     /// Δθ of every accepted step (fixed: 1 for a full step, the share of the correction taken

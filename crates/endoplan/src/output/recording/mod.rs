@@ -126,6 +126,7 @@ pub fn outcome_text(status: Status, reason: Option<&StopReason>, iterations: usi
         Some(StopReason::SingularMobility { k, .. }) => failed(k, "singular D"),
         Some(StopReason::SingularMetric { k, .. }) => failed(k, "singular metric"),
         Some(StopReason::NoCrossingFreeStep { k, .. }) => failed(k, "no crossing-free step"),
+        Some(StopReason::EndsOnWatchedSet { k, .. }) => failed(k, "ends on the watched set"),
         Some(StopReason::StepUnderflow { k, .. }) => failed(k, "θ-step underflow"),
     }
 }
