@@ -37,12 +37,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         return Err(USAGE.into());
     }
     let delta: f64 = a.get(4).map_or(Ok(1e-9), |s| s.parse())?;
-    let request = Request {
-        algorithm: a[1].parse()?,
-        theta_step: a[2].parse()?,
-        max_iter: a[3].parse()?,
-        ..Request::default()
-    };
+    let request =
+        Request { algorithm: a[1].parse()?, theta_step: a[2].parse()?, max_iter: a[3].parse()?, ..Request::default() };
     let config = request.validate_for(RollingBall::default())?;
     let spec = config.runs[0].clone();
     let mut last = None;
@@ -80,7 +76,12 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         Ok((-DVector::from_column_slice(corr.as_slice()), push))
     };
     let (c0, p0) = field(&lambda)?;
-    println!("‖correction‖ {:.3e}, ‖push‖ {:.3e}, cos(correction, push) {:.3}", c0.norm(), p0.norm(), c0.dot(&p0) / (c0.norm() * p0.norm()));
+    println!(
+        "‖correction‖ {:.3e}, ‖push‖ {:.3e}, cos(correction, push) {:.3}",
+        c0.norm(),
+        p0.norm(),
+        c0.dot(&p0) / (c0.norm() * p0.norm())
+    );
     let s = lambda.len();
     let mut jac = DMatrix::zeros(s, s);
     let mut jac_push = DMatrix::zeros(s, s);

@@ -39,7 +39,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::model::{ControlSystem, CrossingKind, CurvePanel, SpeedHooks, SystemInfo, Watch};
+use crate::model::{ControlSystem, CrossingKind, SpeedHooks, SystemInfo, Watch, WatchedSet};
 
 /// State dimension of the arm (joint angles).
 pub const N: usize = 3;
@@ -165,6 +165,8 @@ impl Arm3 {
 }
 
 impl ControlSystem<N, M, R> for Arm3 {
+    type Watched = Self;
+
     fn name(&self) -> &'static str {
         "planar 3R arm"
     }
@@ -233,13 +235,6 @@ impl ControlSystem<N, M, R> for Arm3 {
             state: &["q1", "q2", "q3"],
             controls: &["u1 = q1'", "u2 = q2'", "u3 = q3'"],
             output: &["x", "y"],
-            panels: &[CurvePanel {
-                frame: "joints",
-                title: "q1 (red), q2 (blue), q3 (yellow) [rad]",
-                coordinates: &[0, 1, 2],
-                marks_pi: false,
-            }],
-            heading: None,
             q0: vec![0.3, 0.6, 0.6],
             target: vec![-0.6, 1.3],
             horizon: 2.0,
@@ -248,11 +243,20 @@ impl ControlSystem<N, M, R> for Arm3 {
         }
     }
 
+    /// Inlined: the integrator asks for it at every RK4 stage of the barrier's pass.
+    #[inline]
+    fn watched(&self) -> Option<&Self> {
+        Some(self)
+    }
+}
+
+/// The watched set: the kinematic singularities.
+impl WatchedSet<N, M> for Arm3 {
     /// The kinematic singularities, (q2, q3) ∈ {0, π}²: stretched for (0, 0), folded otherwise.
-    fn watch(&self) -> Option<Watch> {
-        Some(Watch {
+    fn describe(&self) -> Watch {
+        Watch {
             name: "singular arm", margin: "w = √det(C·C^T)", kinds: [("S0", "stretched"), ("S1", "folded")]
-        })
+        }
     }
 
     /// m(q) = w(q) = √det(C Cᵀ) ≥ 0 (Yoshikawa's manipulability), so the barrier log m² is
@@ -570,7 +574,7 @@ mod tests {
     mod planning {
         use super::*;
         use crate::method::basis::FourierBasis;
-        use crate::method::planner::{self, Algorithm, DcVariant, PinvVariant, Problem, Run, Settings, Status};
+        use crate::method::planner::{self, Algorithm, Problem, Run, Settings, Status};
         use std::ops::ControlFlow;
 
         fn default_problem(arm: &Arm3) -> Problem<N, R> {
@@ -627,7 +631,7 @@ mod tests {
 
         #[test]
         fn the_l2_pseudoinverse_reaches_the_default_target() {
-            let r = run(Algorithm::Pinv(PinvVariant::L2));
+            let r = run(Algorithm::Pinv);
             assert_eq!(r.status, Status::Converged, "{:?}", r.reason);
             assert!(r.error_norm < 1e-4);
             assert!(r.min_margin.is_some_and(|m| m > 0.0));
@@ -638,7 +642,7 @@ mod tests {
         fn the_pseudoinverse_moves_only_the_constant_coefficients() {
             // J = C(q(T))·∫P dt: every harmonic integrates to zero over [0, T], so the L² and the
             // Euclidean pseudoinverse take the same steps, and the harmonics stay at zero.
-            let (l2, euclid) = (run(Algorithm::Pinv(PinvVariant::L2)), run(Algorithm::Pinv(PinvVariant::Euclidean)));
+            let (l2, euclid) = (run(Algorithm::Pinv), run(Algorithm::PinvEuclidean));
             assert_eq!(l2.iterations, euclid.iterations);
             assert!((&l2.lambda - &euclid.lambda).amax() < 1e-12);
             let p = 5;
@@ -677,8 +681,8 @@ mod tests {
         fn the_dc_inverses_on_the_default_problem() {
             // Observed: both converge in as many iterations as the pseudoinverse (477: every
             // right inverse gives e ← (1 − γ)e to first order), to the other elbow (q2 < 0).
-            for v in [DcVariant::Projected, DcVariant::Restricted] {
-                let r = run(Algorithm::Dc(v));
+            for v in [Algorithm::Dc, Algorithm::DcRestricted] {
+                let r = run(v);
                 assert_eq!(r.status, Status::Converged, "{v:?}: {:?}", r.reason);
                 assert!(r.min_margin.is_some_and(|m| m > 0.5), "{v:?}: min w {:?}", r.min_margin);
             }

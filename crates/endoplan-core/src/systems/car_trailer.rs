@@ -47,7 +47,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::model::{ControlSystem, CrossingKind, CurvePanel, SpeedHooks, SystemInfo, Watch};
+use crate::model::{ControlSystem, CrossingKind, SpeedHooks, SystemInfo, Watch, WatchedSet};
 
 /// State dimension of the car with a trailer.
 pub const N: usize = 4;
@@ -127,6 +127,8 @@ impl CarTrailer {
 }
 
 impl ControlSystem<N, M, R> for CarTrailer {
+    type Watched = Self;
+
     fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
         let (s, c) = q[2].sin_cos();
         let sb = q[3].sin();
@@ -198,14 +200,6 @@ impl ControlSystem<N, M, R> for CarTrailer {
             state: &["x", "y", "θ", "β"],
             controls: &["v", "ω"],
             output: &["x", "y", "θ"],
-            panels: &[
-                CurvePanel { frame: "position", title: "x (red), y (blue) [m]", coordinates: &[0, 1], marks_pi: false },
-                CurvePanel { frame: "heading", title: "θ [rad]", coordinates: &[2], marks_pi: false },
-                CurvePanel {
-                    frame: "hitch", title: "β [rad]; jackknife at ±π/2", coordinates: &[3], marks_pi: false
-                },
-            ],
-            heading: Some(2),
             q0: vec![0.0, 0.0, 0.0, 0.0],
             target: vec![0.0, 1.0, 0.0],
             horizon: 2.0,
@@ -214,12 +208,21 @@ impl ControlSystem<N, M, R> for CarTrailer {
         }
     }
 
-    fn watch(&self) -> Option<Watch> {
-        Some(Watch {
+    /// Inlined: the integrator asks for it at every RK4 stage of the barrier's pass.
+    #[inline]
+    fn watched(&self) -> Option<&Self> {
+        Some(self)
+    }
+}
+
+/// The watched set: the jackknife.
+impl WatchedSet<N, M> for CarTrailer {
+    fn describe(&self) -> Watch {
+        Watch {
             name: "jackknife",
             margin: "cos β",
             kinds: [("J+", "jackknife β = +π/2"), ("J−", "jackknife β = −π/2")],
-        })
+        }
     }
 
     /// m(q) = cos β: zero at the jackknife β = ±π/2, positive while the pair is unfolded.
@@ -251,7 +254,7 @@ mod tests {
 
     use super::*;
     use crate::method::basis::FourierBasis;
-    use crate::method::planner::{solve, Algorithm, PinvVariant, Problem, Settings, Status};
+    use crate::method::planner::{solve, Algorithm, Problem, Settings, Status};
     use crate::model::testing::fd_jacobian;
 
     fn sample_states() -> Vec<(SVector<f64, N>, SVector<f64, M>)> {
@@ -389,7 +392,7 @@ mod tests {
             }
             (a, b)
         };
-        let (a, b) = collect(Algorithm::Pinv(PinvVariant::L2), true);
+        let (a, b) = collect(Algorithm::Pinv, true);
         assert_eq!(a.len(), 61);
         assert_eq!(a.len(), b.len());
         for (k, (x, y)) in a.iter().zip(&b).enumerate() {
@@ -397,7 +400,7 @@ mod tests {
             assert!(rel < 1e-12, "iterate {k}: relative difference {rel:e}");
         }
         // The restricted DC inverse of the car is not the pseudoinverse: F(β) is not a multiple of I.
-        let (dc, _) = collect(Algorithm::Dc(crate::method::planner::DcVariant::Restricted), false);
+        let (dc, _) = collect(Algorithm::DcRestricted, false);
         // Measured: 1e-16 at k = 1 (J and W_F are block diagonal along λ0's straight path), 1e-2
         // at k = 5, 0.3 at k = 30.
         let rel = (&dc[30] - &a[30]).norm() / a[30].norm();
@@ -410,7 +413,7 @@ mod tests {
         let p = default_problem(&sys);
         let settings = Settings::default();
         let lambda0 = FourierBasis::new(M, p.harmonics, p.horizon).paper_lambda0();
-        let run = solve(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2), &lambda0, |_| ControlFlow::Continue(()));
+        let run = solve(&sys, &p, &settings, Algorithm::Pinv, &lambda0, |_| ControlFlow::Continue(()));
         assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
         assert!(run.error_norm < settings.tol);
         let end = run.trajectory.last().copied().unwrap_or_else(SVector::zeros);

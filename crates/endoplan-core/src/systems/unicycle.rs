@@ -17,7 +17,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
-use crate::model::{ControlSystem, CurvePanel, SpeedHooks, SystemInfo};
+use crate::model::{ControlSystem, SpeedHooks, SystemInfo, Unwatched};
 
 /// State dimension of the unicycle.
 pub const N: usize = 3;
@@ -46,6 +46,9 @@ impl Default for Unicycle {
 }
 
 impl ControlSystem<N, M, R> for Unicycle {
+    /// Nothing: the unicycle has no representation singularity, and F is constant.
+    type Watched = Unwatched;
+
     fn g(&self, q: &SVector<f64, N>) -> SMatrix<f64, N, M> {
         let (s, c) = q[2].sin_cos();
         SMatrix::<f64, N, M>::new(
@@ -100,17 +103,18 @@ impl ControlSystem<N, M, R> for Unicycle {
             state: &["x", "y", "θ"],
             controls: &["v", "ω"],
             output: &["x", "y", "θ"],
-            panels: &[
-                CurvePanel { frame: "position", title: "x (red), y (blue) [m]", coordinates: &[0, 1], marks_pi: false },
-                CurvePanel { frame: "heading", title: "θ [rad]", coordinates: &[2], marks_pi: false },
-            ],
-            heading: Some(2),
             q0: vec![0.0, 0.0, 0.0],
             target: vec![1.0, 1.0, std::f64::consts::FRAC_PI_2],
             horizon: 2.0,
             watched: "nothing (no representation singularity; F is constant)",
             source: "the unicycle (Laumond 1998, LaValle 2006 §13.1.2), F = GᵀMG with M = diag(m, m, J)",
         }
+    }
+
+    /// Inlined: the integrator asks for it at every RK4 stage of the barrier's pass.
+    #[inline]
+    fn watched(&self) -> Option<&Unwatched> {
+        None
     }
 }
 
@@ -140,7 +144,7 @@ mod tests {
 
     use super::*;
     use crate::method::basis::FourierBasis;
-    use crate::method::planner::{solve, Algorithm, DcVariant, PinvVariant, Problem, Settings, Status};
+    use crate::method::planner::{solve, Algorithm, Problem, Settings, Status};
 
     fn sample_states() -> Vec<(SVector<f64, N>, SVector<f64, M>)> {
         (0..20)
@@ -207,7 +211,7 @@ mod tests {
         let p = default_problem(&sys);
         let settings = Settings::default();
         let run =
-            solve(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2), &lambda0(&p), |_| ControlFlow::Continue(()));
+            solve(&sys, &p, &settings, Algorithm::Pinv, &lambda0(&p), |_| ControlFlow::Continue(()));
         assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
         assert!(run.error_norm < settings.tol);
         // The end point of the returned path is the target.
@@ -224,8 +228,8 @@ mod tests {
             let sys = Unicycle { mass: w, yaw_inertia: w };
             let p = default_problem(&sys);
             let settings = Settings::default();
-            let (pinv, a) = iterates(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2));
-            let (dc, b) = iterates(&sys, &p, &settings, Algorithm::Dc(DcVariant::Restricted));
+            let (pinv, a) = iterates(&sys, &p, &settings, Algorithm::Pinv);
+            let (dc, b) = iterates(&sys, &p, &settings, Algorithm::DcRestricted);
             assert_eq!(pinv.status, Status::Converged);
             assert_eq!(dc.status, Status::Converged);
             assert_eq!(pinv.iterations, dc.iterations);
@@ -247,8 +251,8 @@ mod tests {
         let sys = Unicycle::default();
         let p = default_problem(&sys);
         let settings = Settings { max_iter: 30, ..Settings::default() };
-        let (_, a) = iterates(&sys, &p, &settings, Algorithm::Pinv(PinvVariant::L2));
-        let (_, b) = iterates(&sys, &p, &settings, Algorithm::Dc(DcVariant::Restricted));
+        let (_, a) = iterates(&sys, &p, &settings, Algorithm::Pinv);
+        let (_, b) = iterates(&sys, &p, &settings, Algorithm::DcRestricted);
         assert_eq!((a.len(), b.len()), (31, 31));
         let rel = (&a[30] - &b[30]).norm() / a[30].norm();
         assert!(rel > 1e-2, "relative difference {rel:e} at iterate 30");

@@ -123,10 +123,9 @@ impl EventFunction {
     pub(crate) fn place(&self, path: &PathAt) -> Option<(f64, f64, f64, CrossingKind)> {
         let samples = &path.samples;
         let p = match *self {
-            EventFunction::Window { ref nodes, sign, .. } => samples
-                .get(nodes.clone())?
-                .iter()
-                .min_by(|a, b| (sign * a.value[0]).total_cmp(&(sign * b.value[0])))?,
+            EventFunction::Window { ref nodes, sign, .. } => {
+                samples.get(nodes.clone())?.iter().min_by(|a, b| (sign * a.value[0]).total_cmp(&(sign * b.value[0])))?
+            }
             EventFunction::End { .. } => samples.last()?,
             EventFunction::Samples { ref signs } => {
                 // The sample nearest to the set; stage i of step j sits at t_j + c_i h
@@ -171,7 +170,12 @@ pub(crate) fn same_class(a: &[Crossing], b: &[Crossing]) -> bool {
 /// crossing added or removed at the end — else None (several changes in one step: the caller
 /// splits the step). The window of a pair reaches halfway to the neighbouring crossings of the
 /// list without the pair, so no other crossing enters it while the pair moves.
-pub(crate) fn event_function(s0: &[PathSample], c0: &[Crossing], s1: &[PathSample], c1: &[Crossing]) -> Option<EventFunction> {
+pub(crate) fn event_function(
+    s0: &[PathSample],
+    c0: &[Crossing],
+    s1: &[PathSample],
+    c1: &[Crossing],
+) -> Option<EventFunction> {
     let (appears, fewer, more, clean) = match c1.len().checked_sub(c0.len()) {
         Some(_) if c1.len() > c0.len() => (true, c0, c1, s0),
         _ => (false, c1, c0, s1),
@@ -186,8 +190,7 @@ pub(crate) fn event_function(s0: &[PathSample], c0: &[Crossing], s1: &[PathSampl
             let i = (0..more.len() - 1)
                 .filter(|&i| more[i].kind == more[i + 1].kind)
                 .filter(|&i| {
-                    let rest: Vec<Crossing> =
-                        more[..i].iter().chain(&more[i + 2..]).copied().collect::<Vec<_>>();
+                    let rest: Vec<Crossing> = more[..i].iter().chain(&more[i + 2..]).copied().collect::<Vec<_>>();
                     same_class(&rest, fewer)
                 })
                 .min_by(|&a, &b| (more[a + 1].t - more[a].t).total_cmp(&(more[b + 1].t - more[b].t)))?;
@@ -215,10 +218,7 @@ pub const SINGULAR_MARGIN: f64 = 1e-7;
 /// grid with stage margins `m0` and `m1`, if one does: σ_i the side of each sample on the first
 /// path (0 where it is within [`SINGULAR_MARGIN`] of the set already).
 pub(crate) fn samples_reaching(m0: &[f64], m1: &[f64]) -> Option<EventFunction> {
-    let signs: Vec<f64> = m0
-        .iter()
-        .map(|&a| if a.abs() <= SINGULAR_MARGIN { 0.0 } else { a.signum() })
-        .collect();
+    let signs: Vec<f64> = m0.iter().map(|&a| if a.abs() <= SINGULAR_MARGIN { 0.0 } else { a.signum() }).collect();
     let f = EventFunction::Samples { signs };
     let p = |m: &[f64]| PathAt { samples: Vec::new(), crossings: Vec::new(), stage_margins: m.to_vec() };
     (m0.len() == m1.len() && f.value(&p(m1))? <= 0.0).then_some(f)
@@ -373,12 +373,9 @@ pub(crate) fn locate_singular_set(
         60,
     );
     let far = far.unwrap_or_else(|| p1.clone());
-    let kind = if same_class(&p0.crossings, &far.crossings) {
-        EventKind::SingularSet
-    } else {
-        change_kind(&p0.crossings, &far.crossings)
-    };
-    Some(Located { s_lo: b.lo, s_hi: b.hi, kind, far, function: Some(f), margin: b.g_hi })
+    // The flow ends here whatever the class does: the kind says so (the far side's crossings
+    // are in the event).
+    Some(Located { s_lo: b.lo, s_hi: b.hi, kind: EventKind::SingularSet, far, function: Some(f), margin: b.g_hi })
 }
 
 /// A bracket [lo, hi] of a root of g with g(lo) > 0 ≥ g(hi) (in the orientation given).
@@ -402,13 +399,7 @@ pub struct Bracket {
 /// is moved tol/2 inside it, so the bracket shrinks to width ≤ `tol`. `g` returns None where it
 /// cannot be evaluated; that point is then treated as the far side (g ≤ 0), which keeps the
 /// earliest root. At most `max_evaluations` evaluations (then the bracket reached so far).
-pub fn illinois(
-    mut g: impl FnMut(f64) -> Option<f64>,
-    g0: f64,
-    g1: f64,
-    tol: f64,
-    max_evaluations: usize,
-) -> Bracket {
+pub fn illinois(mut g: impl FnMut(f64) -> Option<f64>, g0: f64, g1: f64, tol: f64, max_evaluations: usize) -> Bracket {
     let mut b = Bracket { lo: 0.0, g_lo: g0, hi: 1.0, g_hi: g1.min(0.0), evaluations: 0 };
     // Which end was kept last: -1 lo, +1 hi, 0 none yet.
     let mut kept = 0;

@@ -6,7 +6,7 @@ use nalgebra::{DVector, SVector};
 
 use crate::method::events::{self, Located, PathAt};
 use crate::method::integration::Integrator;
-use crate::method::run::{samples_of, Iterate};
+use crate::method::step::{samples_of, Iterate};
 use crate::model::SpeedHooks;
 use crate::watch::crossing;
 

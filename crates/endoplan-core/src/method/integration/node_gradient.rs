@@ -9,34 +9,35 @@
 use nalgebra::{DVector, SMatrix};
 
 use super::{Integrator, B};
-use crate::model::SpeedHooks;
+use crate::model::{SpeedHooks, WatchedSet};
 
 impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
     /// The watched margin at every RK4 stage sample of the last forward pass: stage i of step j
     /// at index 4j + i, the end point at 4N (empty for a system without a watched set). These are
     /// the samples where the backward pass takes F⁻¹ and log m².
     pub fn stage_margins<S: SpeedHooks<N, M, R> + ?Sized>(&self, sys: &S) -> Vec<f64> {
-        if sys.watch().is_none() || self.trajectory.len() != self.steps + 1 {
+        let Some(w) = sys.watched() else { return Vec::new() };
+        if self.trajectory.len() != self.steps + 1 {
             return Vec::new();
         }
         let mut out = Vec::with_capacity(4 * self.steps + 1);
         for (qs, gs) in self.stages.iter().zip(&self.stage_g).take(self.steps) {
             for i in 0..4 {
-                out.push(sys.margin_given_g(&qs[i], &gs[i]).0);
+                out.push(w.margin_given_g(&qs[i], &gs[i]).0);
             }
         }
-        out.push(sys.margin_given_g(&self.trajectory[self.steps], &self.g_end).0);
+        out.push(w.margin_given_g(&self.trajectory[self.steps], &self.g_end).0);
         out
     }
 
     /// ∂m(q(t_j))/∂λ over the last forward pass (None for a system without a watched set or a
     /// node past the path's end).
     pub fn node_margin_gradient<S: SpeedHooks<N, M, R> + ?Sized>(&self, sys: &S, j: usize) -> Option<DVector<f64>> {
-        sys.watch()?;
+        let w = sys.watched()?;
         let q = self.trajectory.get(j)?;
         let h = self.dt();
         let p = self.basis.per_control();
-        let mut lam: SMatrix<f64, 1, N> = sys.margin_given_g(q, self.node_g(j)).1.transpose();
+        let mut lam: SMatrix<f64, 1, N> = w.margin_given_g(q, self.node_g(j)).1.transpose();
         let mut grad: DVector<f64> = DVector::zeros(self.basis.len());
         let mut spread = |gb: SMatrix<f64, 1, M>, phi: &[f64]| {
             for c in 0..M {

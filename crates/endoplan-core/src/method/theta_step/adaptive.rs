@@ -6,26 +6,23 @@
 //! controller and the cap Δη ≤ [`MAX_STEP`] (see [`crate::method::theta_step`]); σ = 1 except
 //! after the guard's crossing rejections, ρ the push's fade.
 
-use std::ops::ControlFlow;
-use std::time::{Duration, Instant};
+use nalgebra::DVector;
 
-use nalgebra::{DMatrix, DVector};
-
-use crate::method::algorithm::{Algorithm, DcVariant, RunSpec};
-use crate::method::events::step::Watching;
-use crate::method::events::{self, Event, EventKind};
-use crate::method::theta_step::slide::{self, Held, Hold, Slide};
-use crate::method::basis::FourierBasis;
-use crate::method::guard;
-use crate::method::integration::Integrator;
-use crate::method::run::{
-    ends_on_watched_set, finish, held_direction, iteration_record, observe, step_direction, stop_check, Iterate, IterationRecord, Problem, Run,
-    Settings, Status, Step, StopReason, Tally, MAX_HALVINGS,
-};
+use crate::method::algorithm::RunSpec;
+use crate::method::events::{self, step::Watching};
+use crate::method::run::{Settings, StopReason};
+use crate::method::step::{ends_on_watched_set, Iterate, Step};
+use crate::method::theta_step::fixed::MAX_HALVINGS;
+use crate::method::theta_step::stepper::{Accepted, Failure, Flow, ThetaStepper};
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
-use crate::numerics::spd::SpdFactor;
+
+/// Where the adaptive step's push starts to fade: at ‖e0‖ itself (see
+/// [`crate::method::guard::push_fade`]). Its plateaus, where the push's drift off the solution
+/// set balances the correction, sit at a level set by RTOL, up to a few tenths of ‖e0‖ at loose
+/// RTOL, so its fade starts at once.
+pub const PUSH_FADE_ONSET: f64 = 1.0;
 
 /// The step-size controller: a PI controller on accepted steps (Gustafsson's, with Hairer &
 /// Wanner's constants), the safety-factor rule on rejections, no growth right after one. With
@@ -75,138 +72,83 @@ enum Attempt<const N: usize, const M: usize, const R: usize> {
     Undefined(StopReason),
 }
 
-/// What every attempt needs.
-struct Flow<'a, S: ?Sized, const N: usize, const M: usize, const R: usize> {
-    /// ‖e0‖, the reference of the push's fade.
-    initial_error: f64,
-    sys: &'a S,
-    problem: &'a Problem<N, R>,
-    settings: &'a Settings,
-    spec: &'a RunSpec,
-    it: Integrator<N, M, R>,
-    tally: Tally,
+/// The adaptive stepper: the pair, RTOL and the step-size controller (set at λ0).
+pub(crate) struct AdaptiveStep {
     rtol: f64,
     pair: Pair,
     tableau: Tableau,
-    /// The integrator that evaluates paths inside a step to locate its events (so that `it`
-    /// keeps λ_{n+1}'s evaluation).
-    locator: Option<Integrator<N, M, R>>,
-    /// The margins the pole guard's sliding flow holds ([`slide`]; empty: the plain flow).
-    slide: Slide,
+    ctl: Option<Controller>,
 }
 
-/// How an accepted step ends: at λ_{n+1} with its step, or at an event θ* where the flow cannot
-/// be continued (the path there, and why).
-enum Advanced<const N: usize, const M: usize, const R: usize> {
-    Next(Iterate<N, M, R>, Step),
-    Terminal(Iterate<N, M, R>, StopReason),
+impl AdaptiveStep {
+    /// The stepping `--theta-step adaptive` at `rtol` with `pair`.
+    pub(crate) fn new(rtol: f64, pair: Pair) -> Self {
+        Self { rtol, pair, tableau: pair.tableau(), ctl: None }
+    }
 }
 
-/// [`crate::method::planner::solve`] with `--theta-step adaptive` at `rtol` with `pair`: the
-/// same stop rules, observer and summary, one iteration per accepted step.
-pub(crate) fn solve<S, F, const N: usize, const M: usize, const R: usize>(
-    sys: &S,
-    problem: &Problem<N, R>,
-    settings: &Settings,
-    (rtol, pair): (f64, Pair),
-    spec: RunSpec,
-    lambda0: &DVector<f64>,
-    mut observer: F,
-) -> Run<N, M, R>
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-    F: FnMut(&IterationRecord<'_, N, M, R>) -> ControlFlow<()>,
-{
-    let start = Instant::now();
-    let mut observer_time = Duration::ZERO;
-    let basis = FourierBasis::new(M, problem.harmonics, problem.horizon);
-    let gram_matrix = basis.gram(problem.steps);
-    let it = Integrator::<N, M, R>::new(basis, problem.steps);
-    let mut tally = Tally::default();
-    tally.theta.mode = settings.theta_step;
-    let mut flow = Flow {
-        initial_error: f64::NAN,
-        sys,
-        problem,
-        settings,
-        spec: &spec,
-        it,
-        tally,
-        rtol,
-        pair,
-        tableau: pair.tableau(),
-        locator: None,
-        slide: Slide::default(),
-    };
-    let mut current = None;
-    let (status, reason) = 'run: {
-        let gram = match SpdFactor::new(&gram_matrix, "the Gram matrix G0") {
-            Ok(g) => g,
-            Err(source) => break 'run (Status::Failed, Some(StopReason::SingularMetric { k: 0, source })),
-        };
-        flow.tally.theta.count_evaluation(true, true);
-        if let Err(e) = flow.it.evaluate(sys, &problem.q0, lambda0, spec.extras()) {
-            break 'run (Status::Failed, Some(StopReason::of_evaluation(0, e)));
+impl ThetaStepper for AdaptiveStep {
+    fn push_fade_onset(&self) -> f64 {
+        PUSH_FADE_ONSET
+    }
+
+    fn begin<const N: usize, const M: usize, const R: usize>(&mut self, x0: &Iterate<N, M, R>, d: Option<&Step>) {
+        self.ctl = Some(initial_controller(self.rtol, &self.tableau, x0, d));
+    }
+
+    /// It locates its events on the pair's dense output ([`step_events`]).
+    fn locates_events(&self) -> bool {
+        true
+    }
+
+    /// The controller's Δη, the step it tries next.
+    fn gamma(&self, settings: &Settings) -> f64 {
+        self.ctl.as_ref().map_or(settings.gamma, |c| c.h)
+    }
+
+    /// Tries steps until one is accepted; a bound Δθ ≤ `max_delta_theta` shortens the
+    /// controller's step (which goes on from there).
+    fn step<S, const N: usize, const M: usize, const R: usize>(
+        &mut self,
+        flow: &mut Flow<'_, S, N, M, R>,
+        x: &Iterate<N, M, R>,
+        d: &Step,
+        k: usize,
+        max_delta_theta: f64,
+    ) -> Result<Accepted<N, M, R>, Failure>
+    where
+        S: SpeedHooks<N, M, R> + ?Sized,
+    {
+        let (rtol, pair, tableau) = (self.rtol, self.pair, &self.tableau);
+        let ctl = self.ctl.get_or_insert_with(|| initial_controller(rtol, tableau, x, Some(d)));
+        let bound = max_delta_theta * flow.settings.gamma;
+        if bound < ctl.h {
+            ctl.h = bound;
         }
-        let mut x = Iterate::of(sys, &flow.it, lambda0, &problem.target);
-        flow.initial_error = scaled_norm(x.error.as_slice());
-        let mut step = step_direction(&spec, settings, &flow.it, &gram, &x.error, 0, 1.0);
-        let mut ctl = None;
-        let mut end_here: Option<StopReason> = None;
-        loop {
-            let k = flow.tally.theta.accepted;
-            flow.tally.add(&x);
-            let error_norm = scaled_norm(x.error.as_slice());
-            let next = match (end_here.take(), stop_check(error_norm, k, settings)) {
-                (Some(reason), _) => Err((Status::Failed, Some(reason))),
-                (None, Some(end)) => Err(end),
-                (None, None) => step.map_err(|r| (Status::Failed, Some(r))),
-            };
-            let ctl = ctl.get_or_insert_with(|| initial_controller(&flow, &x, next.as_ref().ok()));
-            let shown = Settings { gamma: ctl.h, ..*settings };
-            let rejected = flow.tally.rejected_steps;
-            let record = iteration_record(k, &x, error_norm, &flow.it, next.as_ref().ok(), &shown, rejected);
-            let d = match observe(&mut observer, &record, next, &mut observer_time) {
-                Ok(d) => d,
-                Err(end) => {
-                    current = Some(x);
-                    break 'run end;
-                }
-            };
-            match advance(&mut flow, &gram, &x, &d, ctl, k) {
-                Ok(Advanced::Next(next_x, next_step)) => {
-                    x = next_x;
-                    step = Ok(next_step);
-                }
-                Ok(Advanced::Terminal(last, reason)) => {
-                    x = last;
-                    step = Err(reason.clone());
-                    end_here = Some(reason);
-                }
-                Err(reason) => {
-                    current = Some(x);
-                    break 'run (Status::Failed, Some(reason));
-                }
-            }
-        }
-    };
-    let wall_time = start.elapsed().saturating_sub(observer_time);
-    let (dt, tally) = (flow.it.dt(), flow.tally);
-    let iterations = tally.theta.accepted;
-    finish(sys, spec, (status, reason, iterations), current, lambda0, &gram_matrix, dt, tally, wall_time)
+        let stepping = Stepping { rtol, pair, tableau };
+        advance(flow, &stepping, x, d, ctl, k).map_err(Failure::before)
+    }
+}
+
+/// The pair and RTOL, as every attempt reads them.
+struct Stepping<'a> {
+    rtol: f64,
+    pair: Pair,
+    tableau: &'a Tableau,
 }
 
 /// The first step: Δη with Δη²‖d‖/2 = the error scale (the local error of Euler's method when
 /// ‖d'‖ ≈ ‖d‖, as on the linear flow), halved, at most the full step.
-fn initial_controller<S: ?Sized, const N: usize, const M: usize, const R: usize>(
-    flow: &Flow<'_, S, N, M, R>,
+fn initial_controller<const N: usize, const M: usize, const R: usize>(
+    rtol: f64,
+    tableau: &Tableau,
     x: &Iterate<N, M, R>,
     step: Option<&Step>,
 ) -> Controller {
-    let scale = flow.rtol * (1.0 + scaled_norm(x.lambda.as_slice()));
+    let scale = rtol * (1.0 + scaled_norm(x.lambda.as_slice()));
     let size = step.map_or(1.0, |s| scaled_norm(s.direction().as_slice()));
-    let h = if size > 0.0 { 0.5 * (2.0 * scale / size).powf(flow.tableau.exponent) } else { MAX_STEP };
-    let exponent = flow.tableau.exponent;
+    let h = if size > 0.0 { 0.5 * (2.0 * scale / size).powf(tableau.exponent) } else { MAX_STEP };
+    let exponent = tableau.exponent;
     Controller {
         h: h.clamp(MIN_STEP, MAX_STEP),
         exponent,
@@ -218,15 +160,16 @@ fn initial_controller<S: ?Sized, const N: usize, const M: usize, const R: usize>
 }
 
 /// From λ_n (`x`, with its step `d`) tries steps until one is accepted (λ_{n+1} and its step,
-/// evaluated in the integrator) or the step falls below [`MIN_STEP`].
+/// evaluated in the integrator) or the step falls below [`MIN_STEP`]; an accepted step that
+/// reaches the set where the run's field is undefined ends at θ* ([`step_events`]).
 fn advance<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
-    gram: &SpdFactor,
+    stepping: &Stepping<'_>,
     x: &Iterate<N, M, R>,
     d: &Step,
     ctl: &mut Controller,
     k: usize,
-) -> Result<Advanced<N, M, R>, StopReason>
+) -> Result<Accepted<N, M, R>, StopReason>
 where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
@@ -238,24 +181,19 @@ where
             let delta_theta = h / flow.settings.gamma;
             return Err(last.unwrap_or(StopReason::StepUnderflow { k, delta_theta }));
         }
-        let attempt = attempt(flow, gram, x, d, (h, ctl.sigma), guard, k);
+        let attempt = attempt(flow, stepping, x, d, (h, ctl.sigma), guard, k);
+        let theta = &mut flow.tally.theta;
         if !matches!(attempt, Attempt::Accepted(..)) {
             flow.tally.rejected_steps += 1;
         }
-        let theta = &mut flow.tally.theta;
         match attempt {
             Attempt::Accepted(next, step, err) => {
                 ctl.accept(err);
-                let sigma = ctl.sigma_used;
-                if let Some(end) = step_events(flow, x, d, (&next, &step), (h, sigma), k) {
+                if let Some(end) = step_events(flow, stepping, x, d, (&next, &step), (h, ctl.sigma_used), k) {
                     return Ok(end);
                 }
                 flow.tally.theta.accept(h / flow.settings.gamma);
-                let mut step = step;
-                if guard && next.crossings.is_empty() {
-                    slide_transition(flow, gram, (&next, &mut step), h, k);
-                }
-                return Ok(Advanced::Next(*next, step));
+                return Ok(Accepted { next: *next, direction: Some(step), end: None });
             }
             Attempt::Error(err) => {
                 theta.error_rejections += 1;
@@ -286,7 +224,7 @@ where
 /// candidate's path checked for crossings when `guard`, then the error test.
 fn attempt<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
-    gram: &SpdFactor,
+    stepping: &Stepping<'_>,
     x: &Iterate<N, M, R>,
     d: &Step,
     (h, sigma): (f64, f64),
@@ -297,12 +235,12 @@ where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
     let (sys, problem, spec) = (flow.sys, flow.problem, flow.spec);
-    let slope = |s: &Step| slide::slope(s, sigma);
+    let slope = |s: &Step| &s.correction * sigma - &s.push;
     let mut slopes = vec![slope(d)];
-    let stages = flow.tableau.a.len();
+    let stages = stepping.tableau.a.len();
     let mut candidate = None;
     let mut last_step = None;
-    for (i, row) in flow.tableau.a.iter().enumerate() {
+    for (i, row) in stepping.tableau.a.iter().enumerate() {
         let mut point = x.lambda.clone();
         for (a, s) in row.iter().zip(&slopes) {
             if *a != 0.0 {
@@ -318,7 +256,7 @@ where
         }
         let error = flow.it.output - problem.target;
         if i + 1 == stages {
-            let next = Iterate::of(sys, &flow.it, &point, &problem.target);
+            let next = Iterate::of(sys, flow.it, &point, &problem.target);
             if guard && !next.crossings.is_empty() {
                 return Attempt::Crossing;
             }
@@ -328,18 +266,8 @@ where
         if let Err(e) = flow.it.backward(sys, spec.extras()) {
             return Attempt::Undefined(StopReason::of_evaluation(k + 1, e));
         }
-        let fade = guard::push_fade(scaled_norm(error.as_slice()), flow.initial_error, flow.settings.theta_step);
-        match step_direction(spec, flow.settings, &flow.it, gram, &error, k + 1, fade) {
-            Ok(mut step) => {
-                if !flow.slide.held.is_empty() {
-                    let margins = slide::node_margins(sys, &flow.it);
-                    let held: Vec<Held> =
-                        flow.slide.held.iter().map(|h| slide::follow(&margins, h).unwrap_or(*h)).collect();
-                    match hold_of(flow, gram, &held, &margins, k + 1) {
-                        Ok(hold) => step.slide = Some(hold),
-                        Err(reason) => return Attempt::Undefined(reason),
-                    }
-                }
+        match flow.direction(&error, k + 1, PUSH_FADE_ONSET) {
+            Ok(step) => {
                 slopes.push(slope(&step));
                 last_step = Some(step);
             }
@@ -351,19 +279,13 @@ where
         return Attempt::Undefined(StopReason::Diverged { k: k + 1, detail: "the pair has no stage".into() });
     };
     let mut estimate = DVector::zeros(x.lambda.len());
-    for (e, s) in flow.tableau.e.iter().zip(&slopes) {
+    for (e, s) in stepping.tableau.e.iter().zip(&slopes) {
         if *e != 0.0 {
             estimate.axpy(h * e, s, 1.0);
         }
     }
     let size = scaled_norm(x.lambda.as_slice()).max(scaled_norm(next.lambda.as_slice()));
-    let mut rtol = flow.rtol;
-    if let Ok(v) = std::env::var("RTOL_SWITCH") {
-        // "THETA:RTOL_BEFORE:RTOL_AFTER"
-        let f: Vec<f64> = v.split(':').map(|x| x.parse().unwrap()).collect();
-        rtol = if flow.tally.theta.theta < f[0] { f[1] } else { f[2] };
-    }
-    let err = scaled_norm(estimate.as_slice()) / (rtol * (1.0 + size));
+    let err = scaled_norm(estimate.as_slice()) / (stepping.rtol * (1.0 + size));
     if err <= 1.0 {
         Attempt::Accepted(Box::new(next), step, err)
     } else {
@@ -376,7 +298,13 @@ where
 /// λ(s) is the Euler step of size sΔη; the other pairs take the cubic Hermite interpolant of
 /// λ_n, λ_{n+1} and the slopes −Δη·slope there (both evaluated: the pairs are FSAL), which is
 /// third-order accurate.
-fn dense_output(pair: Pair, x: &DVector<f64>, next: &DVector<f64>, slopes: (&DVector<f64>, &DVector<f64>), h: f64, s: f64) -> DVector<f64> {
+fn dense_output(
+    pair: Pair,
+    (x, next): (&DVector<f64>, &DVector<f64>),
+    slopes: (&DVector<f64>, &DVector<f64>),
+    h: f64,
+    s: f64,
+) -> DVector<f64> {
     if pair == Pair::HeunEuler {
         return x + (next - x) * s;
     }
@@ -386,11 +314,11 @@ fn dense_output(pair: Pair, x: &DVector<f64>, next: &DVector<f64>, slopes: (&DVe
 }
 
 /// Whether `spec`'s vector field is undefined where a sample of the path lies on the watched
-/// set, so that the flow cannot be continued through it: the projected DC inverse, which needs
-/// F⁻¹ at every sample (and in the continuous limit its D = ∫ΛᵀBF⁻¹BᵀΛ dt diverges as the path
-/// touches the set).
+/// set, so that the flow cannot be continued through it: an inverse that needs the mobility
+/// matrix D (3.10), i.e. F⁻¹ at every sample (the projected DC inverse; in the continuous limit
+/// its D = ∫ΛᵀBF⁻¹BᵀΛ dt diverges as the path touches the set).
 fn undefined_on_watched_set(spec: &RunSpec) -> bool {
-    spec.algorithm == Algorithm::Dc(DcVariant::Projected)
+    spec.algorithm.inverse().needs().mobility
 }
 
 /// The events in the accepted step from λ_n = `x` (with its step `d`) to λ_{n+1} (`next` with its
@@ -403,23 +331,25 @@ fn undefined_on_watched_set(spec: &RunSpec) -> bool {
 /// but cost an evaluation.
 fn step_events<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
+    stepping: &Stepping<'_>,
     x: &Iterate<N, M, R>,
     d: &Step,
     (next, step): (&Iterate<N, M, R>, &Step),
     (h, sigma): (f64, f64),
     k: usize,
-) -> Option<Advanced<N, M, R>>
+) -> Option<Accepted<N, M, R>>
 where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
     let terminal = undefined_on_watched_set(flow.spec);
     let watching = if terminal { Watching::SingularSet } else { Watching::ClassChanges };
-    let slopes = (slide::slope(d, sigma), slide::slope(step, sigma));
-    let (sys, problem, pair) = (flow.sys, flow.problem, flow.pair);
-    let at = |s: f64| dense_output(pair, &x.lambda, &next.lambda, (&slopes.0, &slopes.1), h, s);
-    let tol = flow.rtol.clamp(1e-12, 0.1);
+    let slope = |s: &Step| &s.correction * sigma - &s.push;
+    let slopes = (slope(d), slope(step));
+    let (sys, problem, pair) = (flow.sys, flow.problem, stepping.pair);
+    let at = |s: f64| dense_output(pair, (&x.lambda, &next.lambda), (&slopes.0, &slopes.1), h, s);
+    let tol = stepping.rtol.clamp(1e-12, 0.1);
     let (located, evaluations) =
-        events::step::locate(sys, &problem.q0, (&mut flow.locator, &flow.it), x, next, at, tol, watching);
+        events::step::locate(sys, &problem.q0, (&mut flow.locator, &*flow.it), x, next, at, tol, watching);
     let theta = &mut flow.tally.theta;
     theta.k_evaluations += evaluations;
     theta.event_evaluations += evaluations;
@@ -432,112 +362,13 @@ where
     }
     // The flow ends at θ*: the last point of the bracket where its field is still defined is the
     // run's last iterate.
-    let lambda = dense_output(pair, &x.lambda, &next.lambda, (&slopes.0, &slopes.1), h, located.s_lo);
+    let lambda = at(located.s_lo);
     theta.count_evaluation(true, false);
-    let last = match flow.locator.as_mut().map(|l| l.forward(sys, &problem.q0, &lambda)) {
-        Some(Ok(())) => flow.locator.as_ref().map(|l| Iterate::of(sys, l, &lambda, &problem.target)),
-        _ => None,
-    }?;
+    let locator = flow.locator.as_mut()?;
+    locator.forward(sys, &problem.q0, &lambda).ok()?;
+    let last = Iterate::of(sys, locator, &lambda, &problem.target);
     theta.accept(located.s_lo * delta_theta);
     let reason = ends_on_watched_set(sys, &last, &event, k + 1);
     flow.tally.events.push(event);
-    Some(Advanced::Terminal(last, reason))
-}
-
-/// The sliding flow's [`Hold`] of the margins `held` at the integrator's last evaluation (whose
-/// node margins are `margins`): per held margin ∇m_i, n_i = (I − J#_W J)W⁻¹∇m_i and
-/// r_i = target_i − m_i (see [`slide`]).
-fn hold_of<S, const N: usize, const M: usize, const R: usize>(
-    flow: &Flow<'_, S, N, M, R>,
-    gram: &SpdFactor,
-    held: &[Held],
-    margins: &[crate::watch::crossing::PathSample],
-    k: usize,
-) -> Result<Hold, StopReason>
-where
-    S: SpeedHooks<N, M, R> + ?Sized,
-{
-    let s = flow.it.basis.len();
-    let (mut g, mut n) = (DMatrix::zeros(s, held.len()), DMatrix::zeros(s, held.len()));
-    let mut r = DVector::zeros(held.len());
-    for (i, h) in held.iter().enumerate() {
-        let undefined = || StopReason::Diverged { k, detail: "the held margin's gradient is not finite".into() };
-        let grad = flow.it.node_margin_gradient(flow.sys, h.node).ok_or_else(undefined)?;
-        n.set_column(i, &held_direction(flow.spec, flow.settings, &flow.it, gram, &grad, k)?);
-        g.set_column(i, &grad);
-        r[i] = h.target - margins.get(h.node).map_or(h.target, |p| p.value[0]);
-    }
-    Ok(Hold { g, n, r })
-}
-
-/// After an accepted guarded step to λ_{n+1} (`next`, whose `step` is evaluated in the
-/// integrator), of size Δη = `h`: the sliding flow lets go of the margins where the correction no
-/// longer points into the set, and takes hold of those next to the set where the last
-/// [`slide::STIFF_STEPS`] steps were stiff (Δη·μ in [[`slide::STIFF`], [`slide::STIFF_LIMIT`]]
-/// with μ = |∇m·push|/|m|, the barrier layer's rate) and the correction points into it, each a
-/// [`EventKind::Touch`] event at θ_{n+1}. `step` gets the [`Hold`] of the margins held.
-fn slide_transition<S, const N: usize, const M: usize, const R: usize>(
-    flow: &mut Flow<'_, S, N, M, R>,
-    gram: &SpdFactor,
-    (next, step): (&Iterate<N, M, R>, &mut Step),
-    h: f64,
-    k: usize,
-) where
-    S: SpeedHooks<N, M, R> + ?Sized,
-{
-    let Some(samples) = next.samples.as_deref() else { return };
-    if flow.slide.held.is_empty() && !next.min_margin.is_some_and(|m| m < slide::NEAR) {
-        flow.slide.stiff_steps = 0;
-        return;
-    }
-    // The candidates: the held margins where they are now, and every stretch next to the set.
-    let mut candidates: Vec<(Held, bool)> =
-        flow.slide.held.iter().filter_map(|h| slide::follow(samples, h)).map(|h| (h, true)).collect();
-    for m in slide::near_minima(samples) {
-        if !candidates.iter().any(|(c, _)| c.node.abs_diff(m.node) <= 20) {
-            candidates.push((m, false));
-        }
-    }
-    let all: Vec<Held> = candidates.iter().map(|c| c.0).collect();
-    let Ok(hold) = hold_of(flow, gram, &all, samples, k + 1) else { return };
-    let mut keep = Vec::new();
-    let mut stiff = Vec::new();
-    for (i, (held, was_held)) in candidates.iter().enumerate() {
-        let grad = hold.g.column(i).into_owned();
-        if !slide::correction_into_set(&step.correction, &grad, held.sign) {
-            continue;
-        }
-        let mu = (grad.dot(&step.push) / samples[held.node].value[0]).abs();
-        if *was_held {
-            keep.push(i);
-        } else if (slide::STIFF..=slide::STIFF_LIMIT).contains(&(h * mu)) {
-            stiff.push(i);
-        }
-    }
-    flow.slide.stiff_steps = if stiff.is_empty() { 0 } else { flow.slide.stiff_steps + 1 };
-    if flow.slide.stiff_steps >= slide::STIFF_STEPS {
-        for &i in &stiff {
-            let p = &samples[candidates[i].0.node];
-            flow.tally.events.push(Event {
-                theta: flow.tally.theta.theta,
-                theta_tolerance: 0.0,
-                kind: EventKind::Touch,
-                t: p.t,
-                x: p.value[1],
-                y: p.value[2],
-                watched: p.kind,
-                margin: p.value[0].abs(),
-                crossings: Vec::new(),
-                step: k,
-            });
-        }
-        keep.extend(stiff);
-        flow.slide.stiff_steps = 0;
-    }
-    flow.slide.held = keep.iter().map(|&i| candidates[i].0).collect();
-    step.slide = (!keep.is_empty()).then(|| Hold {
-        g: hold.g.select_columns(&keep),
-        n: hold.n.select_columns(&keep),
-        r: DVector::from_iterator(keep.len(), keep.iter().map(|&i| hold.r[i])),
-    });
+    Some(Accepted { next: last, direction: None, end: Some(reason) })
 }
