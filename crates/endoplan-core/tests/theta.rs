@@ -322,3 +322,63 @@ fn a_flow_that_runs_into_a_singularity_stops_on_a_step_underflow() {
         assert!(run.theta.error_rejections > 0, "{pair:?}");
     }
 }
+
+#[test]
+fn the_papers_dc_flow_ends_on_the_pole_at_the_same_theta_star_as_it_is_resolved() {
+    // The projected DC inverse needs F⁻¹ at every sample: its flow cannot pass a sample through
+    // the pole, and ends there as a typed outcome with θ* located inside the step.
+    let (problem, lambda0) = paper(Defaults::STEPS);
+    let ball = RollingBall::default();
+    let end = |rtol: f64| {
+        let settings = Settings { tol: 1e-8, theta_step: ThetaStep::adaptive(rtol), ..Settings::default() };
+        let run = planner::solve(&ball, &problem, &settings, Algorithm::Dc, &lambda0, |_| ControlFlow::Continue(()));
+        assert_eq!(run.status, Status::Failed, "RTOL {rtol:e}: {:?}", run.reason);
+        let Some(planner::StopReason::EndsOnWatchedSet { theta, tolerance, labels, margin, .. }) = run.reason.clone()
+        else {
+            panic!("RTOL {rtol:e}: {:?}", run.reason)
+        };
+        let last = run.events.last().expect("the ending is an event");
+        assert_eq!(last.kind, endoplan_core::method::events::EventKind::SingularSet, "RTOL {rtol:e}");
+        assert_eq!(last.theta, theta);
+        assert!(tolerance <= rtol.max(1e-12) * 2.0 * theta, "RTOL {rtol:e}: ± {tolerance:e}");
+        assert!(margin <= 1e-4, "RTOL {rtol:e}: the last path stays {margin:e} from the pole");
+        // The run's θ reached is the near end of the bracket, within the tolerance of θ*.
+        assert!((run.theta.theta - theta).abs() <= tolerance * (1.0 + 1e-9), "{} vs {theta}", run.theta.theta);
+        (theta, labels)
+    };
+    let (resolved, labels) = end(1e-8);
+    let (tight, tight_labels) = end(1e-4);
+    let (default, default_labels) = end(Defaults::THETA_RTOL);
+    eprintln!("θ*: RTOL 1e-8 {resolved}, 1e-4 {tight}, default {default}");
+    assert_eq!(tight_labels, labels);
+    assert_eq!(default_labels, labels);
+    assert!((tight - resolved).abs() < 1e-3, "RTOL 1e-4 θ* {tight} vs resolved {resolved}");
+    // The default RTOL's global error in λ moves θ* by a few tenths (measured 16.218 vs 15.805).
+    assert!((default - resolved).abs() < 0.5, "default θ* {default} vs resolved {resolved}");
+}
+
+#[test]
+fn the_fixed_step_reports_one_event_per_change_of_the_iterates_crossing_class() {
+    // The paper's pinv at the paper's γ: the final path crosses N N S; each update whose path's
+    // class differs from the one before holds exactly one located event (the report does not
+    // touch the iterates), at a θ* inside that update.
+    let (problem, lambda0) = paper(Defaults::STEPS);
+    let ball = RollingBall::default();
+    let mut classes: Vec<Vec<_>> = Vec::new();
+    let run = planner::solve(&ball, &problem, &Settings::default(), Algorithm::Pinv, &lambda0, |r| {
+        classes.push(r.crossings.iter().map(|c| c.kind).collect());
+        ControlFlow::Continue(())
+    });
+    assert_eq!(run.status, Status::Converged);
+    let changes: Vec<usize> = (1..classes.len()).filter(|&k| classes[k] != classes[k - 1]).map(|k| k - 1).collect();
+    assert!(!changes.is_empty());
+    let steps: Vec<usize> = run.events.iter().map(|e| e.step).collect();
+    assert_eq!(steps, changes, "events in the updates where the class changes");
+    for e in &run.events {
+        let k = e.step as f64;
+        assert!(e.theta > k && e.theta <= k + 1.0 + 1e-12, "θ* {} outside update {k}", e.theta);
+        assert!(e.theta_tolerance <= 1e-3 * (1.0 + 1e-9), "± {}", e.theta_tolerance);
+        assert_eq!(e.crossings, classes[e.step + 1], "the far side's class is the next iterate's");
+    }
+    assert_eq!(run.theta.k_evaluations, run.iterations + 1, "event passes are not K evaluations");
+}
