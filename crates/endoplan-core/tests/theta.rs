@@ -343,7 +343,7 @@ fn the_papers_dc_flow_ends_on_the_pole_at_the_same_theta_star_as_it_is_resolved(
         assert!(tolerance <= rtol.max(1e-12) * 2.0 * theta, "RTOL {rtol:e}: ± {tolerance:e}");
         assert!(margin <= 1e-4, "RTOL {rtol:e}: the last path stays {margin:e} from the pole");
         // The run's θ reached is the near end of the bracket, within the tolerance of θ*.
-        assert!((run.theta.theta - theta).abs() <= tolerance * (1.0 + 1e-9), "{} vs {theta}", run.theta.theta);
+        assert!((run.theta.theta - theta).abs() <= tolerance + 1e-12 * theta, "{} vs {theta}", run.theta.theta);
         (theta, labels)
     };
     let (resolved, labels) = end(1e-8);

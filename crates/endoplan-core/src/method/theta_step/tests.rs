@@ -39,6 +39,7 @@ fn one_step<T: ThetaStepper>(
         it: &mut it,
         tally: &mut tally,
         initial_error: 1.0,
+        locator: None,
     };
     let d = flow.direction(&x.error, 0, stepper.push_fade_onset()).unwrap();
     stepper.begin(&x, Some(&d));
