@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 use nalgebra::DVector;
 
 use crate::method::basis::FourierBasis;
+use crate::method::events::{self, step::Watching};
 use crate::method::integration::Integrator;
 use crate::method::step::{finish, iteration_record, observe, stop_check, Iterate, Step, Tally};
 use crate::method::theta_step::adaptive::AdaptiveStep;
@@ -119,6 +120,7 @@ where
                 it: &mut it,
                 tally: &mut tally,
                 initial_error: f64::NAN,
+                locator: None,
             };
             iterate(&mut flow, &mut stepper, lambda0, &mut observer, &mut observer_time)
         }
@@ -153,18 +155,23 @@ where
     let mut x = Iterate::of(sys, flow.it, lambda0, &problem.target);
     flow.initial_error = scaled_norm(x.error.as_slice());
     let mut brought: Option<Step> = None;
+    let mut end_here: Option<StopReason> = None;
     loop {
         let k = flow.tally.updates;
         flow.tally.add(&x);
         let error_norm = scaled_norm(x.error.as_slice());
         // The step, or how the run ends here.
-        let next: Result<Step, (Status, Option<StopReason>)> = match stop_check(error_norm, k, settings) {
-            Some(end) => Err(end),
-            None => match brought.take() {
-                Some(d) => Ok(d),
-                None => flow.direction(&x.error, k, stepper.push_fade_onset()).map_err(|r| (Status::Failed, Some(r))),
-            },
-        };
+        let next: Result<Step, (Status, Option<StopReason>)> =
+            match (end_here.take(), stop_check(error_norm, k, settings)) {
+                (Some(reason), _) => Err((Status::Failed, Some(reason))),
+                (None, Some(end)) => Err(end),
+                (None, None) => match brought.take() {
+                    Some(d) => Ok(d),
+                    None => {
+                        flow.direction(&x.error, k, stepper.push_fade_onset()).map_err(|r| (Status::Failed, Some(r)))
+                    }
+                },
+            };
         if k == 0 {
             stepper.begin(&x, next.as_ref().ok());
         }
@@ -174,11 +181,15 @@ where
             Ok(d) => d,
             Err((status, reason)) => return (status, reason, Some(x)),
         };
-        // Event location would bound this step's Δθ here; nothing does yet.
+        let theta0 = flow.tally.theta.theta;
         match stepper.step(flow, &x, &d, k, f64::INFINITY) {
             Ok(accepted) => {
+                if !stepper.locates_events() {
+                    report_events(flow, (&x, &accepted.next), theta0, k);
+                }
                 x = accepted.next;
                 brought = accepted.direction;
+                end_here = accepted.end;
                 flow.tally.updates += 1;
             }
             Err(failure) => {
@@ -186,5 +197,41 @@ where
                 return (Status::Failed, Some(failure.reason), Some(x));
             }
         }
+    }
+}
+
+/// Where the driver locates the events it reports on a step's chord: to this fraction of the step.
+pub const CHORD_EVENT_TOL: f64 = 1e-3;
+
+/// The events of the accepted step from λ_k (`x`, at θ = `theta0`) to λ_{k+1} (`next`), as a
+/// report: a change of the final path's crossing class located on the chord
+/// λ_k + s(λ_{k+1} − λ_k) (for the fixed step the update itself at the fraction s of its γ) to
+/// [`CHORD_EVENT_TOL`] of the step. The iterates are not touched: the forward passes go to the
+/// flow's locator and count as `event_evaluations` only, not as K evaluations.
+fn report_events<S, const N: usize, const M: usize, const R: usize>(
+    flow: &mut Flow<'_, S, N, M, R>,
+    (x, next): (&Iterate<N, M, R>, &Iterate<N, M, R>),
+    theta0: f64,
+    k: usize,
+) where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let delta = &next.lambda - &x.lambda;
+    let at = |s: f64| &x.lambda + &delta * s;
+    let integrators = (&mut flow.locator, &*flow.it);
+    let (located, evaluations) = events::step::locate(
+        flow.sys,
+        &flow.problem.q0,
+        integrators,
+        x,
+        next,
+        at,
+        CHORD_EVENT_TOL,
+        Watching::ClassChanges,
+    );
+    flow.tally.theta.event_evaluations += evaluations;
+    if let Some(l) = located {
+        let delta_theta = flow.tally.theta.theta - theta0;
+        flow.tally.events.push(l.event(theta0, delta_theta, k));
     }
 }

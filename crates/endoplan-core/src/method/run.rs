@@ -9,6 +9,7 @@ use nalgebra::{DVector, SVector};
 use thiserror::Error;
 
 use crate::method::algorithm::RunSpec;
+use crate::method::events::Event;
 use crate::method::integration::IntegrationError;
 use crate::method::inverse::{Damping, Singular};
 use crate::method::theta_step::{ThetaStats, ThetaStep};
@@ -132,6 +133,30 @@ pub enum StopReason {
         /// The last Δθ tried.
         delta_theta: f64,
     },
+    /// The flow reached the watched set at θ*, where the run's vector field is undefined (the
+    /// projected DC inverse needs F⁻¹ at every sample of the path, and F is singular there), so
+    /// it cannot be continued: located as an event of the flow ([`crate::method::events`]).
+    #[error(
+        "the flow ends on the watched {what} ({touched}) at θ* = {theta:.6} ± {tolerance:.1e} (iteration {k}; \
+         the path's crossings there: {labels}; smallest margin {margin:.1e})"
+    )]
+    EndsOnWatchedSet {
+        /// The iteration (the accepted steps up to θ*).
+        k: usize,
+        /// θ*: where a sample of the path reaches the set.
+        theta: f64,
+        /// The width of the bracket θ* was located to (the run's last iterate is at its near
+        /// end, θ* − tolerance, the last point where the field is defined).
+        tolerance: f64,
+        /// What is watched ("pole").
+        what: &'static str,
+        /// The label of the part of the set reached ("N", "S").
+        touched: &'static str,
+        /// The labels of the crossings of the run's last path ("S S"; "none" if it has none).
+        labels: String,
+        /// The smallest margin over the RK4 samples of that path.
+        margin: f64,
+    },
     /// Every candidate step down to the floor of γ crossed the watched set (pole guard).
     #[error("no crossing-free step at iteration {k} (correction and push halved down to γ = {gamma_floor:.1e})")]
     NoCrossingFreeStep {
@@ -166,6 +191,8 @@ pub enum StopKind {
     SingularMetric,
     /// [`StopReason::NoCrossingFreeStep`].
     NoCrossingFreeStep,
+    /// [`StopReason::EndsOnWatchedSet`].
+    EndsOnWatchedSet,
     /// [`StopReason::StepUnderflow`].
     StepUnderflow,
 }
@@ -183,6 +210,7 @@ impl StopKind {
             StopKind::SingularMobility => "singular_mobility",
             StopKind::SingularMetric => "singular_metric",
             StopKind::NoCrossingFreeStep => "no_crossing_free_step",
+            StopKind::EndsOnWatchedSet => "ends_on_watched_set",
             StopKind::StepUnderflow => "step_underflow",
         }
     }
@@ -207,6 +235,7 @@ impl StopReason {
             StopReason::SingularMobility { .. } => StopKind::SingularMobility,
             StopReason::SingularMetric { .. } => StopKind::SingularMetric,
             StopReason::NoCrossingFreeStep { .. } => StopKind::NoCrossingFreeStep,
+            StopReason::EndsOnWatchedSet { .. } => StopKind::EndsOnWatchedSet,
             StopReason::StepUnderflow { .. } => StopKind::StepUnderflow,
         }
     }
@@ -304,4 +333,6 @@ pub struct Run<const N: usize, const M: usize, const R: usize> {
     pub wall_time: Duration,
     /// The θ-stepping's counts: accepted and rejected steps, K and J evaluations, θ, Δθ.
     pub theta: ThetaStats,
+    /// The events of the flow located in its steps, in θ order.
+    pub events: Vec<Event>,
 }

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use nalgebra::{DMatrix, DVector, SVector};
 
 use crate::method::algorithm::{Algorithm, RunSpec};
+use crate::method::events::Event;
 use crate::method::guard;
 use crate::method::integration::Integrator;
 use crate::method::inverse::{Quantities, Sharp, Singular};
@@ -56,6 +57,11 @@ pub(crate) struct Iterate<const N: usize, const M: usize, const R: usize> {
     pub(crate) crossings: Vec<Crossing>,
     /// The smallest |m| along it.
     pub(crate) min_margin: Option<f64>,
+    /// Its samples of the watched margin (None for a system without a watched set).
+    pub(crate) samples: Option<Vec<PathSample>>,
+    /// The margin at every RK4 stage sample, 4 per step and the end (empty without a watched
+    /// set): where the projected DC inverse needs F⁻¹.
+    pub(crate) stage_margins: Vec<f64>,
 }
 
 impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
@@ -72,6 +78,8 @@ impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
             controls: it.controls.clone(),
             crossings: samples.as_deref().map(crossing::find_crossings).unwrap_or_default(),
             min_margin: samples.as_deref().map(crossing::min_abs_margin),
+            stage_margins: if samples.is_some() { it.stage_margins(sys) } else { Vec::new() },
+            samples,
         }
     }
 }
@@ -108,6 +116,8 @@ pub(crate) struct Tally {
     pub(crate) min_margin_all: Option<f64>,
     /// The θ-stepping's counts.
     pub(crate) theta: ThetaStats,
+    /// The events located so far.
+    pub(crate) events: Vec<Event>,
 }
 
 impl Tally {
@@ -207,6 +217,8 @@ where
         controls: Vec::new(),
         crossings: Vec::new(),
         min_margin: None,
+        samples: None,
+        stage_margins: Vec::new(),
     });
     let path_length = path_length(sys, &x.trajectory);
     let control_energy = (x.lambda.transpose() * gram * &x.lambda)[(0, 0)];
@@ -230,6 +242,31 @@ where
         control_energy,
         wall_time,
         theta: tally.theta,
+        events: tally.events,
+    }
+}
+
+/// The stop of a flow that reached the watched set at `event`, with the path `last` there, at
+/// iteration `k`.
+pub(crate) fn ends_on_watched_set<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    last: &Iterate<N, M, R>,
+    event: &Event,
+    k: usize,
+) -> StopReason
+where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let watch = sys.watch();
+    let labels: Vec<&str> = last.crossings.iter().map(|c| watch.map_or("", |w| w.label(c.kind))).collect();
+    StopReason::EndsOnWatchedSet {
+        k,
+        theta: event.theta,
+        tolerance: event.theta_tolerance,
+        what: watch.map_or("set", |w| w.name),
+        touched: watch.map_or("", |w| w.label(event.watched)),
+        labels: if labels.is_empty() { "none".into() } else { labels.join(" ") },
+        margin: last.stage_margins.iter().map(|m| m.abs()).fold(f64::INFINITY, f64::min),
     }
 }
 

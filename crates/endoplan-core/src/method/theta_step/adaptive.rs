@@ -8,8 +8,10 @@
 
 use nalgebra::DVector;
 
+use crate::method::algorithm::RunSpec;
+use crate::method::events::{self, step::Watching};
 use crate::method::run::{Settings, StopReason};
-use crate::method::step::{Iterate, Step};
+use crate::method::step::{ends_on_watched_set, Iterate, Step};
 use crate::method::theta_step::fixed::MAX_HALVINGS;
 use crate::method::theta_step::stepper::{Accepted, Failure, Flow, ThetaStepper};
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
@@ -32,6 +34,8 @@ struct Controller {
     err_prev: f64,
     after_rejection: bool,
     sigma: f64,
+    /// σ of the last accepted step (before [`Controller::accept`] let it grow back).
+    sigma_used: f64,
 }
 
 /// Halvings of the correction's weight σ a crossing rejection tries before the step itself is
@@ -40,6 +44,7 @@ const SIGMA_FLOOR: f64 = 1.0 / (1u64 << MAX_HALVINGS) as f64;
 
 impl Controller {
     fn accept(&mut self, err: f64) {
+        self.sigma_used = self.sigma;
         self.sigma = (2.0 * self.sigma).min(1.0);
         let err = err.max(1e-10);
         let fac = 0.9 * err.powf(-0.7 * self.exponent) * self.err_prev.powf(0.4 * self.exponent);
@@ -70,6 +75,7 @@ enum Attempt<const N: usize, const M: usize, const R: usize> {
 /// The adaptive stepper: the pair, RTOL and the step-size controller (set at λ0).
 pub(crate) struct AdaptiveStep {
     rtol: f64,
+    pair: Pair,
     tableau: Tableau,
     ctl: Option<Controller>,
 }
@@ -77,7 +83,7 @@ pub(crate) struct AdaptiveStep {
 impl AdaptiveStep {
     /// The stepping `--theta-step adaptive` at `rtol` with `pair`.
     pub(crate) fn new(rtol: f64, pair: Pair) -> Self {
-        Self { rtol, tableau: pair.tableau(), ctl: None }
+        Self { rtol, pair, tableau: pair.tableau(), ctl: None }
     }
 }
 
@@ -88,6 +94,11 @@ impl ThetaStepper for AdaptiveStep {
 
     fn begin<const N: usize, const M: usize, const R: usize>(&mut self, x0: &Iterate<N, M, R>, d: Option<&Step>) {
         self.ctl = Some(initial_controller(self.rtol, &self.tableau, x0, d));
+    }
+
+    /// It locates its events on the pair's dense output ([`step_events`]).
+    fn locates_events(&self) -> bool {
+        true
     }
 
     /// The controller's Δη, the step it tries next.
@@ -108,23 +119,21 @@ impl ThetaStepper for AdaptiveStep {
     where
         S: SpeedHooks<N, M, R> + ?Sized,
     {
-        let (rtol, tableau) = (self.rtol, &self.tableau);
+        let (rtol, pair, tableau) = (self.rtol, self.pair, &self.tableau);
         let ctl = self.ctl.get_or_insert_with(|| initial_controller(rtol, tableau, x, Some(d)));
         let bound = max_delta_theta * flow.settings.gamma;
         if bound < ctl.h {
             ctl.h = bound;
         }
-        let stepping = Stepping { rtol, tableau };
-        match advance(flow, &stepping, x, d, ctl, k) {
-            Ok((next, step)) => Ok(Accepted { next, direction: Some(step) }),
-            Err(reason) => Err(Failure::before(reason)),
-        }
+        let stepping = Stepping { rtol, pair, tableau };
+        advance(flow, &stepping, x, d, ctl, k).map_err(Failure::before)
     }
 }
 
 /// The pair and RTOL, as every attempt reads them.
 struct Stepping<'a> {
     rtol: f64,
+    pair: Pair,
     tableau: &'a Tableau,
 }
 
@@ -140,11 +149,19 @@ fn initial_controller<const N: usize, const M: usize, const R: usize>(
     let size = step.map_or(1.0, |s| scaled_norm(s.direction().as_slice()));
     let h = if size > 0.0 { 0.5 * (2.0 * scale / size).powf(tableau.exponent) } else { MAX_STEP };
     let exponent = tableau.exponent;
-    Controller { h: h.clamp(MIN_STEP, MAX_STEP), exponent, err_prev: 1.0, after_rejection: false, sigma: 1.0 }
+    Controller {
+        h: h.clamp(MIN_STEP, MAX_STEP),
+        exponent,
+        err_prev: 1.0,
+        after_rejection: false,
+        sigma: 1.0,
+        sigma_used: 1.0,
+    }
 }
 
 /// From λ_n (`x`, with its step `d`) tries steps until one is accepted (λ_{n+1} and its step,
-/// evaluated in the integrator) or the step falls below [`MIN_STEP`].
+/// evaluated in the integrator) or the step falls below [`MIN_STEP`]; an accepted step that
+/// reaches the set where the run's field is undefined ends at θ* ([`step_events`]).
 fn advance<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
     stepping: &Stepping<'_>,
@@ -152,7 +169,7 @@ fn advance<S, const N: usize, const M: usize, const R: usize>(
     d: &Step,
     ctl: &mut Controller,
     k: usize,
-) -> Result<(Iterate<N, M, R>, Step), StopReason>
+) -> Result<Accepted<N, M, R>, StopReason>
 where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
@@ -172,8 +189,11 @@ where
         match attempt {
             Attempt::Accepted(next, step, err) => {
                 ctl.accept(err);
-                theta.accept(h / flow.settings.gamma);
-                return Ok((*next, step));
+                if let Some(end) = step_events(flow, stepping, x, d, (&next, &step), (h, ctl.sigma_used), k) {
+                    return Ok(end);
+                }
+                flow.tally.theta.accept(h / flow.settings.gamma);
+                return Ok(Accepted { next: *next, direction: Some(step), end: None });
             }
             Attempt::Error(err) => {
                 theta.error_rejections += 1;
@@ -271,4 +291,84 @@ where
     } else {
         Attempt::Error(err)
     }
+}
+
+/// λ(s), s ∈ [0, 1], on the accepted step from λ_n = `x` to λ_{n+1} = `next` of size Δη = `h`:
+/// the pair's dense output. Heun–Euler advances with Euler, whose step is linear in its size, so
+/// λ(s) is the Euler step of size sΔη; the other pairs take the cubic Hermite interpolant of
+/// λ_n, λ_{n+1} and the slopes −Δη·slope there (both evaluated: the pairs are FSAL), which is
+/// third-order accurate.
+fn dense_output(
+    pair: Pair,
+    (x, next): (&DVector<f64>, &DVector<f64>),
+    slopes: (&DVector<f64>, &DVector<f64>),
+    h: f64,
+    s: f64,
+) -> DVector<f64> {
+    if pair == Pair::HeunEuler {
+        return x + (next - x) * s;
+    }
+    let (s2, s3) = (s * s, s * s * s);
+    let (h00, h10, h01, h11) = (2.0 * s3 - 3.0 * s2 + 1.0, s3 - 2.0 * s2 + s, -2.0 * s3 + 3.0 * s2, s3 - s2);
+    x * h00 + next * h01 - slopes.0 * (h * h10) - slopes.1 * (h * h11)
+}
+
+/// Whether `spec`'s vector field is undefined where a sample of the path lies on the watched
+/// set, so that the flow cannot be continued through it: an inverse that needs the mobility
+/// matrix D (3.10), i.e. F⁻¹ at every sample (the projected DC inverse; in the continuous limit
+/// its D = ∫ΛᵀBF⁻¹BᵀΛ dt diverges as the path touches the set).
+fn undefined_on_watched_set(spec: &RunSpec) -> bool {
+    spec.algorithm.inverse().needs().mobility
+}
+
+/// The events in the accepted step from λ_n = `x` (with its step `d`) to λ_{n+1} (`next` with its
+/// step), of size Δη = `h` with the correction's weight σ: located on the dense output to a
+/// bracket of width RTOL in the step's fraction, and recorded. For a run whose field is undefined
+/// on the watched set ([`undefined_on_watched_set`]), the first path sample reaching the set ends
+/// the flow there: the step ends at θ* and the run with [`StopReason::EndsOnWatchedSet`]
+/// (returned). Every other change of the final path's crossing class is recorded and the step
+/// kept: their vector fields are smooth across it, so ending the step there would change nothing
+/// but cost an evaluation.
+fn step_events<S, const N: usize, const M: usize, const R: usize>(
+    flow: &mut Flow<'_, S, N, M, R>,
+    stepping: &Stepping<'_>,
+    x: &Iterate<N, M, R>,
+    d: &Step,
+    (next, step): (&Iterate<N, M, R>, &Step),
+    (h, sigma): (f64, f64),
+    k: usize,
+) -> Option<Accepted<N, M, R>>
+where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let terminal = undefined_on_watched_set(flow.spec);
+    let watching = if terminal { Watching::SingularSet } else { Watching::ClassChanges };
+    let slope = |s: &Step| &s.correction * sigma - &s.push;
+    let slopes = (slope(d), slope(step));
+    let (sys, problem, pair) = (flow.sys, flow.problem, stepping.pair);
+    let at = |s: f64| dense_output(pair, (&x.lambda, &next.lambda), (&slopes.0, &slopes.1), h, s);
+    let tol = stepping.rtol.clamp(1e-12, 0.1);
+    let (located, evaluations) =
+        events::step::locate(sys, &problem.q0, (&mut flow.locator, &*flow.it), x, next, at, tol, watching);
+    let theta = &mut flow.tally.theta;
+    theta.k_evaluations += evaluations;
+    theta.event_evaluations += evaluations;
+    let located = located?;
+    let delta_theta = h / flow.settings.gamma;
+    let event = located.event(theta.theta, delta_theta, k);
+    if !terminal {
+        flow.tally.events.push(event);
+        return None;
+    }
+    // The flow ends at θ*: the last point of the bracket where its field is still defined is the
+    // run's last iterate.
+    let lambda = at(located.s_lo);
+    theta.count_evaluation(true, false);
+    let locator = flow.locator.as_mut()?;
+    locator.forward(sys, &problem.q0, &lambda).ok()?;
+    let last = Iterate::of(sys, locator, &lambda, &problem.target);
+    theta.accept(located.s_lo * delta_theta);
+    let reason = ends_on_watched_set(sys, &last, &event, k + 1);
+    flow.tally.events.push(event);
+    Some(Accepted { next: last, direction: None, end: Some(reason) })
 }

@@ -104,7 +104,7 @@ where
         // Δθ of this update: the share of the full step's correction it took (the push keeps γ).
         flow.tally.theta.accept(gc / settings.gamma);
         return match flow.it.backward(sys, flow.spec.extras()) {
-            Ok(()) => Ok(Accepted { next, direction: None }),
+            Ok(()) => Ok(Accepted { next, direction: None, end: None }),
             Err(e) => Err(applied(StopReason::of_evaluation(k + 1, e))),
         };
     }

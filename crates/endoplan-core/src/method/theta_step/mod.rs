@@ -189,6 +189,9 @@ pub struct ThetaStats {
     pub k_evaluations: usize,
     /// Evaluations of J (backward passes, with the run's extras), λ0's included.
     pub j_evaluations: usize,
+    /// Forward passes spent locating events (adaptive: included in `k_evaluations`; fixed: not,
+    /// the fixed step's iterates and counts are those without event location).
+    pub event_evaluations: usize,
     /// θ reached: Σ Δθ over the accepted steps.
     pub theta: f64,
     /// Δθ of every accepted step (fixed: 1 for a full step, the share of the correction taken

@@ -29,6 +29,13 @@ pub(crate) trait ThetaStepper {
     /// The γ of the next step as the observer's record shows it (its length is γ‖d‖).
     fn gamma(&self, settings: &Settings) -> f64;
 
+    /// Whether the stepper locates the events inside its accepted steps itself (on its dense
+    /// output, ending a step at θ* where the flow cannot go on). If not, the driver reports the
+    /// events of each accepted step on its chord λ_n + s(λ_{n+1} − λ_n), leaving the step as it is.
+    fn locates_events(&self) -> bool {
+        false
+    }
+
     /// One accepted step from λ_n (`x`, evaluated in `flow.it`, with its direction `d`) of at
     /// most Δθ = `max_delta_theta`, counted in `flow.tally`; after it `flow.it` holds the
     /// evaluation of λ_{n+1}.
@@ -51,6 +58,9 @@ pub(crate) struct Accepted<const N: usize, const M: usize, const R: usize> {
     /// Its step direction, where the stepper has computed it (an FSAL pair's last stage); else
     /// the driver computes it after the stop test.
     pub(crate) direction: Option<Step>,
+    /// Set when the step ended at an event θ* where the flow cannot be continued: `next` is the
+    /// last point where it is defined, and the run ends there for this reason.
+    pub(crate) end: Option<StopReason>,
 }
 
 /// A step that could not be taken.
@@ -86,6 +96,9 @@ pub(crate) struct Flow<'a, S: ?Sized, const N: usize, const M: usize, const R: u
     pub(crate) tally: &'a mut Tally,
     /// ‖e0‖, the reference of the push's fade.
     pub(crate) initial_error: f64,
+    /// The integrator that evaluates paths inside a step to locate its events (so that `it`
+    /// keeps λ_{n+1}'s evaluation); allocated on first use.
+    pub(crate) locator: Option<Integrator<N, M, R>>,
 }
 
 impl<S: ?Sized, const N: usize, const M: usize, const R: usize> Flow<'_, S, N, M, R> {
