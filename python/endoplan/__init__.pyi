@@ -214,6 +214,7 @@ def plan(
     dc: str = "projected",
     lambda0: Optional[ArrayLike1] = None,
     theta_step: str = "fixed",
+    plan: Optional[str] = None,
     # END generated
 ) -> Plan:
     """Plans a motion: solves one problem with every requested run, exactly as the CLI's single
@@ -251,6 +252,7 @@ def sweep(
     dc: str = "projected",
     lambda0: Optional[ArrayLike1] = None,
     theta_step: str = "fixed",
+    plan: Optional[str] = None,
     # END generated
 ) -> Sweep:
     """Solves many problems, exactly as ``endoplan sweep`` does: a ``grid`` of targets

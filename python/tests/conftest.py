@@ -39,8 +39,10 @@ def cli_json(*args):
 
 
 def without_times(document):
-    """`document` (a single run's JSON) without the planning times, which differ run to run."""
+    """`document` (a single run's JSON) without the planning times, which differ run to run, and
+    without the plan the CLI's documents carry (the package's documents do not carry it yet)."""
     doc = json.loads(json.dumps(document))
+    doc.pop("plan", None)
     for run in doc["runs"]:
         run.pop("wall_time_s")
     return doc

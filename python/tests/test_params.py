@@ -28,7 +28,7 @@ def test_the_signature_takes_every_declared_keyword_with_its_default(function):
     for p in want:
         assert signature[p["python"]].default == p["default"], p["python"]
     native = inspect.signature(getattr(endoplan._endoplan, function)).parameters
-    assert list(native) == list(signature), "the compiled function's own keywords"
+    assert list(native) == [k for k in signature if k != "plan"], "the compiled function's own keywords"
     assert [p.kind for p in native.values()][:2] == [
         inspect.Parameter.POSITIONAL_OR_KEYWORD,
         inspect.Parameter.KEYWORD_ONLY,
@@ -37,7 +37,7 @@ def test_the_signature_takes_every_declared_keyword_with_its_default(function):
 
 def test_every_python_keyword_of_the_declaration_is_in_a_signature():
     taken = set(inspect.signature(endoplan.plan).parameters) | set(inspect.signature(endoplan.sweep).parameters)
-    assert taken == {p["python"] for p in PYTHON}
+    assert taken - {"plan"} == {p["python"] for p in PYTHON}, "every keyword but the plan file's"
 
 
 def test_defaults_are_the_declarations():

@@ -39,7 +39,11 @@ def keywords(table, function):
     first = [p for p in python if p["python"] == "system"]
     own = [p for p in python if p["scope"] == "sweep"] if function == "sweep" else []
     rest = [p for p in python if p["scope"] == "plan" and p["python"] != "system"]
-    return first + own + rest
+    return first + own + rest + [PLAN_FILE]
+
+
+# `plan=FILE` (endoplan.plan_files): a plan file to start from, not a parameter of its own.
+PLAN_FILE = {"python": "plan", "kind": "word", "optional": True, "default": None, "scope": "file"}
 
 
 def render(table, function):

@@ -5,6 +5,8 @@
 //!
 //! A change that moves numbers on purpose (for example the adaptive θ-flow's event location)
 //! re-saves the documents it moves, says why in its commit, and keeps the fixed-step ones.
+//! `paper-adaptive.json` was re-saved so when event location landed (issue 24): the projected DC
+//! now ends on the pole (`ends_on_watched_set`), and pinv's K count includes its event passes.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

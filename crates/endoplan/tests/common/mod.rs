@@ -11,12 +11,13 @@ pub fn endoplan() -> Command {
     Command::cargo_bin("endoplan").unwrap()
 }
 
-/// `v` without the keys that depend on the machine: every "wall_time_s" and the "timing" block.
+/// `v` without the keys that depend on the machine: every "wall_time_s", the "timing" block and
+/// the worker count a plan records ("threads": the results do not depend on it).
 pub fn strip_timing(v: &Value) -> Value {
     match v {
         Value::Object(m) => Value::Object(
             m.iter()
-                .filter(|(k, _)| k.as_str() != "wall_time_s" && k.as_str() != "timing")
+                .filter(|(k, _)| !matches!(k.as_str(), "wall_time_s" | "timing" | "threads"))
                 .map(|(k, v)| (k.clone(), strip_timing(v)))
                 .collect(),
         ),
