@@ -83,20 +83,27 @@ pub enum PlanError {
 /// A plan: the value of every parameter it sets, in declaration order.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Plan {
-    /// The values (never [`Value::Unset`]), the planning ones and the sweep's.
+    /// The values (never [`Value::Unset`], nor a [`Kind::Switch`] that is off), the planning ones
+    /// and the sweep's.
     pub values: Vec<(ParamId, Value)>,
+}
+
+/// Whether `(id, v)` goes into a plan: a value that is set, and a switch only when given (as on
+/// the command line: a plan without `check_resolution` is the plan of a run without the flag).
+fn kept((id, v): &(ParamId, Value)) -> bool {
+    *v != Value::Unset && !(matches!(id.param().kind, Kind::Switch) && *v == Value::Bool(false))
 }
 
 impl Plan {
     /// The plan of a single run: every planning parameter of `request` that has a value.
     pub fn of_request(request: &Request) -> Self {
         let values = ParamId::of_scope(Scope::Plan).filter_map(|id| request.get(id).map(|v| (id, v)));
-        Self { values: values.filter(|(_, v)| *v != Value::Unset).collect() }
+        Self { values: values.filter(kept).collect() }
     }
 
     /// The plan of a sweep: its base request's and its problem set's parameters.
     pub fn of_problems(set: &ProblemSet) -> Self {
-        let values = params().iter().map(|p| (p.id, set.get(p.id))).filter(|(_, v)| *v != Value::Unset);
+        let values = params().iter().map(|p| (p.id, set.get(p.id))).filter(kept);
         Self { values: values.collect() }
     }
 

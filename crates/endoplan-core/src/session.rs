@@ -5,7 +5,8 @@ use std::ops::ControlFlow;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::config::Config;
-use crate::method::planner::{self, IterationRecord, Run, RunSpec, Status};
+use crate::method::planner::{self, IterationRecord, Run, RunSpec, Status, StopReason};
+use crate::method::resolution;
 use crate::model::{SpeedHooks, Watch};
 use crate::report::{self, Document, ProblemJson, SingleRunJson};
 
@@ -15,8 +16,13 @@ pub trait Recorder<const N: usize, const M: usize, const R: usize> {
     /// Called once per θ-iteration of the session's run number `index` (its position in the
     /// configuration's runs), `run`; `Break` stops that run after this iteration.
     fn iteration(&mut self, index: usize, run: &RunSpec, record: &IterationRecord<'_, N, M, R>) -> ControlFlow<()>;
-    /// Called when run number `index` has ended.
+    /// Called when run number `index` has ended (with its resolution verdict, if asked for).
     fn finished(&mut self, _index: usize, _run: &Run<N, M, R>) {}
+    /// Called once per iteration of the second solve of run number `index`
+    /// (`--check-resolution`); `Break` stops it (the run then has no verdict).
+    fn check_iteration(&mut self, _index: usize) -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
 }
 
 /// A recorder that records nothing.
@@ -57,6 +63,15 @@ impl<const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for Inter
     fn finished(&mut self, index: usize, run: &Run<N, M, R>) {
         self.inner.finished(index, run);
     }
+
+    fn check_iteration(&mut self, index: usize) -> ControlFlow<()> {
+        let flow = self.inner.check_iteration(index);
+        if self.stop.load(Ordering::SeqCst) {
+            self.interrupted = true;
+            return ControlFlow::Break(());
+        }
+        flow
+    }
 }
 
 /// The runs of one session.
@@ -86,7 +101,9 @@ impl<const N: usize, const M: usize, const R: usize> Outcome<N, M, R> {
     }
 }
 
-/// Runs every algorithm of `config` on its system, one after the other.
+/// Runs every algorithm of `config` on its system, one after the other; with
+/// `config.check_resolution`, solves each again at the tighter θ-step
+/// ([`resolution::check`]) before the recorder hears that it finished.
 pub fn run<S, const N: usize, const M: usize, const R: usize>(
     config: &Config<S, N, M, R>,
     recorder: &mut dyn Recorder<N, M, R>,
@@ -99,7 +116,7 @@ where
         .iter()
         .enumerate()
         .map(|(index, spec)| {
-            let run = planner::solve(
+            let mut run = planner::solve(
                 &config.system,
                 &config.problem,
                 &config.settings,
@@ -107,6 +124,13 @@ where
                 &config.lambda0,
                 |rec| recorder.iteration(index, spec, rec),
             );
+            let interrupted = matches!(run.reason, Some(StopReason::Interrupted { .. }));
+            if config.check_resolution && !interrupted {
+                let (sys, problem, settings) = (&config.system, &config.problem, &config.settings);
+                run.resolution = resolution::check(sys, problem, settings, &run, &config.lambda0, |_| {
+                    recorder.check_iteration(index)
+                });
+            }
             recorder.finished(index, &run);
             run
         })

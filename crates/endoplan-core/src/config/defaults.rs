@@ -50,6 +50,8 @@ impl Defaults {
     /// RTOL of `--theta-step adaptive` without `:RTOL`: the loosest at which every run on the
     /// paper's problem stays resolved enough to meet its goals (pinv to 1e-8 in 96 evaluations).
     pub const THETA_RTOL: f64 = 1e-2;
+    /// `--check-resolution`: off (each run is solved once).
+    pub const CHECK_RESOLUTION: bool = false;
     /// Which iterates the recording keeps in full.
     pub const RECORD_EVERY: RecordEvery = RecordEvery::Auto;
     /// The seed of a sweep's random targets.

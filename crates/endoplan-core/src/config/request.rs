@@ -55,6 +55,8 @@ pub struct Request {
     pub lambda0: Option<Vec<f64>>,
     /// `--theta-step fixed|adaptive[:RTOL]`.
     pub theta_step: ThetaStep,
+    /// `--check-resolution`: solve every run a second time at a tighter θ-step and compare.
+    pub check_resolution: bool,
 }
 
 impl Default for Request {
@@ -78,6 +80,7 @@ impl Default for Request {
             max_iter: Defaults::MAX_ITER,
             lambda0: None,
             theta_step: Defaults::THETA_STEP,
+            check_resolution: Defaults::CHECK_RESOLUTION,
         }
     }
 }
@@ -95,6 +98,9 @@ pub struct Config<S, const N: usize, const M: usize, const R: usize> {
     pub runs: Vec<RunSpec>,
     /// λ0.
     pub lambda0: DVector<f64>,
+    /// Whether every run is solved a second time at a tighter θ-step
+    /// ([`crate::method::resolution`]).
+    pub check_resolution: bool,
 }
 
 impl Request {
@@ -154,6 +160,7 @@ impl Request {
             },
             runs,
             lambda0,
+            check_resolution: self.check_resolution,
         })
     }
 }
@@ -181,6 +188,7 @@ impl Request {
             P::Dc => self.dc.to_value(),
             P::Lambda0 => self.lambda0.to_value(),
             P::ThetaStep => self.theta_step.to_value(),
+            P::CheckResolution => self.check_resolution.to_value(),
             P::Grid | P::Random | P::Seed | P::Box | P::Horizons | P::Threads | P::Shard => return None,
         })
     }
@@ -212,6 +220,7 @@ impl Request {
             P::Dc => put(&mut self.dc, id, v),
             P::Lambda0 => put(&mut self.lambda0, id, v),
             P::ThetaStep => put(&mut self.theta_step, id, v),
+            P::CheckResolution => put(&mut self.check_resolution, id, v),
             P::Grid | P::Random | P::Seed | P::Box | P::Horizons | P::Threads | P::Shard => {
                 Err(ConfigError::NotHeld { flag: id, holder: "a single plan" })
             }

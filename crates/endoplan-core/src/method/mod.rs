@@ -4,7 +4,8 @@
 //! ([`algorithm`]), a run's public types ([`run`]) and the pieces of an iteration ([`step`]),
 //! the one driver of the Jacobian motion planning algorithm ([`planner`]) with its θ-steppers
 //! ([`theta_step`]: the paper's fixed step, or the flow (3.4) with error control; the events of the flow located inside its steps, [`events`]), the pole
-//! guard's null-space barrier ([`guard`]), and a run's path sampled at any times
+//! guard's null-space barrier ([`guard`]), the resolution verdict ([`resolution`]: a run solved again
+//! at a tighter θ-step), and a run's path sampled at any times
 //! ([`trajectory`]).
 
 pub mod algorithm;
@@ -14,6 +15,7 @@ pub mod guard;
 pub mod integration;
 pub mod inverse;
 pub mod planner;
+pub mod resolution;
 pub mod run;
 pub mod step;
 pub mod theta_step;

@@ -12,6 +12,7 @@ use crate::method::algorithm::RunSpec;
 use crate::method::events::Event;
 use crate::method::integration::IntegrationError;
 use crate::method::inverse::{Damping, Singular};
+use crate::method::resolution::Resolution;
 use crate::method::theta_step::{ThetaStats, ThetaStep};
 use crate::numerics::spd::SingularMatrix;
 use crate::watch::crossing::Crossing;
@@ -335,4 +336,17 @@ pub struct Run<const N: usize, const M: usize, const R: usize> {
     pub theta: ThetaStats,
     /// The events of the flow located in its steps, in θ order.
     pub events: Vec<Event>,
+    /// The resolution verdict: the run solved again at a tighter θ-step (`--check-resolution`;
+    /// None without it).
+    pub resolution: Option<Resolution>,
+}
+
+impl<const N: usize, const M: usize, const R: usize> Run<N, M, R> {
+    /// θ* where the flow ended on the watched set ([`StopReason::EndsOnWatchedSet`]), else None.
+    pub fn theta_star(&self) -> Option<f64> {
+        match self.reason {
+            Some(StopReason::EndsOnWatchedSet { theta, .. }) => Some(theta),
+            _ => None,
+        }
+    }
 }

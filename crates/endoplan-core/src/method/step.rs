@@ -243,6 +243,7 @@ where
         wall_time,
         theta: tally.theta,
         events: tally.events,
+        resolution: None,
     }
 }
 

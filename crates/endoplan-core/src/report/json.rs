@@ -4,6 +4,7 @@
 use crate::config::Config;
 use crate::method::events::{Event, EventKind};
 use crate::method::planner::{Family, Run, Status, StopKind, StopReason, Variant};
+use crate::method::resolution::Resolution;
 use crate::method::theta_step::{Pair, ThetaMode, ThetaStats};
 use crate::model::{ControlSystem, CrossingKind, Watch};
 use crate::watch::Crossing;
@@ -114,6 +115,48 @@ pub struct RunJson {
     /// The events of the flow located in its steps, in θ order.
     #[cfg_attr(feature = "serde", serde(default))]
     pub events: Vec<EventJson>,
+    /// `--check-resolution`: whether the run solved again at a tighter θ-step has the same
+    /// outcome class (status, `reason_kind`, crossing labels); absent without the check.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+    pub resolved: Option<bool>,
+    /// `--check-resolution`: the second solve's outcome; absent without the check.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+    pub resolution: Option<ResolutionJson>,
+}
+
+/// The second solve of a run (`--check-resolution`), as it appears in the JSON document.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ResolutionJson {
+    /// The tighter θ-step, as `--theta-step` writes it ("adaptive:0.0001").
+    pub theta_step: String,
+    /// How it ended.
+    pub status: Status,
+    /// Its stop reason's kind.
+    pub reason_kind: Option<StopKind>,
+    /// The labels of its final path's crossings, in order ("N", "S").
+    pub crossings: Vec<String>,
+    /// θ* where it ended on the watched set, else null.
+    pub theta_star: Option<f64>,
+    /// Its evaluations of K.
+    pub k_evaluations: usize,
+    /// Its updates.
+    pub iterations: usize,
+}
+
+impl ResolutionJson {
+    /// The JSON form of `r`, labelled by `watch`.
+    pub fn new(r: &Resolution, watch: Option<Watch>) -> Self {
+        Self {
+            theta_step: r.setting.to_string(),
+            status: r.class.status,
+            reason_kind: r.class.reason_kind,
+            crossings: r.class.crossings.iter().map(|&k| watch.map_or("", |w| w.label(k)).to_string()).collect(),
+            theta_star: r.theta_star,
+            k_evaluations: r.k_evaluations,
+            iterations: r.iterations,
+        }
+    }
 }
 
 /// A located event of the θ-flow, as it appears in the JSON document.
@@ -316,11 +359,10 @@ impl RunJson {
             j_evaluations: run.theta.j_evaluations,
             theta_reached: run.theta.theta,
             event_evaluations: run.theta.event_evaluations,
-            theta_star: match run.reason {
-                Some(StopReason::EndsOnWatchedSet { theta, .. }) => Some(theta),
-                _ => None,
-            },
+            theta_star: run.theta_star(),
             events: run.events.iter().map(|e| EventJson::new(e, watch)).collect(),
+            resolved: run.resolution.as_ref().map(|r| r.resolved),
+            resolution: run.resolution.as_ref().map(|r| ResolutionJson::new(r, watch)),
         }
     }
 }

@@ -4,5 +4,5 @@
 pub mod json;
 pub mod tables;
 
-pub use json::{CrossingJson, Document, EventJson, ProblemJson, RunJson, SingleRunJson, ThetaJson};
-pub use tables::{status_word, tables, theta_rows};
+pub use json::{CrossingJson, Document, EventJson, ProblemJson, ResolutionJson, RunJson, SingleRunJson, ThetaJson};
+pub use tables::{resolution_row, status_word, tables, theta_rows};

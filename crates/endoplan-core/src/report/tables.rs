@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 
 use crate::method::events::Event;
 use crate::method::planner::{Run, Status};
+use crate::method::resolution::Resolution;
 use crate::method::theta_step::{ThetaStats, ThetaStep};
 use crate::model::Watch;
 
@@ -65,6 +66,9 @@ pub fn tables<const N: usize, const M: usize, const R: usize>(runs: &[Run<N, M, 
         for (label, value) in theta_rows(&run.theta) {
             row(&mut s, label, value);
         }
+        if let Some(r) = &run.resolution {
+            row(&mut s, "resolution", resolution_row(r, watch));
+        }
         row(&mut s, "path length", format!("{:.4}", run.path_length));
         row(&mut s, "control energy", format!("{:.4}   (∫|u|² dt)", run.control_energy));
         row(&mut s, "wall time", format!("{:.3} s", run.wall_time.as_secs_f64()));
@@ -87,6 +91,26 @@ pub fn events_row(events: &[Event], watch: Option<Watch>) -> Option<String> {
         let _ = write!(v, "; … {} more", events.len() - SHOWN);
     }
     Some(v)
+}
+
+/// The resolution row (`--check-resolution`): the verdict, and the second solve's setting,
+/// outcome class and cost.
+pub fn resolution_row(r: &Resolution, watch: Option<Watch>) -> String {
+    let verdict = if r.resolved { "resolved" } else { "UNRESOLVED: the outcome depends on the step" };
+    let labels: Vec<&str> = r.class.crossings.iter().map(|&k| watch.map_or("?", |w| w.label(k))).collect();
+    let labels = if labels.is_empty() { "no crossing".to_string() } else { labels.join(" ") };
+    let mut class = status_word(r.class.status).to_string();
+    if let Some(kind) = r.class.reason_kind {
+        let _ = write!(class, " ({kind}");
+        if let Some(t) = r.theta_star {
+            let _ = write!(class, " at θ* = {t:.4}");
+        }
+        class.push(')');
+    }
+    format!(
+        "{verdict} — at --theta-step {}: {class}, {labels}; {} iterations, {} evaluations of K",
+        r.setting, r.iterations, r.k_evaluations
+    )
 }
 
 /// The rows of an adaptive run's θ-stepping (none for the fixed step, whose table is the

@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use crate::method::planner::{Family, Status, Variant};
-use crate::sweep::rows::{Outcome, ProblemResult};
+use crate::sweep::rows::{Outcome, ProblemResult, RunRow};
 
 /// How many disagreements the summary lists.
 pub const DISAGREEMENTS_SHOWN: usize = 5;
@@ -77,6 +77,14 @@ pub struct AlgorithmSummary {
     pub p10_min_margin_all: Option<f64>,
     /// Median over all runs of the rejected steps.
     pub median_rejected_steps: Option<f64>,
+    /// `--check-resolution`: the share of the runs with a verdict whose outcome class the
+    /// tighter θ-step confirmed (absent without the check).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub resolved_share: Option<f64>,
+    /// `--check-resolution`: the median over the runs with a verdict of (K evaluations of both
+    /// solves) / (K evaluations of the run): what the check costs (absent without the check).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub median_check_cost: Option<f64>,
 }
 
 /// A problem on which the first two algorithms' results differ.
@@ -102,16 +110,23 @@ pub struct Disagreement {
     pub iterations: Vec<usize>,
     /// Each algorithm's path length.
     pub path_lengths: Vec<f64>,
+    /// `--check-resolution`: each algorithm's verdict (null where it has none; absent without the
+    /// check).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub resolved: Option<Vec<Option<bool>>>,
 }
 
 impl Disagreement {
-    /// Algorithm `k`'s side of the disagreement: "outcome, N it, L length".
+    /// Algorithm `k`'s side of the disagreement: "outcome, N it, L length", marked "UNRESOLVED"
+    /// where the resolution check found that its outcome depends on the step.
     pub fn describe(&self, k: usize) -> String {
+        let unresolved = self.resolved.as_ref().and_then(|v| v.get(k).copied().flatten()) == Some(false);
         format!(
-            "{}, {} it, L {:.3}",
+            "{}, {} it, L {:.3}{}",
             self.outcomes.get(k).copied().unwrap_or(""),
             self.iterations.get(k).copied().unwrap_or(0),
-            self.path_lengths.get(k).copied().unwrap_or(f64::NAN)
+            self.path_lengths.get(k).copied().unwrap_or(f64::NAN),
+            if unresolved { ", UNRESOLVED" } else { "" }
         )
     }
 }
@@ -148,6 +163,7 @@ pub fn summarize(results: &[ProblemResult]) -> Summary {
             let never_crossed = conv.iter().filter(|r| r.json.iterates_crossing == 0).count();
             let margins: Vec<f64> = runs.iter().filter_map(|r| r.json.min_margin_all).collect();
             let rejected: Vec<f64> = runs.iter().map(|r| r.json.rejected_steps as f64).collect();
+            let (resolved_share, median_check_cost) = check_figures(&runs);
             Some(AlgorithmSummary {
                 name: first.json.name.clone(),
                 converged_never_crossed: never_crossed,
@@ -168,11 +184,26 @@ pub fn summarize(results: &[ProblemResult]) -> Summary {
                 median_min_margin_all: median(&margins),
                 p10_min_margin_all: percentile(&margins, 10.0),
                 median_rejected_steps: median(&rejected),
+                resolved_share,
+                median_check_cost,
             })
         })
         .collect();
     let disagreements = if n_alg >= 2 { disagreements(results) } else { Vec::new() };
     Summary { problems: results.len(), algorithms, disagreements }
+}
+
+/// The resolved share and the median cost of the check over the runs with a verdict (None, None
+/// without one).
+fn check_figures(runs: &[&RunRow]) -> (Option<f64>, Option<f64>) {
+    let checked: Vec<_> =
+        runs.iter().filter_map(|r| Some((r.json.resolved?, r.json.resolution.as_ref()?, r))).collect();
+    let resolved = checked.iter().filter(|c| c.0).count();
+    let cost: Vec<f64> = checked
+        .iter()
+        .map(|(_, c, r)| (r.json.k_evaluations + c.k_evaluations) as f64 / r.json.k_evaluations.max(1) as f64)
+        .collect();
+    (ratio(resolved, checked.len()), median(&cost))
 }
 
 fn ratio(a: usize, b: usize) -> Option<f64> {
@@ -205,6 +236,11 @@ fn disagreements(results: &[ProblemResult]) -> Vec<Disagreement> {
                 outcomes: r.runs.iter().map(|x| x.outcome.word()).collect(),
                 iterations: r.runs.iter().map(|x| x.json.iterations).collect(),
                 path_lengths: r.runs.iter().map(|x| x.json.path_length).collect(),
+                resolved: r
+                    .runs
+                    .iter()
+                    .any(|x| x.json.resolved.is_some())
+                    .then(|| r.runs.iter().map(|x| x.json.resolved).collect()),
             })
         })
         .collect();
@@ -282,8 +318,29 @@ impl Summary {
              percentile over all runs of the smallest margin over every iterate's path (min_margin_all);\n\
              rej. med = median of the rejected steps over all runs."
         );
+        self.check_table(&mut s);
         self.disagreement_table(&mut s);
         s
+    }
+
+    /// The resolution check's rows (`--check-resolution`; nothing without it): per run, the share
+    /// of resolved outcomes and the median cost of the check.
+    fn check_table(&self, s: &mut String) {
+        if self.algorithms.iter().all(|a| a.resolved_share.is_none()) {
+            return;
+        }
+        let _ = writeln!(s, "\nresolution check (each run solved again at a tighter θ-step):");
+        let _ = writeln!(s, "{:<28} {:>10} {:>14}", "run", "resolved", "cost med");
+        for a in &self.algorithms {
+            let cost = a.median_check_cost.map_or_else(|| "–".to_string(), |c| format!("{c:.2}× K"));
+            let _ =
+                writeln!(s, "{:<28} {:>10} {:>14}", format!("{} ({})", a.name, a.variant), pct(a.resolved_share), cost);
+        }
+        let _ = writeln!(
+            s,
+            "resolved = share of the runs whose outcome class (status, stop kind, crossing labels) the tighter step\n\
+             confirms; cost med = median of the K evaluations of both solves over those of the run alone."
+        );
     }
 
     /// The largest disagreements between the first two runs, as a text table (nothing when there

@@ -38,6 +38,8 @@ pub enum ParamId {
     Lambda0,
     /// `--theta-step`: how θ is stepped.
     ThetaStep,
+    /// `--check-resolution`: solve each run a second time at a tighter setting and compare.
+    CheckResolution,
     /// `sweep --grid`: a grid of targets.
     Grid,
     /// `sweep --random`: random targets.
@@ -74,6 +76,7 @@ impl ParamId {
         ParamId::Dc,
         ParamId::Lambda0,
         ParamId::ThetaStep,
+        ParamId::CheckResolution,
         ParamId::Grid,
         ParamId::Random,
         ParamId::Seed,

@@ -137,6 +137,14 @@ pub(crate) static PARAMS: [Param; ParamId::ALL.len()] = [
             adaptive-bs3 force the pair)",
     },
     Param {
+        id: ParamId::CheckResolution,
+        name: "check_resolution", flag: "check-resolution", python: Some("check_resolution"),
+        label: Some("check resolution"), scope: Scope::Plan, kind: Kind::Switch, value_name: "", unset: "",
+        help: "Solve every run a second time at a tighter θ-step (the fixed step: the flow at adaptive:1e-4; \
+            adaptive:RTOL: RTOL/100) and say whether its outcome class (status, stop kind, the final path's \
+            crossings) is the same: resolved, or owed to the step size",
+    },
+    Param {
         id: ParamId::Grid,
         name: "grid", flag: "grid", python: Some("grid"), label: Some("grid"), scope: Scope::Sweep,
         kind: Kind::Form(|| GRID_FORM.to_string()), value_name: "A0:A1:NA,B0:B1:NB[,...]",

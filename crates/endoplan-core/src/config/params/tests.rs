@@ -24,7 +24,7 @@ fn every_id_has_its_entry_and_every_name_is_unique() {
     pythons.sort_unstable();
     pythons.dedup();
     assert_eq!(pythons.len(), n, "the Python keywords are distinct");
-    assert_eq!(plan_ids().len(), 17);
+    assert_eq!(plan_ids().len(), 18);
 }
 
 /// The shape a kind's value has.
