@@ -15,53 +15,15 @@ use nalgebra::DVector;
 
 use crate::method::algorithm::RunSpec;
 use crate::method::planner::{self, IterationRecord};
-use crate::method::run::{Problem, Run, Settings, Status, StopKind};
+pub use crate::method::run::{OutcomeClass, Resolution};
+use crate::method::run::{Problem, Run, Settings};
 use crate::method::theta_step::{ThetaStep, RTOL_RANGE};
-use crate::model::{CrossingKind, SpeedHooks};
+use crate::model::SpeedHooks;
 
 /// RTOL of the flow a fixed-step run is checked against.
 pub const FIXED_CHECK_RTOL: f64 = 1e-4;
 /// An adaptive run at RTOL is checked against the flow at RTOL / this.
 pub const ADAPTIVE_CHECK_FACTOR: f64 = 100.0;
-
-/// The class of a run's outcome: what the resolution verdict compares.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct OutcomeClass {
-    /// How it ended.
-    pub status: Status,
-    /// The kind of its stop reason, if any.
-    pub reason_kind: Option<StopKind>,
-    /// The kinds of its final path's crossings of the watched set, in time order.
-    pub crossings: Vec<CrossingKind>,
-}
-
-impl OutcomeClass {
-    /// The class of `run`.
-    pub fn of<const N: usize, const M: usize, const R: usize>(run: &Run<N, M, R>) -> Self {
-        Self {
-            status: run.status,
-            reason_kind: run.reason.as_ref().map(|r| r.kind()),
-            crossings: run.crossings.iter().map(|c| c.kind).collect(),
-        }
-    }
-}
-
-/// The second solve of a run and its verdict.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Resolution {
-    /// The tighter θ-step the run was solved again with.
-    pub setting: ThetaStep,
-    /// The class of the second solve's outcome.
-    pub class: OutcomeClass,
-    /// θ* where the second solve ended on the watched set, if it did.
-    pub theta_star: Option<f64>,
-    /// The second solve's evaluations of K.
-    pub k_evaluations: usize,
-    /// The second solve's updates.
-    pub iterations: usize,
-    /// Whether the two classes agree.
-    pub resolved: bool,
-}
 
 /// The tighter θ-step a run of `step` is checked against: the flow at [`FIXED_CHECK_RTOL`] for
 /// the fixed step, at RTOL / [`ADAPTIVE_CHECK_FACTOR`] for an adaptive one (the pair RTOL picks,

@@ -12,8 +12,8 @@ use crate::method::algorithm::RunSpec;
 use crate::method::events::Event;
 use crate::method::integration::IntegrationError;
 use crate::method::inverse::{Damping, Singular};
-use crate::method::resolution::Resolution;
 use crate::method::theta_step::{ThetaStats, ThetaStep};
+use crate::model::CrossingKind;
 use crate::numerics::spd::SingularMatrix;
 use crate::watch::crossing::Crossing;
 
@@ -349,4 +349,43 @@ impl<const N: usize, const M: usize, const R: usize> Run<N, M, R> {
             _ => None,
         }
     }
+}
+
+/// The class of a run's outcome: what the resolution verdict compares.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutcomeClass {
+    /// How it ended.
+    pub status: Status,
+    /// The kind of its stop reason, if any.
+    pub reason_kind: Option<StopKind>,
+    /// The kinds of its final path's crossings of the watched set, in time order.
+    pub crossings: Vec<CrossingKind>,
+}
+
+impl OutcomeClass {
+    /// The class of `run`.
+    pub fn of<const N: usize, const M: usize, const R: usize>(run: &Run<N, M, R>) -> Self {
+        Self {
+            status: run.status,
+            reason_kind: run.reason.as_ref().map(|r| r.kind()),
+            crossings: run.crossings.iter().map(|c| c.kind).collect(),
+        }
+    }
+}
+
+/// The second solve of a run and its verdict (`--check-resolution`, [`crate::method::resolution`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolution {
+    /// The tighter θ-step the run was solved again with.
+    pub setting: ThetaStep,
+    /// The class of the second solve's outcome.
+    pub class: OutcomeClass,
+    /// θ* where the second solve ended on the watched set, if it did.
+    pub theta_star: Option<f64>,
+    /// The second solve's evaluations of K.
+    pub k_evaluations: usize,
+    /// The second solve's updates.
+    pub iterations: usize,
+    /// Whether the two classes agree.
+    pub resolved: bool,
 }

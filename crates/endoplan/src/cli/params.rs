@@ -43,7 +43,7 @@ fn invalid(e: impl std::fmt::Display) -> clap::Error {
 pub fn arg(p: &'static Param) -> clap::Arg {
     let a = clap::Arg::new(p.name).long(p.flag).help(p.help_line());
     if let Kind::Switch = p.kind {
-        return a.action(ArgAction::SetTrue);
+        return a.action(ArgAction::SetTrue).num_args(0);
     }
     let hyphen = matches!(p.kind, Kind::Count(..) | Kind::Number(_) | Kind::List(..))
         || matches!(p.id, ParamId::Damping | ParamId::Grid | ParamId::Box);

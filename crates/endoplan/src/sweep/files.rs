@@ -106,7 +106,8 @@ impl Outputs {
         }
         if let Some(p) = &self.csv {
             let names = registry::info(results.meta.parameters.system).output;
-            let text = csv(&results.problems, names)
+            let check = results.meta.parameters.check_resolution;
+            let text = csv(&results.problems, names, check)
                 .map_err(|e| SweepError::Write { path: p.display().to_string(), detail: e })?;
             write_atomically(p, &text)?;
         }
@@ -262,13 +263,40 @@ pub const CSV_COLUMNS: [&str; 28] = [
     "theta_reached",
 ];
 
+/// The CSV columns of a sweep with `--check-resolution`, after [`CSV_COLUMNS`]: the verdict and
+/// the second solve's θ-step, status, stop kind, crossing labels and evaluations of K.
+pub const CHECK_COLUMNS: [&str; 6] = [
+    "resolved",
+    "check_theta_step",
+    "check_status",
+    "check_reason_kind",
+    "check_crossing_labels",
+    "check_k_evaluations",
+];
+
 /// The CSV header: `problem`, the output coordinates `names` spelt in ASCII (ψ as `psi`, for
-/// spreadsheets and data frames), then [`CSV_COLUMNS`].
-pub fn csv_header(names: &[&str]) -> Vec<String> {
+/// spreadsheets and data frames), then [`CSV_COLUMNS`], and [`CHECK_COLUMNS`] with `check`.
+pub fn csv_header(names: &[&str], check: bool) -> Vec<String> {
     let mut header = vec!["problem".to_string()];
     header.extend(names.iter().map(|n| ascii_name(n)));
     header.extend(CSV_COLUMNS.map(String::from));
+    if check {
+        header.extend(CHECK_COLUMNS.map(String::from));
+    }
     header
+}
+
+/// The [`CHECK_COLUMNS`] of run `j` (empty fields for a run without a verdict: interrupted).
+fn check_record(j: &RunJson) -> [String; 6] {
+    let Some(c) = &j.resolution else { return Default::default() };
+    [
+        j.resolved.map_or(String::new(), |r| r.to_string()),
+        c.theta_step.clone(),
+        status_word(c.status).to_string(),
+        c.reason_kind.map_or("", StopKind::as_str).to_string(),
+        c.crossings.join(" "),
+        c.k_evaluations.to_string(),
+    ]
 }
 
 /// A coordinate's name in ASCII: the Greek letters the systems use written out.
@@ -290,8 +318,8 @@ fn status_word(s: Status) -> &'static str {
     }
 }
 
-/// The CSV record of run `r` of problem `p`.
-fn record(p: &ProblemResult, r: &RunRow) -> Vec<String> {
+/// The CSV record of run `r` of problem `p` (with the verdict's columns with `check`).
+fn record(p: &ProblemResult, r: &RunRow, check: bool) -> Vec<String> {
     let j = &r.json;
     let labels: Vec<&str> = j.crossings.iter().map(|c| c.label.as_str()).collect();
     let mut out = vec![p.index.to_string()];
@@ -326,17 +354,20 @@ fn record(p: &ProblemResult, r: &RunRow) -> Vec<String> {
         j.j_evaluations.to_string(),
         j.theta_reached.to_string(),
     ]);
+    if check {
+        out.extend(check_record(j));
+    }
     out
 }
 
 /// The CSV text (by the `csv` crate, which quotes fields as needed): a header and one line per
-/// problem and algorithm.
-pub fn csv(problems: &[ProblemResult], names: &[&str]) -> Result<Vec<u8>, String> {
+/// problem and algorithm; with `check`, the verdict's columns too.
+pub fn csv(problems: &[ProblemResult], names: &[&str], check: bool) -> Result<Vec<u8>, String> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(csv_header(names)).map_err(|e| e.to_string())?;
+    w.write_record(csv_header(names, check)).map_err(|e| e.to_string())?;
     for p in problems {
         for r in &p.runs {
-            w.write_record(record(p, r)).map_err(|e| e.to_string())?;
+            w.write_record(record(p, r, check)).map_err(|e| e.to_string())?;
         }
     }
     w.into_inner().map_err(|e| e.to_string())
@@ -405,11 +436,13 @@ mod tests {
             event_evaluations: 0,
             theta_star: None,
             events: Vec::new(),
+            resolved: None,
+            resolution: None,
         };
         let row = RunRow { json, outcome: endoplan_core::sweep::Outcome::Failed, ground_path: vec![] };
         let p =
             ProblemResult { index: 7, target: vec![1.0, -0.5, 0.25], q0: vec![0.0; 5], horizon: 2.0, runs: vec![row] };
-        let text = String::from_utf8(csv(&[p], &["x", "y", "ψ"]).unwrap()).unwrap();
+        let text = String::from_utf8(csv(&[p], &["x", "y", "ψ"], false).unwrap()).unwrap();
         assert!(text.starts_with("problem,x,y,psi,horizon,algorithm"), "{text}");
         assert!(text.contains("\"singular, \"\"very\"\"\nsingular\""), "quoted as RFC 4180 says: {text}");
         let mut r = csv::Reader::from_reader(text.as_bytes());

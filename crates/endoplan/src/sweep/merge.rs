@@ -51,6 +51,18 @@ pub enum MergeError {
         /// The first file's θ-step.
         expected: String,
     },
+    /// One file was solved with `--check-resolution` and another without.
+    #[error("merge: {path} was solved {found} --check-resolution and {first} {expected}: shards with and without the check do not merge")]
+    CheckResolution {
+        /// The file.
+        path: String,
+        /// "with" or "without".
+        found: &'static str,
+        /// The first file.
+        first: String,
+        /// "with" or "without".
+        expected: &'static str,
+    },
     /// Two files come from different sweeps.
     #[error("merge: {path}: fingerprint {found} differs from {first}'s {expected}: the files come from different sweeps (other problems or settings)")]
     Fingerprint {
@@ -218,6 +230,15 @@ pub fn check_shards(docs: &[(PathBuf, Document)]) -> Result<(), MergeError> {
                 found: doc.sweep.theta_step.clone(),
                 first: name(first_path),
                 expected: first.sweep.theta_step.clone(),
+            });
+        }
+        if doc.sweep.check_resolution != first.sweep.check_resolution {
+            let with = |c: bool| if c { "with" } else { "without" };
+            return Err(MergeError::CheckResolution {
+                path: name(path),
+                found: with(doc.sweep.check_resolution),
+                first: name(first_path),
+                expected: with(first.sweep.check_resolution),
             });
         }
         if doc.fingerprint != first.fingerprint {

@@ -59,6 +59,10 @@ pub struct Parameters {
     pub theta_step: String,
     /// λ0.
     pub lambda0: Vec<f64>,
+    /// `--check-resolution`: every run solved a second time at a tighter θ-step (absent, and
+    /// out of the fingerprint, without it).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub check_resolution: bool,
 }
 
 impl Parameters {
@@ -95,6 +99,7 @@ impl Parameters {
             pole_kappa: base.settings.pole_kappa,
             theta_step: base.settings.theta_step.to_string(),
             lambda0: base.lambda0.iter().copied().collect(),
+            check_resolution: base.check_resolution,
         }
     }
 }
@@ -185,6 +190,7 @@ mod tests {
             fingerprint_of(|r| r.problems.base.max_iter = 7),
             fingerprint_of(|r| r.problems.base.damping = "adaptive".parse().unwrap()),
             fingerprint_of(|r| r.problems.base.pole_kappa = 0.5),
+            fingerprint_of(|r| r.problems.base.check_resolution = true),
             fingerprint_of(|r| r.problems.base.q0 = Some(vec![0.0, 0.0, 0.0, 0.7, 0.0])),
             fingerprint_of(|r| r.problems.base.target = Some(vec![1.0, 1.0, 0.5])),
             fingerprint_of(|r| r.problems.base.lambda0 = Some(vec![2.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])),

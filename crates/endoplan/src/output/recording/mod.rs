@@ -302,6 +302,7 @@ where
             self.out.rec().set_time_sequence("iteration", 0);
             self.scene.log_body(&mut self.out, &key, q0.as_slice());
         }
+        self.log_flow_events(run, result);
         let outcome = outcome_text(result.status, result.reason.as_ref(), result.iterations);
         let json = RunJson::new(result, self.scene.system().watch());
         let status = self.log_ending(run, result, &outcome, &json);
@@ -341,6 +342,33 @@ where
             metrics::log_values(&mut self.out, &key, &[(Metric::Stop, e)]);
         }
         status
+    }
+
+    /// The events located in the flow's steps, each a marker on `/ALG/events` at the iteration of
+    /// its step (`iteration` k: the step from λ_k to λ_{k+1}), and the end on the watched set at
+    /// the last iteration.
+    fn log_flow_events(&mut self, run: usize, result: &Run<N, M, R>) {
+        let key = self.key(run);
+        let watch = self.scene.system().watch();
+        for e in &result.events {
+            let label = watch.map_or("", |w| w.label(e.watched));
+            let text = format!(
+                "event in step {}: {} {label} at θ* = {:.6} (t* = {:.4}, (x, y) = ({:.4}, {:.4}))",
+                e.step,
+                e.kind.as_str().replace('_', " "),
+                e.theta,
+                e.t,
+                e.x,
+                e.y
+            );
+            self.out.rec().set_time_sequence("iteration", e.step as i64);
+            self.out.log(entities::of(&key, entities::EVENTS), &TextLog::new(text).with_level("WARN"));
+        }
+        if let Some(theta) = result.theta_star() {
+            self.out.rec().set_time_sequence("iteration", result.iterations as i64);
+            let text = format!("iterate {}: the flow ends on the watched set at θ* = {theta:.6}", result.iterations);
+            self.out.log(entities::of(&key, entities::EVENTS), &TextLog::new(text).with_level("ERROR"));
+        }
     }
 
     /// The final solution on the duration timeline `t`: the metrics' final values `last` at t = 0

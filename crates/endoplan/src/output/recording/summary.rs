@@ -55,6 +55,7 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
             );
         }
     }
+    resolution_markdown(&mut s, runs);
     let _ = writeln!(s, "\n## The problem ({})\n", p.system);
     let _ = writeln!(s, "| parameter | value |\n|---|---|");
     let _ = writeln!(s, "| q0 = ({}) | ({}) |", p.state.join(", "), list(&p.q0));
@@ -91,6 +92,29 @@ pub fn summary_markdown(p: &ProblemJson, runs: &[(RunJson, String)]) -> String {
         }
     }
     s
+}
+
+/// The resolution verdict of each run (`--check-resolution`; nothing without it): a badge and
+/// the second solve's setting and outcome class.
+fn resolution_markdown(s: &mut String, runs: &[(RunJson, String)]) {
+    if runs.iter().all(|(r, _)| r.resolution.is_none()) {
+        return;
+    }
+    let _ = writeln!(s, "\n**Resolution check** (each run solved again at a tighter θ-step):\n");
+    for (r, _) in runs {
+        let (Some(resolved), Some(c)) = (r.resolved, &r.resolution) else { continue };
+        let badge = if resolved { "✅ resolved" } else { "⚠️ UNRESOLVED: the outcome depends on the step" };
+        let kind = c.reason_kind.map_or(String::new(), |k| format!(" ({k})"));
+        let labels = if c.crossings.is_empty() { "no crossing".to_string() } else { c.crossings.join(" ") };
+        let _ = writeln!(
+            s,
+            "- **{}**: {badge} — at {}: {}{kind}, {labels}; {} K evaluations",
+            r.name,
+            c.theta_step,
+            status_word(c.status),
+            c.k_evaluations
+        );
+    }
 }
 
 /// The θ-stepping of each run (`--theta-step`): accepted steps, rejections by cause, K and J

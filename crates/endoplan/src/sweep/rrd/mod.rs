@@ -1,6 +1,6 @@
 //! The sweep's Rerun recording (`--save FILE.rrd`): for each algorithm, side by side, a top-down
 //! x–y map (`/ALG`, a 3D view looking straight down, x right, y up) of the targets coloured by outcome (green: converged without
-//! a crossing of the watched set (the ball's poles); orange: converged through it; dark red: iteration cap; red: failed) with
+//! a crossing of the watched set (the ball's poles); orange: converged through it; dark red: iteration cap; red: failed; magenta: failed where the flow ends on the watched set) with
 //! the legend in the view and a label holding the figures (select a target), the final path of
 //! every problem thin and darker in the same colour, the start, and on the `problem` timeline the
 //! current problem ringed in white (`/ALG/current`). The maps are framed on the target region
@@ -25,6 +25,7 @@ use rerun::{
     BarChart, Color, LineStrips3D, Points3D, RecordingStream, Scalars, SeriesLines, TextDocument, ViewCoordinates,
 };
 
+use endoplan_core::method::planner::StopKind;
 use endoplan_core::sweep::{Outcome, ProblemResult, RunRow};
 
 use crate::output::atomic_file::AtomicFile;
@@ -83,10 +84,29 @@ pub const OUTCOMES: [(Outcome, &str); 4] = [
     (Outcome::Failed, "failed"),
 ];
 
-/// A path's colour: its outcome's, darker, so that the targets stand out.
-fn path_colour(o: Outcome) -> Color {
-    let [r, g, b, _] = colour(o).to_array();
-    Color::from_rgb(r / 2, g / 2, b / 2)
+/// Colour of a failed run whose flow ended on the watched set (`reason_kind`
+/// `ends_on_watched_set`): its own, magenta, in the legend after [`OUTCOMES`].
+pub fn ends_on_watched_colour() -> Color {
+    Color::from_rgb(200, 60, 220)
+}
+
+/// The legend text of [`ends_on_watched_colour`].
+pub const ENDS_ON_WATCHED: &str = "the flow ends on the watched set (θ*)";
+
+/// A run's colour on the map: its outcome's, or [`ends_on_watched_colour`] for a flow that ended
+/// on the watched set.
+pub fn row_colour(r: &RunRow) -> Color {
+    if r.json.reason_kind == Some(StopKind::EndsOnWatchedSet) {
+        ends_on_watched_colour()
+    } else {
+        colour(r.outcome)
+    }
+}
+
+/// A path's colour: its run's, darker, so that the targets stand out.
+fn path_colour(r: &RunRow) -> Color {
+    let [red, g, b, _] = row_colour(r).to_array();
+    Color::from_rgb(red / 2, g / 2, b / 2)
 }
 
 /// Distinct layers — the target's coordinates after the first two (the ball's ψ) and T — in
@@ -270,13 +290,13 @@ fn log_map(
             let l = layer[*i];
             r.ground_path.iter().map(move |&[x, y]| g.at(l, f64::from(x), f64::from(y))).collect::<Vec<_>>()
         }))
-        .with_colors(rows.iter().map(|(_, _, r)| path_colour(r.outcome)))
+        .with_colors(rows.iter().map(|(_, _, r)| path_colour(r)))
         .with_radii([rerun::Radius::new_ui_points(0.6)]),
     )?;
     rec.log_static(
         entity::on_map(&k, "targets"),
         &Points3D::new(rows.iter().map(|(i, p, _)| g.at(layer[*i], p.target[0], p.target[1])))
-            .with_colors(rows.iter().map(|(_, _, r)| colour(r.outcome)))
+            .with_colors(rows.iter().map(|(_, _, r)| row_colour(r)))
             .with_radii([g.radius])
             .with_labels(rows.iter().map(|(i, p, _)| label(*i, p, a)))
             .with_show_labels(false),
@@ -295,12 +315,12 @@ fn log_map(
     let step = 0.09 * g.size;
     let legend_x = (x1 - 0.5 * g.size) as f32;
     let legend: Vec<[f32; 3]> =
-        (0..OUTCOMES.len()).map(|j| [legend_x, (y1 - 0.2 * g.size - j as f64 * step) as f32, 0.0]).collect();
+        (0..=OUTCOMES.len()).map(|j| [legend_x, (y1 - 0.2 * g.size - j as f64 * step) as f32, 0.0]).collect();
     rec.log_static(
         entity::on_map(&k, "legend"),
         &Points3D::new(legend)
-            .with_colors(OUTCOMES.iter().map(|(o, _)| colour(*o)))
-            .with_labels(OUTCOMES.iter().map(|(_, t)| *t))
+            .with_colors(OUTCOMES.iter().map(|(o, _)| colour(*o)).chain([ends_on_watched_colour()]))
+            .with_labels(OUTCOMES.iter().map(|(_, t)| *t).chain([ENDS_ON_WATCHED]))
             .with_radii([rerun::Radius::new_ui_points(5.0)])
             .with_show_labels(true),
     )?;

@@ -8,7 +8,7 @@ use crate::sweep::results::SweepResults;
 /// The legend of the outcome colours, in words.
 pub(super) const LEGEND: &str =
     "green: converged, path without a crossing of the watched set (the ball's poles) · orange: converged through it · \
-red: failed · dark red: not converged (iteration cap)";
+red: failed · magenta: failed where the flow ends on the watched set (θ*) · dark red: not converged (iteration cap)";
 
 /// Algorithm `a`'s name and variant, "pinv (L2)".
 pub(super) fn name(results: &SweepResults, a: usize) -> String {
