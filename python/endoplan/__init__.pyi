@@ -61,7 +61,19 @@ class Run:
         """Why it failed or stopped early (None when it converged)."""
     @property
     def reason_kind(self) -> Optional[str]:
-        """The reason's kind ("iteration_cap", "singular_mobility", …)."""
+        """The reason's kind ("iteration_cap", "singular_mobility", "ends_on_watched_set", …)."""
+    @property
+    def theta_star(self) -> Optional[float]:
+        """θ* where the flow ended on the watched set (reason_kind "ends_on_watched_set"), else None."""
+    @property
+    def events(self) -> List[Dict[str, Any]]:
+        """The flow's located events, in θ order (the CLI JSON's event objects)."""
+    @property
+    def resolved(self) -> Optional[bool]:
+        """check_resolution=True: whether the run solved again at a tighter θ-step has its outcome class."""
+    @property
+    def resolution(self) -> Optional[Dict[str, Any]]:
+        """check_resolution=True: the second solve's outcome (the CLI JSON's "resolution" object)."""
     @property
     def iterations(self) -> int:
         """Updates applied."""
@@ -214,6 +226,7 @@ def plan(
     dc: str = "projected",
     lambda0: Optional[ArrayLike1] = None,
     theta_step: str = "fixed",
+    check_resolution: bool = False,
     plan: Optional[str] = None,
     # END generated
 ) -> Plan:
@@ -252,6 +265,7 @@ def sweep(
     dc: str = "projected",
     lambda0: Optional[ArrayLike1] = None,
     theta_step: str = "fixed",
+    check_resolution: bool = False,
     plan: Optional[str] = None,
     # END generated
 ) -> Sweep:

@@ -253,7 +253,7 @@ macro_rules! planning_keywords {
     ($callback:ident { $($head:tt)* } $(, $extra:ident)*) => {
         $callback! {
             $($head)* ; system; $($extra,)* runs, pole_guard, pole_kappa, damping, target, q0, horizon, harmonics,
-            steps, gamma, tol, max_iter, pinv, dc, lambda0, theta_step
+            steps, gamma, tol, max_iter, pinv, dc, lambda0, theta_step, check_resolution
         }
     };
 }

@@ -170,10 +170,34 @@ impl Run {
         self.json.reason.as_deref()
     }
 
-    /// The reason's kind ("iteration_cap", "singular_mobility", …; None when it converged).
+    /// The reason's kind ("iteration_cap", "ends_on_watched_set", …; None when it converged).
     #[getter]
     fn reason_kind(&self) -> Option<&'static str> {
         self.json.reason_kind.map(|k| k.as_str())
+    }
+
+    /// θ* where the flow ended on the watched set (`reason_kind` "ends_on_watched_set"), else None.
+    #[getter]
+    fn theta_star(&self) -> Option<f64> {
+        self.json.theta_star
+    }
+
+    /// The events of the flow located in its steps, in θ order: dicts as in the CLI's `--json`.
+    #[getter]
+    fn events<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json(py, &self.json.events)
+    }
+
+    /// `check_resolution=True`: whether the run solved again at a tighter θ-step has its class.
+    #[getter]
+    fn resolved(&self) -> Option<bool> {
+        self.json.resolved
+    }
+
+    /// `check_resolution=True`: the second solve's outcome, as the CLI JSON's `resolution` dict.
+    #[getter]
+    fn resolution<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json(py, &self.json.resolution)
     }
 
     /// Updates applied.

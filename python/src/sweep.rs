@@ -5,6 +5,7 @@
 use std::sync::atomic::AtomicBool;
 
 use endoplan_core::model::SpeedHooks;
+use endoplan_core::report::ResolutionJson;
 use endoplan_core::sweep::{self as core_sweep, ProblemResult, ProblemSet, Summary};
 use endoplan_core::systems::{with_system, Visit};
 use numpy::PyArray1;
@@ -14,7 +15,7 @@ use pyo3::types::{PyDict, PyList};
 use serde_json::Value;
 
 use crate::args::{self, planning_keywords, value_error, with_keywords, Arg, Given};
-use crate::convert::json;
+use crate::convert::{json, word};
 use crate::interrupt;
 
 /// The type of a column.
@@ -175,6 +176,26 @@ fn columns(problems: &[ProblemResult], names: &[&str]) -> PyResult<Vec<(String, 
     Ok(cols)
 }
 
+/// The columns of `check_resolution=True`, as the CSV's: `resolved` and the second solve's
+/// θ-step, status, stop kind, crossing labels and evaluations of K.
+fn check_columns(problems: &[ProblemResult]) -> Vec<(String, Column)> {
+    let rows: Vec<_> =
+        problems.iter().flat_map(|p| &p.runs).map(|r| (r.json.resolved, r.json.resolution.as_ref())).collect();
+    let text =
+        |f: &dyn Fn(&ResolutionJson) -> Option<String>| Column::Str(rows.iter().map(|(_, c)| c.and_then(f)).collect());
+    vec![
+        ("resolved".into(), Column::Bool(rows.iter().map(|(r, _)| r.unwrap_or(false)).collect())),
+        ("check_theta_step".into(), text(&|c| Some(c.theta_step.clone()))),
+        ("check_status".into(), text(&|c| word(&c.status).ok())),
+        ("check_reason_kind".into(), text(&|c| c.reason_kind.map(|k| k.as_str().to_string()))),
+        ("check_crossing_labels".into(), text(&|c| Some(c.crossings.join(" ")))),
+        (
+            "check_k_evaluations".into(),
+            Column::Int(rows.iter().map(|(_, c)| c.map_or(-1, |c| c.k_evaluations as i64)).collect()),
+        ),
+    ]
+}
+
 /// A solved sweep, before it meets Python.
 struct Swept {
     columns: Vec<(String, Column)>,
@@ -202,8 +223,12 @@ impl Visit for SweepJob<'_> {
         let solved = core_sweep::solve_all(&problems.problems, self.set.threads, Some(self.stop), &|| {})
             .map_err(value_error)?;
         let summary = core_sweep::summarize(&solved.problems);
+        let mut columns = columns(&solved.problems, names)?;
+        if self.set.base.check_resolution {
+            columns.extend(check_columns(&solved.problems));
+        }
         Ok(Swept {
-            columns: columns(&solved.problems, names)?,
+            columns,
             summary,
             threads: solved.threads,
             elapsed_s: solved.elapsed.as_secs_f64(),

@@ -116,3 +116,31 @@ def test_an_adaptive_theta_step_equals_the_cli_json(cli, theta_step):
         assert run.theta_step == "adaptive" and run.accepted_steps == run.iterations == want["iterations"]
         assert run.delta_theta.tolist() == want["delta_theta"]
         assert (run.k_evaluations, run.j_evaluations) == (want["k_evaluations"], want["j_evaluations"])
+
+
+def test_check_resolution_gives_the_clis_verdict_and_the_typed_outcome(cli, tmp_path):
+    flags = ["--algorithm", "pinv,dc", "--steps", "200", "--gamma", "0.2", "--target", "0.4,0.3,0"]
+    kw = dict(runs="pinv,dc", steps=200, gamma=0.2, target=[0.4, 0.3, 0.0])
+    plain = endoplan.plan(**kw)
+    assert all(r.resolved is None and r.resolution is None for r in plain)
+    result = endoplan.plan(check_resolution=True, **kw)
+    expected = cli.json(*flags, "--check-resolution")
+    assert without_times(result.to_dict()) == without_times(expected)
+    for run, want in zip(result, expected["runs"]):
+        assert run.resolved is want["resolved"]
+        assert run.resolution == want["resolution"]
+        assert run.reason_kind == want["reason_kind"] and run.theta_star == want["theta_star"]
+        assert run.events == want["events"]
+        # The verdict is the comparison of the two classes.
+        mine = (run.status, run.reason_kind, [c[3] for c in run.crossings])
+        second = (run.resolution["status"], run.resolution["reason_kind"], run.resolution["crossings"])
+        assert run.resolved == (mine == second)
+    # The sweep's frame gets the CLI's columns.
+    csv_file = tmp_path / "rows.csv"
+    cli.run("sweep", "--random", "2", "--steps", "50", "--max-iter", "20", "--quiet", "--check-resolution",
+            "--csv", csv_file)
+    header = csv_file.read_text().splitlines()[0].split(",")
+    swept = endoplan.sweep(random=2, steps=50, max_iter=20, check_resolution=True)
+    assert list(swept.rows) == header and "resolved" in header
+    assert swept.rows["resolved"].dtype == bool
+    assert "resolved" not in endoplan.sweep(random=2, steps=50, max_iter=20).rows
