@@ -69,7 +69,7 @@ impl Field {
             ParamId::Damping => Field::Damping,
             ParamId::PoleKappa => Field::Kappa,
             ParamId::Lambda0 => Field::Lambda0,
-            ParamId::ThetaStep => Field::ThetaStep,
+            ParamId::ThetaStep | ParamId::CheckResolution => Field::ThetaStep,
             ParamId::Grid
             | ParamId::Random
             | ParamId::Seed
@@ -139,6 +139,8 @@ pub struct Fields {
     pub record_every: String,
     /// `--theta-step fixed|adaptive[:RTOL]`.
     pub theta_step: String,
+    /// `--check-resolution`.
+    pub check_resolution: bool,
 }
 
 /// What is wrong with the fields: one message per bad field, in the CLI's words.
@@ -195,6 +197,7 @@ impl Fields {
             lambda0: request.lambda0.as_deref().map(list).unwrap_or_default(),
             record_every: record_every.to_string(),
             theta_step: request.theta_step.to_string(),
+            check_resolution: request.check_resolution,
         }
     }
 
@@ -312,6 +315,7 @@ impl Fields {
             max_iter: max_iter?,
             lambda0: lambda0?,
             theta_step: theta_step?,
+            check_resolution: self.check_resolution,
         })
     }
 
@@ -337,6 +341,7 @@ impl Fields {
         differs("κ", format!("{}", r.pole_kappa), r.pole_kappa == d.pole_kappa);
         differs("damping", r.damping.to_string(), r.damping == d.damping);
         differs("θ-step", r.theta_step.to_string(), r.theta_step == d.theta_step);
+        differs("check resolution", String::new(), r.check_resolution == d.check_resolution);
         differs("pinv", r.pinv.to_string(), r.pinv == d.pinv);
         differs("dc", r.dc.to_string(), r.dc == d.dc);
         differs("q0", list(r.q0.as_deref().unwrap_or_default()), r.q0.as_deref() == Some(&info.q0[..]));

@@ -324,11 +324,25 @@ impl<const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for Live<
         flow
     }
 
+    fn check_iteration(&mut self, index: usize) -> ControlFlow<()> {
+        if self.job.cancel.load(Ordering::SeqCst) {
+            self.cancelled = true;
+            return ControlFlow::Break(());
+        }
+        self.inner.check_iteration(index)
+    }
+
     fn finished(&mut self, index: usize, run: &Run<N, M, R>) {
         self.inner.finished(index, run);
         let cancelled = self.cancelled;
+        // The resolution verdict (--check-resolution) as a badge after the status.
+        let badge = match &run.resolution {
+            Some(r) if r.resolved => " · resolved",
+            Some(_) => " · UNRESOLVED",
+            None => "",
+        };
         self.update(index, |row| {
-            row.status = if cancelled { "stopped".into() } else { status_word(run.status).into() };
+            row.status = if cancelled { "stopped".into() } else { format!("{}{badge}", status_word(run.status)) };
             row.iteration = run.iterations;
             row.error_norm = run.error_norm;
             row.crossings = run.crossings.len();

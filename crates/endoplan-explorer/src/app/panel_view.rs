@@ -171,6 +171,7 @@ fn settings_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
             field(ui, label(id), text, errors, Field::of_param(id));
         }
     }
+    ui.checkbox(&mut f.check_resolution, format!("{} (--check-resolution)", label(ParamId::CheckResolution)));
     field(ui, "record-every", &mut f.record_every, errors, Field::RecordEvery);
 }
 
