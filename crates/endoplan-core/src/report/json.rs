@@ -103,6 +103,13 @@ pub struct RunJson {
     pub j_evaluations: usize,
     /// θ reached: Σ Δθ over the accepted steps.
     pub theta_reached: f64,
+    /// Accepted steps the linearly implicit ROS2 step took across the guarded flow's stiff layer
+    /// next to the watched set (adaptive, pole guard).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub stiff_steps: usize,
+    /// Costate sweeps spent watching for that layer (not in `j_evaluations`).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub stiff_probes: usize,
     /// Forward passes spent locating events (included in `k_evaluations` for adaptive runs, not
     /// for fixed ones).
     #[cfg_attr(feature = "serde", serde(default))]
@@ -315,6 +322,8 @@ impl RunJson {
             k_evaluations: run.theta.k_evaluations,
             j_evaluations: run.theta.j_evaluations,
             theta_reached: run.theta.theta,
+            stiff_steps: run.theta.stiff_steps,
+            stiff_probes: run.theta.stiff_probes,
             event_evaluations: run.theta.event_evaluations,
             theta_star: match run.reason {
                 Some(StopReason::EndsOnWatchedSet { theta, .. }) => Some(theta),

@@ -402,6 +402,8 @@ mod tests {
             k_evaluations: 7,
             j_evaluations: 6,
             theta_reached: 12.5,
+            stiff_steps: 0,
+            stiff_probes: 0,
             event_evaluations: 0,
             theta_star: None,
             events: Vec::new(),

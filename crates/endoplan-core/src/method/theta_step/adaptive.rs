@@ -14,6 +14,7 @@ use crate::method::run::{Settings, StopReason};
 use crate::method::step::{ends_on_watched_set, Iterate, Step};
 use crate::method::theta_step::fixed::MAX_HALVINGS;
 use crate::method::theta_step::stepper::{Accepted, Failure, Flow, ThetaStepper};
+use crate::method::theta_step::stiff::{self, Detector, StiffMode};
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
@@ -61,7 +62,7 @@ impl Controller {
 }
 
 /// How one attempted step ended.
-enum Attempt<const N: usize, const M: usize, const R: usize> {
+pub(crate) enum Attempt<const N: usize, const M: usize, const R: usize> {
     /// Accepted: λ_{n+1}, its step and the error ratio.
     Accepted(Box<Iterate<N, M, R>>, Step, f64),
     /// The error test failed with this ratio.
@@ -72,18 +73,67 @@ enum Attempt<const N: usize, const M: usize, const R: usize> {
     Undefined(StopReason),
 }
 
-/// The adaptive stepper: the pair, RTOL and the step-size controller (set at λ0).
+/// The adaptive stepper: the pair, RTOL, the step-size controller (set at λ0), and whether the
+/// guarded flow's stiff layer has taken the steps over ([`stiff`]).
 pub(crate) struct AdaptiveStep {
     rtol: f64,
     pair: Pair,
     tableau: Tableau,
     ctl: Option<Controller>,
+    detector: Detector,
+    stiff: bool,
 }
 
 impl AdaptiveStep {
     /// The stepping `--theta-step adaptive` at `rtol` with `pair`.
     pub(crate) fn new(rtol: f64, pair: Pair) -> Self {
-        Self { rtol, pair, tableau: pair.tableau(), ctl: None }
+        Self { rtol, pair, tableau: pair.tableau(), ctl: None, detector: Detector::default(), stiff: false }
+    }
+
+    /// The stiff mode for the step from `x` if the linearly implicit step has taken over and
+    /// the layer still limits the explicit step (else back to the pair, the controller's
+    /// exponent with it).
+    fn stiff_mode<S, const N: usize, const M: usize, const R: usize>(
+        &mut self,
+        flow: &mut Flow<'_, S, N, M, R>,
+        x: &Iterate<N, M, R>,
+    ) -> Option<StiffMode>
+    where
+        S: SpeedHooks<N, M, R> + ?Sized,
+    {
+        if !self.stiff {
+            return None;
+        }
+        let ctl = self.ctl.as_mut()?;
+        let mode = stiff::mode_at(flow, x, PUSH_FADE_ONSET, false).filter(|m| ctl.h * m.mu >= stiff::EXIT);
+        if mode.is_none() {
+            self.stiff = false;
+            self.detector.reset();
+            ctl.exponent = self.tableau.exponent;
+        }
+        mode
+    }
+
+    /// After an accepted explicit step of Δθ = `delta_theta` to `accepted` (whose evaluation
+    /// `flow.it` holds): whether the stiff layer now takes the steps over (ROS2's estimate is of
+    /// order 1: exponent 1/2).
+    fn watch_stiffness<S, const N: usize, const M: usize, const R: usize>(
+        &mut self,
+        flow: &mut Flow<'_, S, N, M, R>,
+        accepted: &Accepted<N, M, R>,
+        delta_theta: Option<f64>,
+    ) where
+        S: SpeedHooks<N, M, R> + ?Sized,
+    {
+        let (Some(dt), Some(_)) = (delta_theta, accepted.direction.as_ref()) else { return };
+        let mode = stiff::mode_at(flow, &accepted.next, PUSH_FADE_ONSET, true);
+        let h = dt * flow.settings.gamma;
+        if self.detector.stiff_after(h, mode.as_ref()) {
+            if let Some(ctl) = self.ctl.as_mut() {
+                self.stiff = true;
+                ctl.exponent = 0.5;
+            }
+        }
     }
 }
 
@@ -119,22 +169,35 @@ impl ThetaStepper for AdaptiveStep {
     where
         S: SpeedHooks<N, M, R> + ?Sized,
     {
-        let (rtol, pair, tableau) = (self.rtol, self.pair, &self.tableau);
-        let ctl = self.ctl.get_or_insert_with(|| initial_controller(rtol, tableau, x, Some(d)));
+        let (rtol, pair) = (self.rtol, self.pair);
+        if self.ctl.is_none() {
+            self.ctl = Some(initial_controller(rtol, &self.tableau, x, Some(d)));
+        }
+        let mode = self.stiff_mode(flow, x);
+        let Some(ctl) = self.ctl.as_mut() else { unreachable!("set above") };
         let bound = max_delta_theta * flow.settings.gamma;
         if bound < ctl.h {
             ctl.h = bound;
         }
-        let stepping = Stepping { rtol, pair, tableau };
-        advance(flow, &stepping, x, d, ctl, k).map_err(Failure::before)
+        let stepping = Stepping { rtol, pair, tableau: &self.tableau, mode: mode.as_ref() };
+        let accepted = advance(flow, &stepping, x, d, ctl, k).map_err(Failure::before)?;
+        if mode.is_some() {
+            flow.tally.theta.stiff_steps += 1;
+        } else if accepted.end.is_none() {
+            let delta_theta = flow.tally.theta.delta_theta.last().copied();
+            self.watch_stiffness(flow, &accepted, delta_theta);
+        }
+        Ok(accepted)
     }
 }
 
-/// The pair and RTOL, as every attempt reads them.
+/// The pair and RTOL, as every attempt reads them, and the stiff layer's model when the
+/// linearly implicit step ([`stiff::ros2_attempt`]) takes the steps.
 struct Stepping<'a> {
     rtol: f64,
     pair: Pair,
     tableau: &'a Tableau,
+    mode: Option<&'a StiffMode>,
 }
 
 /// The first step: Δη with Δη²‖d‖/2 = the error scale (the local error of Euler's method when
@@ -181,7 +244,10 @@ where
             let delta_theta = h / flow.settings.gamma;
             return Err(last.unwrap_or(StopReason::StepUnderflow { k, delta_theta }));
         }
-        let attempt = attempt(flow, stepping, x, d, (h, ctl.sigma), guard, k);
+        let attempt = match stepping.mode {
+            Some(mode) => stiff::ros2_attempt(flow, stepping.rtol, mode, x, d, (h, ctl.sigma), guard, k),
+            None => attempt(flow, stepping, x, d, (h, ctl.sigma), guard, k),
+        };
         let theta = &mut flow.tally.theta;
         if !matches!(attempt, Attempt::Accepted(..)) {
             flow.tally.rejected_steps += 1;
@@ -345,7 +411,9 @@ where
     let watching = if terminal { Watching::SingularSet } else { Watching::ClassChanges };
     let slope = |s: &Step| &s.correction * sigma - &s.push;
     let slopes = (slope(d), slope(step));
-    let (sys, problem, pair) = (flow.sys, flow.problem, stepping.pair);
+    // ROS2's steps are located on their chord.
+    let pair = if stepping.mode.is_some() { Pair::HeunEuler } else { stepping.pair };
+    let (sys, problem) = (flow.sys, flow.problem);
     let at = |s: f64| dense_output(pair, (&x.lambda, &next.lambda), (&slopes.0, &slopes.1), h, s);
     let tol = stepping.rtol.clamp(1e-12, 0.1);
     let (located, evaluations) =

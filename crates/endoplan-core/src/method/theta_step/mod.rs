@@ -26,6 +26,7 @@
 pub mod adaptive;
 pub mod fixed;
 pub mod stepper;
+pub(crate) mod stiff;
 
 /// The range `adaptive:RTOL` accepts.
 pub const RTOL_RANGE: (f64, f64) = (1e-13, 1.0);
@@ -192,6 +193,12 @@ pub struct ThetaStats {
     /// Forward passes spent locating events (adaptive: included in `k_evaluations`; fixed: not,
     /// the fixed step's iterates and counts are those without event location).
     pub event_evaluations: usize,
+    /// Accepted steps taken by the linearly implicit ROS2 step across the guarded flow's stiff
+    /// layer next to the watched set (adaptive only; [`stiff`]).
+    pub stiff_steps: usize,
+    /// Costate sweeps (one node's margin gradient each) the explicit adaptive stepper spent
+    /// watching for the stiff layer next to the watched set: not in `j_evaluations`.
+    pub stiff_probes: usize,
     /// θ reached: Σ Δθ over the accepted steps.
     pub theta: f64,
     /// Δθ of every accepted step (fixed: 1 for a full step, the share of the correction taken
