@@ -271,8 +271,11 @@ mod tests {
             1.0 + z * (1.5 * k1 + 0.5 * k2)
         };
         assert!(step(1e8).abs() < 1e-6);
-        for z in [1e-2_f64, 2e-2] {
-            assert!((step(z) - (-z).exp()).abs() < z.powi(3));
+        // Local error O(z³): halving the step divides it by about 8 (order 2).
+        let error = |z: f64| (step(z) - (-z).exp()).abs();
+        for z in [4e-2_f64, 2e-2, 1e-2] {
+            let ratio = error(z) / error(z / 2.0);
+            assert!((7.0..9.0).contains(&ratio), "z = {z}: ratio {ratio}");
         }
     }
 }
