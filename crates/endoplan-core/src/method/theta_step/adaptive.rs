@@ -13,7 +13,7 @@ use crate::method::events::{self, step::Watching};
 use crate::method::run::{Settings, StopReason};
 use crate::method::step::{ends_on_watched_set, Iterate, Step};
 use crate::method::theta_step::fixed::MAX_HALVINGS;
-use crate::method::theta_step::stepper::{Accepted, Failure, Flow, ThetaStepper};
+use crate::method::theta_step::stepper::{Accepted, Attempt, Failure, Flow, ThetaStepper};
 use crate::method::theta_step::stiff::{self, Detector, StiffMode};
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
 use crate::model::SpeedHooks;
@@ -59,18 +59,6 @@ impl Controller {
         self.h *= factor;
         self.after_rejection = true;
     }
-}
-
-/// How one attempted step ended.
-pub(crate) enum Attempt<const N: usize, const M: usize, const R: usize> {
-    /// Accepted: λ_{n+1}, its step and the error ratio.
-    Accepted(Box<Iterate<N, M, R>>, Step, f64),
-    /// The error test failed with this ratio.
-    Error(f64),
-    /// λ_{n+1}'s path crosses the watched set.
-    Crossing,
-    /// The step is undefined at a stage.
-    Undefined(StopReason),
 }
 
 /// The adaptive stepper: the pair, RTOL, the step-size controller (set at λ0), and whether the
@@ -245,7 +233,9 @@ where
             return Err(last.unwrap_or(StopReason::StepUnderflow { k, delta_theta }));
         }
         let attempt = match stepping.mode {
-            Some(mode) => stiff::ros2_attempt(flow, stepping.rtol, mode, x, d, (h, ctl.sigma), guard, k),
+            Some(mode) => {
+                stiff::ros2_attempt(flow, (stepping.rtol, mode, PUSH_FADE_ONSET), x, d, (h, ctl.sigma), guard, k)
+            }
             None => attempt(flow, stepping, x, d, (h, ctl.sigma), guard, k),
         };
         let theta = &mut flow.tally.theta;

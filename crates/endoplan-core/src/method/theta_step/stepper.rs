@@ -109,3 +109,15 @@ impl<S: ?Sized, const N: usize, const M: usize, const R: usize> Flow<'_, S, N, M
         step_direction(self.spec, self.settings, self.it, self.gram, error, k, fade)
     }
 }
+
+/// How one attempted step ended.
+pub(crate) enum Attempt<const N: usize, const M: usize, const R: usize> {
+    /// Accepted: λ_{n+1}, its step and the error ratio.
+    Accepted(Box<Iterate<N, M, R>>, Step, f64),
+    /// The error test failed with this ratio.
+    Error(f64),
+    /// λ_{n+1}'s path crosses the watched set.
+    Crossing,
+    /// The step is undefined at a stage.
+    Undefined(StopReason),
+}

@@ -30,8 +30,7 @@ use crate::method::guard;
 use crate::method::inverse::Quantities;
 use crate::method::run::StopReason;
 use crate::method::step::{Iterate, Step};
-use crate::method::theta_step::adaptive::{Attempt, PUSH_FADE_ONSET};
-use crate::method::theta_step::stepper::Flow;
+use crate::method::theta_step::stepper::{Attempt, Flow};
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
 
@@ -168,12 +167,11 @@ impl Detector {
 /// One ROS2 step of Δη = `h` from λ_n = `x` (slope `d` there) with the correction's weight σ
 /// and the stiff model `mode`: the second stage evaluated (K, J, the step), then the error test,
 /// then λ_{n+1} evaluated (its path checked for crossings first when `guard`), as
-/// [`super::adaptive`]'s explicit attempts.
+/// [`super::adaptive`]'s explicit attempts, the push faded from `onset`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn ros2_attempt<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
-    rtol: f64,
-    mode: &StiffMode,
+    (rtol, mode, onset): (f64, &StiffMode, f64),
     x: &Iterate<N, M, R>,
     d: &Step,
     (h, sigma): (f64, f64),
@@ -186,7 +184,7 @@ where
     let field = |s: &Step| &s.push - &s.correction * sigma;
     let k1 = mode.solve(&field(d), h);
     let stage = &x.lambda + &k1 * h;
-    let (_, second) = match evaluate(flow, &stage, k, None) {
+    let (_, second) = match evaluate(flow, &stage, (k, onset), None) {
         Ok(v) => v,
         Err(a) => return a,
     };
@@ -198,7 +196,7 @@ where
     if !err.is_finite() || err > 1.0 {
         return if err.is_finite() { Attempt::Error(err) } else { Attempt::Error(1e10) };
     }
-    match evaluate(flow, &lambda, k, Some(guard)) {
+    match evaluate(flow, &lambda, (k, onset), Some(guard)) {
         Ok((Some(next), step)) => Attempt::Accepted(Box::new(next), step, err),
         Ok((None, _)) => Attempt::Undefined(StopReason::Diverged { k: k + 1, detail: "no candidate".into() }),
         Err(a) => a,
@@ -211,7 +209,7 @@ where
 fn evaluate<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
     point: &DVector<f64>,
-    k: usize,
+    (k, onset): (usize, f64),
     candidate: Option<bool>,
 ) -> Result<(Option<Iterate<N, M, R>>, Step), Attempt<N, M, R>>
 where
@@ -237,7 +235,7 @@ where
     };
     flow.tally.theta.count_evaluation(false, true);
     flow.it.backward(sys, spec.extras()).map_err(|e| Attempt::Undefined(StopReason::of_evaluation(k + 1, e)))?;
-    let step = flow.direction(&error, k + 1, PUSH_FADE_ONSET).map_err(Attempt::Undefined)?;
+    let step = flow.direction(&error, k + 1, onset).map_err(Attempt::Undefined)?;
     Ok((next, step))
 }
 
