@@ -69,3 +69,22 @@ fn the_adaptive_step_keeps_within_the_bound() {
     let (_, _, _, bounded, _) = one_step(AdaptiveStep::new(1e-2, Pair::HeunEuler), bound);
     assert!(bounded.len() == 1 && bounded[0] > 0.0 && bounded[0] <= bound, "Δθ {bounded:?}, bound {bound}");
 }
+
+#[test]
+fn the_resolved_guarded_pseudoinverse_crosses_its_stiff_layer_in_the_linearly_implicit_step() {
+    // The paper's pinv+guard at adaptive:1e-8 creeps along the pole with explicit steps at their
+    // stability limit (25 187 accepted steps before the ROS2 step); with it, it converges within
+    // 20 000 steps, never an iterate crossing, and the ROS2 steps are counted.
+    use crate::method::planner::solve;
+    use crate::method::run::Status;
+    use crate::method::theta_step::ThetaStep;
+    let request = Request { theta_step: ThetaStep::adaptive(1e-8), max_iter: 20_000, ..Request::default() };
+    let config = request.validate_for(RollingBall::default()).unwrap();
+    let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv, pole_guard: true };
+    let run = solve(&config.system, &config.problem, &config.settings, spec, &config.lambda0, |_| {
+        std::ops::ControlFlow::Continue(())
+    });
+    assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
+    assert_eq!(run.iterates_crossing, 0);
+    assert!(run.theta.stiff_steps > 0 && run.theta.stiff_steps < run.theta.accepted);
+}
