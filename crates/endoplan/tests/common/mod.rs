@@ -13,6 +13,7 @@ pub fn endoplan() -> Command {
 
 /// `v` without the keys that depend on the machine: every "wall_time_s", the "timing" block and
 /// the worker count a plan records ("threads": the results do not depend on it).
+#[allow(dead_code)] // not every test binary that declares `mod common;` compares documents
 pub fn strip_timing(v: &Value) -> Value {
     match v {
         Value::Object(m) => Value::Object(

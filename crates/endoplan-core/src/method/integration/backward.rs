@@ -5,7 +5,7 @@
 use nalgebra::{DMatrix, SMatrix, SVector};
 
 use super::{
-    add_weighted_outer, all_finite, mobility_may_need_root, symmetrize_from_upper, Extras, IntegrationError,
+    add_weighted_outer, all_finite, mobility_may_need_root, symmetrize_from_upper, BasisSums, Extras, IntegrationError,
     Integrator, B,
 };
 use crate::model::{SpeedHooks, WatchedSet};
@@ -19,20 +19,6 @@ pub(super) struct TimeCoefficients<const M: usize, const R: usize> {
     jf: SMatrix<f64, R, M>,
     barrier: SMatrix<f64, 1, M>,
     inertia: SMatrix<f64, M, M>,
-}
-
-/// The basis sums of one basis function φ_l: Σ_t coef_t φ_l(t) for J, ∫PᵀF⁻¹BᵀΛ and ∇h.
-#[derive(Clone, Copy)]
-pub(super) struct BasisSums<const M: usize, const R: usize> {
-    j: SMatrix<f64, R, M>,
-    jf: SMatrix<f64, R, M>,
-    barrier: SMatrix<f64, 1, M>,
-}
-
-impl<const M: usize, const R: usize> BasisSums<M, R> {
-    pub(super) fn zero() -> Self {
-        Self { j: SMatrix::zeros(), jf: SMatrix::zeros(), barrier: SMatrix::zeros() }
-    }
 }
 
 /// What the backward pass reads of one forward step j: its stage states, their G and controls.

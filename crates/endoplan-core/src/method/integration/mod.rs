@@ -29,8 +29,6 @@ pub mod sqrt_mobility;
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use thiserror::Error;
 
-use backward::BasisSums;
-
 use crate::method::basis::FourierBasis;
 use crate::model::{ControlSystem, SpeedHooks};
 use crate::numerics::spd::equilibrated_condition_bound;
@@ -146,6 +144,20 @@ pub struct Integrator<const N: usize, const M: usize, const R: usize> {
     sums: Vec<BasisSums<M, R>>,
     /// G(q(T)).
     g_end: SMatrix<f64, N, M>,
+}
+
+/// The basis sums of one basis function φ_l: Σ_t coef_t φ_l(t) for J, ∫PᵀF⁻¹BᵀΛ and ∇h.
+#[derive(Clone, Copy)]
+struct BasisSums<const M: usize, const R: usize> {
+    j: SMatrix<f64, R, M>,
+    jf: SMatrix<f64, R, M>,
+    barrier: SMatrix<f64, 1, M>,
+}
+
+impl<const M: usize, const R: usize> BasisSums<M, R> {
+    fn zero() -> Self {
+        Self { j: SMatrix::zeros(), jf: SMatrix::zeros(), barrier: SMatrix::zeros() }
+    }
 }
 
 impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
