@@ -7,7 +7,9 @@ The planner is endoplan's Rust core; this package calls it on NumPy arrays:
 - ``defaults()``: every default of ``plan`` and ``sweep`` (the CLI's);
 - ``plan(...)``: one problem with every requested run, as ``endoplan --json`` solves it;
 - ``sweep(...)``: many problems, as ``endoplan sweep`` solves them, rows ready for pandas;
-- ``load_plan(path)``: a plan file's values as their keywords (``plan(plan=path)`` runs it).
+- ``load_plan(path)``: a plan file's values as their keywords (``plan(plan=path)`` runs it);
+- ``Plan.save_rrd(path)``, ``Plan.to_rrd()``, ``Plan.show()`` and the same of ``Sweep``: the
+  CLI's Rerun recordings, and Rerun's notebook viewer (with the recorder: ``has_recorder``).
 
 See docs/python.md in the repository for a walk-through.
 """
@@ -16,7 +18,7 @@ import functools
 import inspect
 
 from . import _endoplan
-from ._endoplan import Plan, Run, Sweep, __version__, defaults, systems
+from ._endoplan import Plan, Run, Sweep, __version__, defaults, has_recorder, systems
 
 
 def _with_the_declared_defaults(native):
@@ -49,4 +51,4 @@ from .plan_files import load_plan, with_plan_file  # noqa: E402
 plan = with_plan_file(plan)
 sweep = with_plan_file(sweep)
 
-__all__ = ["Plan", "Run", "Sweep", "__version__", "defaults", "load_plan", "plan", "sweep", "systems"]
+__all__ = ["Plan", "Run", "Sweep", "__version__", "defaults", "has_recorder", "load_plan", "plan", "sweep", "systems"]

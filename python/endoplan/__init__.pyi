@@ -4,12 +4,19 @@ The parameter lists of ``plan`` and ``sweep`` are generated from the core's para
 (``python python/tools/stubs.py``); the tests check that they agree with it and with the module.
 """
 
-from typing import Any, Dict, Iterator, List, Optional, Sequence, Tuple, Union
+import os
+from typing import Any, Dict, Iterator, List, Literal, Optional, Sequence, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+has_recorder: bool
+"""Whether this build has the recorder (the cargo feature ``rrd``): ``save_rrd``, ``to_rrd`` and
+``show`` need it."""
+
+Size = Union[int, Literal["auto"]]
+"""A notebook viewer's width or height: pixels, or "auto"."""
 
 ArrayLike1 = Union[Sequence[float], npt.NDArray[np.floating[Any]]]
 """Any 1-D sequence of numbers or 1-D NumPy array."""
@@ -167,6 +174,14 @@ class Plan:
         """The CLI's ``--json`` document: {"problem": …, "runs": [...]}."""
     def table(self) -> str:
         """The CLI's tables for people."""
+    def save_rrd(self, path: Union[str, os.PathLike[str]]) -> None:
+        """Writes the Rerun recording of every iteration of every run, as ``endoplan --save path``
+        writes it (the plan is solved again with the recorder attached). Needs the recorder."""
+    def to_rrd(self) -> bytes:
+        """The recording ``save_rrd`` writes, as bytes."""
+    def show(self, width: Optional[Size] = None, height: Optional[Size] = None) -> None:
+        """Shows the recording inline in Jupyter with Rerun's notebook viewer
+        (``pip install "rerun-sdk[notebook]==0.36.3"``)."""
     def __len__(self) -> int: ...
     def __getitem__(self, key: Union[int, str]) -> Run: ...
     def __iter__(self) -> Iterator[Run]: ...
@@ -193,6 +208,13 @@ class Sweep:
         """Wall time of the whole set in seconds."""
     def table(self) -> str:
         """The CLI's summary table."""
+    def save_rrd(self, path: Union[str, os.PathLike[str]]) -> None:
+        """Writes the sweep's Rerun recording, as ``endoplan sweep --save path`` writes it. Needs
+        the recorder."""
+    def to_rrd(self) -> bytes:
+        """The recording ``save_rrd`` writes, as bytes."""
+    def show(self, width: Optional[Size] = None, height: Optional[Size] = None) -> None:
+        """Shows the recording inline in Jupyter with Rerun's notebook viewer."""
 
 def plan(
     # BEGIN generated from the parameter declaration: python python/tools/stubs.py

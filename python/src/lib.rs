@@ -2,7 +2,8 @@
 //!
 //! `systems()` and `defaults()` describe the registry and the defaults; `plan(...)` solves one
 //! problem with every requested run, exactly as the CLI's single run (`endoplan --json`) does;
-//! `sweep(...)` solves many, exactly as `endoplan sweep` does. Every value is validated by the
+//! `sweep(...)` solves many, exactly as `endoplan sweep` does; with the cargo feature `rrd`,
+//! both write the CLI's Rerun recordings (`save_rrd`, `to_rrd`, `show`). Every value is validated by the
 //! core (a bad one raises `ValueError` with the CLI's message), the GIL is released while the
 //! core computes, and Ctrl-C raises `KeyboardInterrupt`.
 
@@ -11,6 +12,7 @@ mod convert;
 mod interrupt;
 mod plan;
 mod plan_file;
+mod rrd;
 mod sweep;
 mod systems;
 
@@ -29,5 +31,7 @@ fn _endoplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plan::Run>()?;
     m.add_class::<sweep::Sweep>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // Whether `save_rrd`, `to_rrd` and `show` work in this build (the cargo feature `rrd`).
+    m.add("has_recorder", cfg!(feature = "rrd"))?;
     Ok(())
 }

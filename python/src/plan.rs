@@ -379,16 +379,18 @@ pub struct Plan {
     document: Document,
     tables: String,
     runs: Vec<Py<Run>>,
+    /// The request it solved (its recording solves it again).
+    request: Request,
 }
 
 impl Plan {
-    fn new(py: Python<'_>, planned: Planned) -> PyResult<Self> {
+    fn new(py: Python<'_>, planned: Planned, request: Request) -> PyResult<Self> {
         let runs = planned
             .runs
             .into_iter()
             .map(|(json, history, path)| Py::new(py, Run { json: json.run, theta: json.theta, history, path }))
             .collect::<PyResult<_>>()?;
-        Ok(Self { document: planned.document, tables: planned.tables, runs })
+        Ok(Self { document: planned.document, tables: planned.tables, runs, request })
     }
 }
 
@@ -422,6 +424,39 @@ impl Plan {
     /// The CLI's tables for people, one per run.
     fn table(&self) -> &str {
         &self.tables
+    }
+
+    /// Writes the Rerun recording of every iteration of every run to `path`, exactly as
+    /// `endoplan --save path` with the same flags writes it (entities, blueprint, summary, plan;
+    /// the iterates `--record-every auto` keeps): the plan is solved again with the recorder
+    /// attached, which gives the same numbers. The file is written atomically. Needs the recorder
+    /// (the cargo feature `rrd`); `OSError` if `path` cannot be written.
+    fn save_rrd(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        crate::rrd::save_plan(py, &self.request, &self.document, &path)
+    }
+
+    /// The recording `save_rrd` writes, as bytes (for `rerun_notebook.Viewer.send_rrd`).
+    fn to_rrd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyBytes>> {
+        let bytes = crate::rrd::plan_bytes(py, &self.request, &self.document)?;
+        Ok(pyo3::types::PyBytes::new(py, &bytes))
+    }
+
+    /// Shows the recording inline in a Jupyter notebook with Rerun's notebook viewer
+    /// (`rerun_notebook`, from `pip install "rerun-sdk[notebook]==0.36.3"`): `width` and `height`
+    /// in pixels (or "auto"). Without the viewer, `ModuleNotFoundError` in one line saying what to
+    /// install, before anything is solved.
+    #[pyo3(signature = (width = None, height = None))]
+    fn show<'py>(
+        &self,
+        py: Python<'py>,
+        width: Option<Bound<'py, PyAny>>,
+        height: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<()> {
+        // The viewer first: without it, one line says what to install, before anything is solved.
+        let notebook = py.import("endoplan.notebook")?;
+        let viewer = notebook.call_method1("viewer", (width, height))?;
+        notebook.call_method1("show", (viewer, self.to_rrd(py)?))?;
+        Ok(())
     }
 
     fn __len__(&self) -> usize {
@@ -479,6 +514,6 @@ planning_keywords!(with_keywords {
         let request = args::request(given)?;
         let check_signals = interrupt::on_main_thread(py)?;
         let planned = py.detach(|| with_system(request.system, PlanJob { request: &request, check_signals }))?;
-        Plan::new(py, planned)
+        Plan::new(py, planned, request)
     }
 });

@@ -16,6 +16,7 @@ use serde_json::Value;
 use crate::args::{self, planning_keywords, value_error, with_keywords, Arg, Given};
 use crate::convert::json;
 use crate::interrupt;
+use crate::rrd::SweepRecord;
 
 /// The type of a column.
 #[derive(Debug, Clone, Copy)]
@@ -182,6 +183,9 @@ struct Swept {
     threads: usize,
     elapsed_s: f64,
     problems: usize,
+    /// The solved problems, for the recording.
+    solved: Vec<ProblemResult>,
+    elapsed: std::time::Duration,
 }
 
 /// The sweep of `set` for its system, on its threads, stopped when `stop` is raised.
@@ -208,6 +212,8 @@ impl Visit for SweepJob<'_> {
             threads: solved.threads,
             elapsed_s: solved.elapsed.as_secs_f64(),
             problems: solved.problems.len(),
+            solved: solved.problems,
+            elapsed: solved.elapsed,
         })
     }
 }
@@ -234,6 +240,8 @@ pub struct Sweep {
     #[pyo3(get)]
     elapsed_s: f64,
     table: String,
+    /// What its recording is made of.
+    record: SweepRecord,
 }
 
 #[pymethods]
@@ -241,6 +249,34 @@ impl Sweep {
     /// The CLI's summary table.
     fn table(&self) -> &str {
         &self.table
+    }
+
+    /// Writes the sweep's Rerun recording to `path`, exactly as `endoplan sweep --save path` with
+    /// the same flags writes it (a map of the targets per run coloured by outcome, the final
+    /// paths, iterations per problem, histograms, the summary, the plan), atomically. Needs the
+    /// recorder (the cargo feature `rrd`); `OSError` if `path` cannot be written.
+    fn save_rrd(&self, py: Python<'_>, path: std::path::PathBuf) -> PyResult<()> {
+        crate::rrd::save_sweep(py, &self.record, &path)
+    }
+
+    /// The recording `save_rrd` writes, as bytes.
+    fn to_rrd<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyBytes>> {
+        Ok(pyo3::types::PyBytes::new(py, &crate::rrd::sweep_bytes(py, &self.record)?))
+    }
+
+    /// Shows the recording inline in a Jupyter notebook with Rerun's notebook viewer, as
+    /// `Plan.show` does.
+    #[pyo3(signature = (width = None, height = None))]
+    fn show<'py>(
+        &self,
+        py: Python<'py>,
+        width: Option<Bound<'py, PyAny>>,
+        height: Option<Bound<'py, PyAny>>,
+    ) -> PyResult<()> {
+        let notebook = py.import("endoplan.notebook")?;
+        let viewer = notebook.call_method1("viewer", (width, height))?;
+        notebook.call_method1("show", (viewer, self.to_rrd(py)?))?;
+        Ok(())
     }
 
     fn __repr__(&self) -> String {
@@ -264,6 +300,13 @@ planning_keywords!(with_keywords {
         let set = args::problem_set(given)?;
         let key = set.base.system;
         let swept = interrupt::detached(py, |stop| with_system(key, SweepJob { set: &set, stop }))??;
+        let record = SweepRecord {
+            set,
+            problems: swept.solved,
+            summary: swept.summary.clone(),
+            threads: swept.threads,
+            elapsed: swept.elapsed,
+        };
         let rows = PyDict::new(py);
         for (name, col) in swept.columns {
             rows.set_item(name, col.into_py(py)?)?;
@@ -275,6 +318,7 @@ planning_keywords!(with_keywords {
             threads: swept.threads,
             elapsed_s: swept.elapsed_s,
             table: swept.summary.table(),
+            record,
         })
     }
 }, grid, random, seed, r#box, horizons, threads);

@@ -16,7 +16,7 @@ use crate::cli::exit::{Exit, Failure};
 use crate::cli::plan_file;
 use crate::cli::progress::Progress;
 use crate::output::presentation::{with_system, Presentation, Visit};
-use crate::output::recording::{self, RerunRecorder};
+use crate::output::record::SessionRecording;
 use crate::output::sinks::{self, SinkError, SinkRequest};
 
 /// What the single run is asked, besides the problem.
@@ -107,18 +107,18 @@ impl Visit for SingleRun<'_> {
         // The recording's sinks are checked (and a --save file created) before anything is
         // computed.
         let mut recording =
-            if self.record { open_recording(&self.sinks, self.json, &config, record_every, &plan)? } else { None };
+            if self.record { Some(open_recording(&self.sinks, self.json, &config, record_every, &plan)?) } else { None };
         let mut none = session::NoRecording;
-        let recorder: &mut dyn Recorder<N, M, R> = match &mut recording {
-            Some((_, r)) => r,
+        let recorder: &mut dyn Recorder<N, M, R> = match recording.as_mut().and_then(SessionRecording::recorder) {
+            Some(r) => r,
             None => &mut none,
         };
         let mut progress = Progress::new(recorder, self.progress);
         let mut guarded = session::Interruptible::new(&mut progress, self.stop);
         let outcome = session::run(&config, &mut guarded);
         let interrupted = guarded.interrupted;
-        if let Some((sinks, recorder)) = recording {
-            close_recording(sinks, recorder)?;
+        if let Some(recording) = recording {
+            close_recording(recording)?;
         }
         let text = if self.json {
             // The document carries its plan: `endoplan --plan result.json` runs it again.
@@ -135,49 +135,39 @@ impl Visit for SingleRun<'_> {
     }
 }
 
-/// The recording's sinks and its recorder (None when the sinks give no stream).
-type Opened<S, const N: usize, const M: usize, const R: usize> = Option<(sinks::Recording, RerunRecorder<S, N, M, R>)>;
-
-/// Opens the recording's sinks and its recorder.
+/// Opens the recording's sinks and its recorder ([`SessionRecording::open`]), printing its warnings.
 fn open_recording<S, const N: usize, const M: usize, const R: usize>(
     request: &SinkRequest,
     json: bool,
     config: &Config<S, N, M, R>,
     record_every: RecordEvery,
     plan: &Plan,
-) -> Result<Opened<S, N, M, R>, SinkError>
+) -> Result<SessionRecording<S, N, M, R>, SinkError>
 where
     S: Presentation<N, M, R> + Clone + 'static,
 {
-    let blueprint = recording::blueprint::default_blueprint(config);
-    let sinks = sinks::open(request, json, blueprint)?;
-    for w in &sinks.warnings {
+    let recording = SessionRecording::open(request, json, config, record_every, plan)?;
+    for w in &recording.warnings {
         eprintln!("{w}");
     }
-    let Some(stream) = sinks.stream().cloned() else { return Ok(None) };
-    // The recording carries its plan (`endoplan --plan out.rrd` runs it again).
-    if let Err(e) = stream.log_static(plan_file::PLAN_ENTITY, &rerun::TextDocument::new(plan.to_toml())) {
-        eprintln!("warning: the recording may lack its plan: {e}");
-    }
-    let recorder = RerunRecorder::new(stream, config, record_every);
-    Ok(Some((sinks, recorder)))
+    Ok(recording)
 }
 
 /// Drops the recorder's stream handle, then flushes, closes and (for files) renames the recording
 /// into place, and says where it went on stderr.
 fn close_recording<S, const N: usize, const M: usize, const R: usize>(
-    sinks: sinks::Recording,
-    recorder: RerunRecorder<S, N, M, R>,
+    recording: SessionRecording<S, N, M, R>,
 ) -> Result<(), SinkError>
 where
     S: Presentation<N, M, R> + Clone + 'static,
 {
-    if let Some(e) = recorder.into_error() {
-        eprintln!("warning: the recording may be incomplete: {e}");
+    let destinations = recording.sinks.destinations.join(" and ");
+    let sinks_count = recording.sinks.destinations.len();
+    let closed = recording.finish()?;
+    for w in &closed.warnings {
+        eprintln!("{w}");
     }
-    let destinations = sinks.destinations.join(" and ");
-    let sinks_count = sinks.destinations.len();
-    match sinks.finish()? {
+    match closed.saved {
         Some((path, true)) => eprintln!(
             "no Rerun Viewer on PATH: saved the recording to {p}; open it with `rerun {p}` ({hint})",
             p = path.display(),

@@ -1,7 +1,8 @@
 //! The architecture, checked on the sources of the workspace's four crates: inside each crate the
 //! module import graph has no circle and no arrow runs from a lower layer up to a higher one;
 //! between the crates, arrows only run down (the core ← the application ← the explorer; Python →
-//! the core), and the core depends on no Rerun, clap or indicatif.
+//! the core and, for its recorders, the application), and the core depends on no Rerun, clap or
+//! indicatif.
 //!
 //! How: every `.rs` file under a crate's `src` is a node (its module path: `method/planner.rs` is
 //! `method::planner`, `sweep/mod.rs` is `sweep`); test code is left out (the files `tests.rs` and
@@ -49,8 +50,9 @@ const APP_LAYERS: &[Layer] = &[&["output"], &["sweep"], &["cli"]];
 const EXPLORER_LAYERS: &[Layer] =
     &[&["sink", "frame_stats"], &["fields"], &["worker", "sweep_tab"], &["controller"], &["app"], &["headless"]];
 /// The Python module's layers, bottom first: the conversions of arguments and results and
-/// Ctrl-C; the functions Python calls.
-const PYTHON_LAYERS: &[Layer] = &[&["args", "convert", "interrupt"], &["plan", "plan_file", "sweep", "systems"]];
+/// Ctrl-C; the recordings (the application's recorders); the functions Python calls.
+const PYTHON_LAYERS: &[Layer] =
+    &[&["args", "convert", "interrupt"], &["rrd"], &["plan", "plan_file", "sweep", "systems"]];
 
 /// A crate of the workspace.
 struct Crate {
@@ -69,8 +71,8 @@ struct Crate {
     known: &'static [&'static str],
 }
 
-/// The workspace's crates, bottom first. Python may use the application too if it ever needs
-/// to: add it to its `uses`.
+/// The workspace's crates, bottom first. Python uses the application for its recorders only
+/// (the optional dependency of its cargo feature `rrd`, in its module `rrd`).
 const CRATES: &[Crate] = &[
     Crate {
         package: "endoplan-core",
@@ -103,7 +105,7 @@ const CRATES: &[Crate] = &[
         lib: "_endoplan",
         dir: "python",
         layers: PYTHON_LAYERS,
-        uses: &["endoplan-core"],
+        uses: &["endoplan-core", "endoplan"],
         known: &[],
     },
 ];
@@ -164,6 +166,25 @@ fn arrows_between_the_crates_only_run_down() {
     let core = manifest_dependencies(&workspace().join("crates/endoplan-core/Cargo.toml"));
     problems.extend(NOT_IN_THE_CORE.iter().filter(|d| core.contains(**d)).map(|d| format!("the core depends on {d}")));
     assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+/// Python names the application in one module, `rrd` (its recorders, behind the cargo feature
+/// `rrd`): everything else of the package sits on the core alone.
+#[test]
+fn python_uses_the_application_only_for_its_recorders() {
+    let dir = workspace().join("python/src");
+    let mut files = Vec::new();
+    collect(&dir, &mut files);
+    let mut naming: Vec<String> = files
+        .iter()
+        .filter(|f| {
+            let text = strip(&std::fs::read_to_string(f).unwrap());
+            paths(&text).iter().any(|p| p.first().map(String::as_str) == Some("endoplan"))
+        })
+        .map(|f| f.strip_prefix(&dir).unwrap().display().to_string())
+        .collect();
+    naming.sort();
+    assert_eq!(naming, ["rrd.rs"], "the Python modules that name the application crate");
 }
 
 /// The checker finds what it is for: a circle, an arrow up, and not the allowed arrows.
