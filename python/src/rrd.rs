@@ -82,9 +82,9 @@ mod with_recorder {
     use endoplan::sweep::driver::SweepRequest;
     use endoplan::sweep::results::SweepResults;
     use endoplan_core::config::{Defaults, Request};
-    use endoplan_core::report::Document;
     use endoplan_core::model::SpeedHooks;
     use endoplan_core::plan::Plan;
+    use endoplan_core::report::Document;
     use endoplan_core::session::{self, Interruptible, NoRecording, Recorder};
     use pyo3::exceptions::{PyOSError, PyRuntimeError, PyRuntimeWarning};
     use pyo3::prelude::*;
@@ -97,9 +97,8 @@ mod with_recorder {
     /// Writes the recording of `request`'s session to `path`, as `endoplan --save path` does;
     /// `expected` is the `Plan`'s document, which the session solved again must reproduce.
     pub fn save_plan(py: Python<'_>, request: &Request, expected: &Document, path: &Path) -> PyResult<()> {
-        let warnings = interrupt::detached(py, |stop| {
-            with_system(request.system, RecordPlan { request, expected, path, stop })
-        })??;
+        let warnings =
+            interrupt::detached(py, |stop| with_system(request.system, RecordPlan { request, expected, path, stop }))??;
         for w in warnings {
             let line = std::ffi::CString::new(w).unwrap_or_default();
             PyErr::warn(py, py.get_type::<PyRuntimeWarning>().as_any(), &line, 1)?;

@@ -106,8 +106,11 @@ impl Visit for SingleRun<'_> {
         let plan = Plan::of_request(self.request);
         // The recording's sinks are checked (and a --save file created) before anything is
         // computed.
-        let mut recording =
-            if self.record { Some(open_recording(&self.sinks, self.json, &config, record_every, &plan)?) } else { None };
+        let mut recording = if self.record {
+            Some(open_recording(&self.sinks, self.json, &config, record_every, &plan)?)
+        } else {
+            None
+        };
         let mut none = session::NoRecording;
         let recorder: &mut dyn Recorder<N, M, R> = match recording.as_mut().and_then(SessionRecording::recorder) {
             Some(r) => r,
