@@ -4,6 +4,7 @@
 use crate::config::Config;
 use crate::method::events::{Event, EventKind};
 use crate::method::planner::{Family, Run, Status, StopKind, StopReason, Variant};
+use crate::method::resolution::Resolution;
 use crate::method::theta_step::{Pair, ThetaMode, ThetaStats};
 use crate::model::{ControlSystem, CrossingKind, Watch};
 use crate::watch::Crossing;
@@ -103,6 +104,13 @@ pub struct RunJson {
     pub j_evaluations: usize,
     /// θ reached: Σ Δθ over the accepted steps.
     pub theta_reached: f64,
+    /// Accepted steps the linearly implicit ROS2 step took across the guarded flow's stiff layer
+    /// next to the watched set (adaptive, pole guard).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub stiff_steps: usize,
+    /// Costate sweeps spent watching for that layer (not in `j_evaluations`).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub stiff_probes: usize,
     /// Forward passes spent locating events (included in `k_evaluations` for adaptive runs, not
     /// for fixed ones).
     #[cfg_attr(feature = "serde", serde(default))]
@@ -114,6 +122,48 @@ pub struct RunJson {
     /// The events of the flow located in its steps, in θ order.
     #[cfg_attr(feature = "serde", serde(default))]
     pub events: Vec<EventJson>,
+    /// `--check-resolution`: whether the run solved again at a tighter θ-step has the same
+    /// outcome class (status, `reason_kind`, crossing labels); absent without the check.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+    pub resolved: Option<bool>,
+    /// `--check-resolution`: the second solve's outcome; absent without the check.
+    #[cfg_attr(feature = "serde", serde(default, skip_serializing_if = "Option::is_none"))]
+    pub resolution: Option<ResolutionJson>,
+}
+
+/// The second solve of a run (`--check-resolution`), as it appears in the JSON document.
+#[derive(Debug, Clone, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct ResolutionJson {
+    /// The tighter θ-step, as `--theta-step` writes it ("adaptive:0.0001").
+    pub theta_step: String,
+    /// How it ended.
+    pub status: Status,
+    /// Its stop reason's kind.
+    pub reason_kind: Option<StopKind>,
+    /// The labels of its final path's crossings, in order ("N", "S").
+    pub crossings: Vec<String>,
+    /// θ* where it ended on the watched set, else null.
+    pub theta_star: Option<f64>,
+    /// Its evaluations of K.
+    pub k_evaluations: usize,
+    /// Its updates.
+    pub iterations: usize,
+}
+
+impl ResolutionJson {
+    /// The JSON form of `r`, labelled by `watch`.
+    pub fn new(r: &Resolution, watch: Option<Watch>) -> Self {
+        Self {
+            theta_step: r.setting.to_string(),
+            status: r.class.status,
+            reason_kind: r.class.reason_kind,
+            crossings: r.class.crossings.iter().map(|&k| watch.map_or("", |w| w.label(k)).to_string()).collect(),
+            theta_star: r.theta_star,
+            k_evaluations: r.k_evaluations,
+            iterations: r.iterations,
+        }
+    }
 }
 
 /// A located event of the θ-flow, as it appears in the JSON document.
@@ -315,12 +365,13 @@ impl RunJson {
             k_evaluations: run.theta.k_evaluations,
             j_evaluations: run.theta.j_evaluations,
             theta_reached: run.theta.theta,
+            stiff_steps: run.theta.stiff_steps,
+            stiff_probes: run.theta.stiff_probes,
             event_evaluations: run.theta.event_evaluations,
-            theta_star: match run.reason {
-                Some(StopReason::EndsOnWatchedSet { theta, .. }) => Some(theta),
-                _ => None,
-            },
+            theta_star: run.theta_star(),
             events: run.events.iter().map(|e| EventJson::new(e, watch)).collect(),
+            resolved: run.resolution.as_ref().map(|r| r.resolved),
+            resolution: run.resolution.as_ref().map(|r| ResolutionJson::new(r, watch)),
         }
     }
 }
