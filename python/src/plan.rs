@@ -528,7 +528,7 @@ planning_keywords!(with_keywords {
     /// to the system's (`endoplan.systems()`). `target`, `q0` and `lambda0` take any 1-D sequence
     /// of numbers. `damping` is "none", "adaptive", "adaptive:EPS:MU_MAX" or a number μ;
     /// `theta_step` is "fixed" (the paper's step γ), "adaptive" or "adaptive:RTOL" (the flow (3.4)
-    /// with error control on λ; "adaptive-euler", "adaptive-heun", "adaptive-bs3" force the pair).
+    /// with error control on λ; "adaptive-euler", "adaptive-heun", "adaptive-bs3", "adaptive-bs3-newton" force the pair).
     /// A bad value raises `ValueError` with the CLI's message (which names the flag), a value
     /// of the wrong type or shape `TypeError` naming the keyword. Ctrl-C on the main thread raises
     /// `KeyboardInterrupt` after the current iteration.

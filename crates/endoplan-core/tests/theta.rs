@@ -236,7 +236,9 @@ fn the_fixed_step_guard_keeps_its_push_through_the_early_motion() {
 fn theta_step_values_are_parsed_written_back_and_bad_ones_refused() {
     let parse = |s: &str| s.parse::<ThetaStep>();
     assert_eq!(parse("fixed"), Ok(ThetaStep::Fixed));
-    assert_eq!(parse("adaptive"), Ok(ThetaStep::Adaptive { rtol: Defaults::THETA_RTOL, pair: Pair::HeunEuler }));
+    assert_eq!(parse("adaptive"), Ok(ThetaStep::Adaptive { rtol: Defaults::THETA_RTOL, pair: Pair::BogackiShampineNewton }));
+    assert_eq!(parse("adaptive:1e-2"), Ok(ThetaStep::Adaptive { rtol: 1e-2, pair: Pair::HeunEuler }));
+    assert_eq!(parse("adaptive:1e-3"), Ok(ThetaStep::Adaptive { rtol: 1e-3, pair: Pair::BogackiShampineNewton }));
     assert_eq!(parse("adaptive:1e-6"), Ok(ThetaStep::Adaptive { rtol: 1e-6, pair: Pair::BogackiShampine }));
     assert_eq!(parse("adaptive-euler:1e-6"), Ok(ThetaStep::Adaptive { rtol: 1e-6, pair: Pair::HeunEuler }));
     assert_eq!(parse("adaptive-heun"), Ok(ThetaStep::Adaptive { rtol: Defaults::THETA_RTOL, pair: Pair::Heun }));
@@ -353,8 +355,10 @@ fn the_papers_dc_flow_ends_on_the_pole_at_the_same_theta_star_as_it_is_resolved(
     assert_eq!(tight_labels, labels);
     assert_eq!(default_labels, labels);
     assert!((tight - resolved).abs() < 1e-3, "RTOL 1e-4 θ* {tight} vs resolved {resolved}");
-    // The default RTOL's global error in λ moves θ* by a few tenths (measured 16.218 vs 15.805).
-    assert!((default - resolved).abs() < 0.5, "default θ* {default} vs resolved {resolved}");
+    // The default RTOL's global error in λ moves θ* by about 4·RTOL (measured 15.8253 against
+    // 15.8049 at RTOL 5e-3; Bogacki–Shampine at 3e-4…3e-3: 4.2–4.6·RTOL). Within 1e-3 takes
+    // RTOL ≤ 2e-4, checked above at 1e-4.
+    assert!((default - resolved).abs() < 6.0 * Defaults::THETA_RTOL, "default θ* {default} vs resolved {resolved}");
 }
 
 #[test]

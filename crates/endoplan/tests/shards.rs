@@ -282,7 +282,7 @@ fn merge_refuses_shards_of_different_theta_steps() {
     assert_refused(
         d,
         &[fixed, adaptive, part3],
-        "adaptive-2.json: --theta-step adaptive:0.01",
+        "adaptive-2.json: --theta-step adaptive:0.005",
         "part-1.json's fixed: shards of different θ-steps do not merge",
     );
 }

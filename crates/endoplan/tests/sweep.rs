@@ -317,7 +317,7 @@ fn an_adaptive_sweep_reports_its_theta_step_margins_and_rejections_as_its_rows_s
     let extra = ["--theta-step", "adaptive", "--max-iter", "400", "--csv", csv.to_str().unwrap()];
     let doc = sweep_json(dir.path(), "s.json", &[&set[..], &extra[..]].concat());
     assert_eq!(doc["format_version"], 3);
-    assert_eq!(doc["sweep"]["theta_step"], "adaptive:0.01");
+    assert_eq!(doc["sweep"]["theta_step"], "adaptive:0.005", "the default RTOL, written back");
     let problems = doc["problems"].as_array().unwrap();
     for (a, s) in doc["summary"]["algorithms"].as_array().unwrap().iter().enumerate() {
         let runs: Vec<&Value> = problems.iter().map(|p| &p["runs"][a]).collect();

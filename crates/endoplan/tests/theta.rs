@@ -10,7 +10,7 @@ use assert_cmd::cargo::CommandCargoExt;
 fn the_json_of_an_adaptive_run_counts_its_steps_and_evaluations() {
     let out = Command::cargo_bin("endoplan")
         .expect("binary built")
-        .args(["--no-record", "--json", "--algorithm", "pinv+guard", "--theta-step", "adaptive", "--tol", "1e-8"])
+        .args(["--no-record", "--json", "--algorithm", "pinv+guard", "--theta-step", "adaptive:1e-2", "--tol", "1e-8"])
         .output()
         .expect("binary runs");
     let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -53,4 +53,33 @@ fn bad_theta_steps_get_one_line_and_exit_2() {
             assert!(out.stdout.is_empty(), "{bad} (sweep {sweep})");
         }
     }
+}
+
+/// `adaptive` at its default RTOL is Bogacki–Shampine with Newton's tail: once the controller
+/// proposes the full step γΔθ = 1 it goes on with Heun–Euler, whose full step is Newton's, so it
+/// reaches ‖e‖ ≤ 1e-8 in fewer evaluations than Bogacki–Shampine alone at the same RTOL, with
+/// the same steps until then, and its last steps are full ones at one evaluation each.
+#[test]
+fn the_default_adaptive_step_ends_with_newtons_full_steps() {
+    let run = |step: &str| {
+        let out = Command::cargo_bin("endoplan")
+            .expect("binary built")
+            .args(["--no-record", "--json", "--algorithm", "pinv", "--tol", "1e-8", "--theta-step", step])
+            .output()
+            .expect("binary runs");
+        let doc: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        doc["runs"][0].clone()
+    };
+    let (tail, bs3) = (run("adaptive"), run("adaptive-bs3:0.005"));
+    assert_eq!((tail["pair"].as_str(), tail["rtol"].as_f64()), (Some("bogacki-shampine-newton"), Some(5e-3)));
+    assert_eq!((tail["status"].as_str(), bs3["status"].as_str()), (Some("converged"), Some("converged")));
+    let k = |r: &serde_json::Value| r["k_evaluations"].as_u64().unwrap();
+    assert!(k(&tail) < k(&bs3), "with Newton's tail K = {}, Bogacki–Shampine alone {}", k(&tail), k(&bs3));
+    let steps = |r: &serde_json::Value| -> Vec<f64> {
+        r["delta_theta"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect()
+    };
+    let (a, b) = (steps(&tail), steps(&bs3));
+    let first_full = a.iter().position(|&d| 0.02 * d >= 1.0 - 1e-12).expect("a full step");
+    assert!(first_full > 0 && a[..first_full] == b[..first_full], "the same steps before the tail");
+    assert!(0.02 * a.last().unwrap() >= 1.0 - 1e-12, "the last step is Newton's: {a:?}");
 }

@@ -47,9 +47,11 @@ impl Defaults {
     pub const MAX_ITER: usize = 20_000;
     /// How θ is stepped: the paper's fixed step γ (`--theta-step fixed`).
     pub const THETA_STEP: ThetaStep = ThetaStep::Fixed;
-    /// RTOL of `--theta-step adaptive` without `:RTOL`: the loosest at which every run on the
-    /// paper's problem stays resolved enough to meet its goals (pinv to 1e-8 in 96 evaluations).
-    pub const THETA_RTOL: f64 = 1e-2;
+    /// RTOL of `--theta-step adaptive` without `:RTOL` (with Bogacki–Shampine and Newton's
+    /// tail): the loosest that gives the resolved flow's outcome class (RTOL 1e-8) on ≥ 99 % of
+    /// 100 random targets × the four inverses, at ≤ 2× the former default's K evaluations
+    /// (docs/theta-flow.md, "The default adaptive step").
+    pub const THETA_RTOL: f64 = 5e-3;
     /// `--check-resolution`: off (each run is solved once).
     pub const CHECK_RESOLUTION: bool = false;
     /// Which iterates the recording keeps in full.

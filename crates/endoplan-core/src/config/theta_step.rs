@@ -1,4 +1,4 @@
-//! `--theta-step fixed|adaptive[:RTOL]` (also `adaptive-euler|adaptive-heun|adaptive-bs3[:RTOL]`),
+//! `--theta-step fixed|adaptive[:RTOL]` (also `adaptive-euler|adaptive-heun|adaptive-bs3|adaptive-bs3-newton[:RTOL]`),
 //! parsed into [`ThetaStep`] by its `FromStr` and written back by its `Display`.
 
 use std::fmt;
@@ -12,7 +12,7 @@ use crate::method::theta_step::{Pair, ThetaStep, RTOL_RANGE};
 pub fn theta_step_forms() -> String {
     let (lo, hi) = RTOL_RANGE;
     format!(
-        "fixed, adaptive, or adaptive:RTOL with RTOL in [{lo:e}, {hi}] (also adaptive-euler, adaptive-heun, adaptive-bs3)"
+        "fixed, adaptive, or adaptive:RTOL with RTOL in [{lo:e}, {hi}] (also adaptive-euler, adaptive-heun, adaptive-bs3, adaptive-bs3-newton)"
     )
 }
 
@@ -21,7 +21,7 @@ impl FromStr for ThetaStep {
 
     /// `fixed`; `adaptive` (RTOL [`Defaults::THETA_RTOL`], the pair by [`ThetaStep::adaptive`]);
     /// `adaptive:RTOL` with RTOL in [`RTOL_RANGE`]; `adaptive-euler`, `adaptive-heun` and
-    /// `adaptive-bs3` (each with an optional `:RTOL`) force a pair.
+    /// `adaptive-bs3`, `adaptive-bs3-newton` (each with an optional `:RTOL`) force a pair.
     fn from_str(s: &str) -> Result<Self, ParseError> {
         let t = s.trim();
         let bad =

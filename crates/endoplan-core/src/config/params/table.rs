@@ -133,8 +133,8 @@ pub(crate) static PARAMS: [Param; ParamId::ALL.len()] = [
         scope: Scope::Plan,
         kind: Kind::Form(theta_step_forms), value_name: "fixed|adaptive[:RTOL]", unset: "",
         help: "How θ is stepped: fixed (the paper's λ ← λ − γJ#e) or adaptive (the flow dλ/dθ = −γJ#e integrated with \
-            error control on λ, RTOL 1e-2 unless given, steps γΔθ ≤ 1; adaptive-euler, adaptive-heun and \
-            adaptive-bs3 force the pair)",
+            error control on λ, RTOL 5e-3 unless given, steps γΔθ ≤ 1; adaptive-euler, adaptive-heun, \
+            adaptive-bs3 and adaptive-bs3-newton force the pair)",
     },
     Param {
         id: ParamId::CheckResolution,

@@ -61,7 +61,7 @@ impl Controller {
     }
 }
 
-/// The adaptive stepper: the pair, RTOL, the step-size controller (set at λ0), and whether the
+/// The adaptive stepper: the pair (Heun–Euler once a pair with Newton's tail has reached it), RTOL, the step-size controller (set at λ0), and whether the
 /// guarded flow's stiff layer has taken the steps over ([`stiff`]).
 pub(crate) struct AdaptiveStep {
     rtol: f64,
@@ -169,6 +169,12 @@ impl ThetaStepper for AdaptiveStep {
         }
         let stepping = Stepping { rtol, pair, tableau: &self.tableau, mode: mode.as_ref() };
         let accepted = advance(flow, &stepping, x, d, ctl, k).map_err(Failure::before)?;
+        if self.pair.newton_tail() && mode.is_none() && ctl.h >= MAX_STEP {
+            // Newton's tail (Pair::BogackiShampineNewton): Heun–Euler from here on.
+            self.pair = Pair::HeunEuler;
+            self.tableau = self.pair.tableau();
+            ctl.exponent = self.tableau.exponent;
+        }
         if mode.is_some() {
             flow.tally.theta.stiff_steps += 1;
         } else if accepted.end.is_none() {

@@ -34,7 +34,10 @@ pub const RTOL_RANGE: (f64, f64) = (1e-13, 1.0);
 pub const MAX_STEP: f64 = 1.0;
 /// The smallest step Δη = γΔθ tried before a run gives up.
 pub const MIN_STEP: f64 = 1e-12;
-/// RTOL below which `adaptive:RTOL` takes Bogacki–Shampine 3(2) rather than Heun–Euler.
+/// RTOL from which `adaptive:RTOL` takes Heun–Euler (below it, Bogacki–Shampine 3(2)).
+pub const HEUN_EULER_FROM: f64 = 1e-2;
+/// RTOL below which `adaptive:RTOL` takes Bogacki–Shampine 3(2) throughout; from it up to
+/// [`HEUN_EULER_FROM`], with Newton's tail ([`Pair::BogackiShampineNewton`]).
 pub const BS3_BELOW: f64 = 1e-3;
 
 /// How θ is stepped (`--theta-step`; parsed and written by its `FromStr` and `Display` in
@@ -83,12 +86,21 @@ impl ThetaStep {
         }
     }
 
-    /// `adaptive:RTOL`: the pair chosen by RTOL, Heun–Euler (advancing with Euler) down to
-    /// [`BS3_BELOW`], Bogacki–Shampine 3(2) below it (measured on the paper's problem:
-    /// Heun–Euler needs fewer evaluations at RTOL 1e-2, 96 against 157, and Bogacki–Shampine at
-    /// 1e-4, 412 against 798, and 5× fewer at 1e-6).
+    /// `adaptive:RTOL`: the pair chosen by RTOL: Heun–Euler (advancing with Euler) from
+    /// [`HEUN_EULER_FROM`], Bogacki–Shampine 3(2) with Newton's tail from [`BS3_BELOW`] up to it
+    /// (the default RTOL's band), Bogacki–Shampine 3(2) below. Measured (docs/theta-flow.md):
+    /// Heun–Euler needs the fewest evaluations at RTOL 1e-2 on the paper's problem (96 against
+    /// 157), but gives the resolved flow's outcome class on 100 random targets only 73–94 % of the
+    /// time; Bogacki–Shampine at 5e-3 gives it on 397 of 400 unguarded runs at ≤ 2× the K
+    /// evaluations; at 1e-4 it needs 412 evaluations against Heun–Euler's 798, and 5× fewer at 1e-6.
     pub fn adaptive(rtol: f64) -> ThetaStep {
-        let pair = if rtol >= BS3_BELOW { Pair::HeunEuler } else { Pair::BogackiShampine };
+        let pair = if rtol >= HEUN_EULER_FROM {
+            Pair::HeunEuler
+        } else if rtol >= BS3_BELOW {
+            Pair::BogackiShampineNewton
+        } else {
+            Pair::BogackiShampine
+        };
         ThetaStep::Adaptive { rtol, pair }
     }
 
@@ -118,14 +130,19 @@ impl ThetaStep {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Pair {
     /// Heun–Euler 2(1), advancing with Euler: one new evaluation per step, and the full step
-    /// Δη = 1 is Newton's (`adaptive-euler`, and `adaptive` for RTOL ≥ [`BS3_BELOW`]).
+    /// Δη = 1 is Newton's (`adaptive-euler`, and `adaptive:RTOL` for RTOL ≥ [`HEUN_EULER_FROM`]).
     HeunEuler,
     /// Heun–Euler 2(1), advancing with Heun (local extrapolation): two per step
     /// (`adaptive-heun`).
     Heun,
     /// Bogacki–Shampine 3(2), advancing with the third order: three per step (`adaptive-bs3`,
-    /// and `adaptive` for RTOL < [`BS3_BELOW`]).
+    /// and `adaptive:RTOL` for RTOL < [`BS3_BELOW`]).
     BogackiShampine,
+    /// Bogacki–Shampine 3(2) until the controller first proposes the full step Δη = 1, then
+    /// Heun–Euler, whose full step is the minimum-norm Newton step λ − J#e: where the flow has
+    /// become nearly linear, its tail converges quadratically at one evaluation per step, as
+    /// Heun–Euler's does (`adaptive-bs3-newton`, and `adaptive` at its default RTOL).
+    BogackiShampineNewton,
 }
 
 /// The coefficients of a pair in the variable η: stage i + 1 is at λ − Δη Σ_j a[i][j] d_j, the
@@ -139,7 +156,7 @@ pub(crate) struct Tableau {
 
 impl Pair {
     /// Every pair.
-    pub const ALL: [Pair; 3] = [Pair::HeunEuler, Pair::Heun, Pair::BogackiShampine];
+    pub const ALL: [Pair; 4] = [Pair::HeunEuler, Pair::Heun, Pair::BogackiShampine, Pair::BogackiShampineNewton];
 
     /// The `--theta-step` word that forces this pair.
     pub fn mode(self) -> &'static str {
@@ -147,23 +164,30 @@ impl Pair {
             Pair::HeunEuler => "adaptive-euler",
             Pair::Heun => "adaptive-heun",
             Pair::BogackiShampine => "adaptive-bs3",
+            Pair::BogackiShampineNewton => "adaptive-bs3-newton",
         }
     }
 
-    /// Its name in the JSON ("heun-euler", "heun", "bogacki-shampine").
+    /// Its name in the JSON ("heun-euler", "heun", "bogacki-shampine", "bogacki-shampine-newton").
     pub fn name(self) -> &'static str {
         match self {
             Pair::HeunEuler => "heun-euler",
             Pair::Heun => "heun",
             Pair::BogackiShampine => "bogacki-shampine",
+            Pair::BogackiShampineNewton => "bogacki-shampine-newton",
         }
+    }
+
+    /// Whether the pair goes on with Heun–Euler once the controller proposes the full step.
+    pub(crate) fn newton_tail(self) -> bool {
+        self == Pair::BogackiShampineNewton
     }
 
     pub(crate) fn tableau(self) -> Tableau {
         match self {
             Pair::HeunEuler => Tableau { a: &[&[1.0]], e: &[0.5, -0.5], exponent: 0.5 },
             Pair::Heun => Tableau { a: &[&[1.0], &[0.5, 0.5]], e: &[0.5, -0.5, 0.0], exponent: 0.5 },
-            Pair::BogackiShampine => Tableau {
+            Pair::BogackiShampine | Pair::BogackiShampineNewton => Tableau {
                 a: &[&[0.5], &[0.0, 0.75], &[2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0]],
                 e: &[-5.0 / 72.0, 1.0 / 12.0, 1.0 / 9.0, -1.0 / 8.0],
                 exponent: 1.0 / 3.0,
