@@ -13,6 +13,7 @@ mod interrupt;
 mod plan;
 mod plan_file;
 mod rrd;
+mod run;
 mod sweep;
 mod systems;
 
@@ -28,7 +29,7 @@ fn _endoplan(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan_file::load_plan, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_class::<plan::Plan>()?;
-    m.add_class::<plan::Run>()?;
+    m.add_class::<run::Run>()?;
     m.add_class::<sweep::Sweep>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     // Whether `save_rrd`, `to_rrd` and `show` work in this build (the cargo feature `rrd`).

@@ -50,9 +50,10 @@ const APP_LAYERS: &[Layer] = &[&["output"], &["sweep"], &["cli"]];
 const EXPLORER_LAYERS: &[Layer] =
     &[&["sink", "frame_stats"], &["fields"], &["worker", "sweep_tab"], &["controller"], &["app"], &["headless"]];
 /// The Python module's layers, bottom first: the conversions of arguments and results and
-/// Ctrl-C; the recordings (the application's recorders); the functions Python calls.
+/// Ctrl-C; the recordings (the application's recorders); a plan's run as Python sees it; the
+/// functions Python calls.
 const PYTHON_LAYERS: &[Layer] =
-    &[&["args", "convert", "interrupt"], &["rrd"], &["plan", "plan_file", "sweep", "systems"]];
+    &[&["args", "convert", "interrupt"], &["rrd"], &["run"], &["plan", "plan_file", "sweep", "systems"]];
 
 /// A crate of the workspace.
 struct Crate {
