@@ -6,7 +6,6 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 use rerun::external::re_log_types::StoreId;
-use rerun::external::re_viewer::external::re_log_channel::LogSender;
 use rerun::external::re_viewer::external::re_ui::{
     RecordingCommand, RecordingCommandKind, RecordingCommandSender as _,
 };
@@ -19,10 +18,11 @@ use rerun::external::re_viewer::{
 use rerun::external::tokio;
 
 use crate::controller::Controller;
-pub use crate::controller::DEBOUNCE;
+pub use crate::controller::{Pick, DEBOUNCE};
 use crate::fields::{FieldErrors, Fields};
 use crate::frame_stats::FrameStats;
-use crate::sweep_tab::{Sweep, SweepFields};
+pub use crate::panels::Tab;
+use crate::panels::{Action, Panel, View};
 use crate::worker::{Plan, Row};
 
 /// How the explorer starts.
@@ -55,30 +55,12 @@ impl Default for ExplorerOptions {
     }
 }
 
-/// The panel's tabs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Tab {
-    /// One plan of the fields.
-    Plan,
-    /// A small sweep of the fields' problem.
-    Sweep,
-}
-
-/// A click in a view, as the viewer reported it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Pick {
-    /// The entity clicked, or the view ("view: NAME") when nothing was hit.
-    pub what: String,
-    /// The clicked point in the view's space, when the click hit geometry.
-    pub position: Option<[f32; 3]>,
-}
-
 /// The explorer's window: the embedded viewer, the controller ([`Controller`]: the fields, the
-/// plans, live mode, the history), the sweep tab and the frame timing.
+/// plans, live mode, the history, the sweep), the panels ([`crate::panels`]) and the frame
+/// timing.
 pub struct ExplorerApp {
     viewer: re_viewer::App,
     _runtime: tokio::runtime::Runtime,
-    tx: LogSender,
     commands: CommandSender,
     ctx: egui::Context,
     options: ExplorerOptions,
@@ -93,10 +75,8 @@ pub struct ExplorerApp {
     last_frame: Option<Instant>,
     /// The tab shown.
     pub tab: Tab,
-    /// The sweep tab's fields.
-    pub sweep_fields: SweepFields,
-    /// The sweep tab's last sweep.
-    pub sweep: Option<Sweep>,
+    /// One panel per tab, in [`Tab::ALL`]'s order.
+    panels: Vec<Box<dyn Panel>>,
 }
 
 impl ExplorerApp {
@@ -132,12 +112,10 @@ impl ExplorerApp {
         let (tx, rx) = crate::sink::channel();
         viewer.add_log_receiver(rx);
         let o = &options;
-        let controller =
-            Controller::new(tx.clone(), cc.egui_ctx.clone(), o.fields.clone(), o.live, o.pick_plane, o.max_plans);
+        let controller = Controller::new(tx, cc.egui_ctx.clone(), o.fields.clone(), o.live, o.pick_plane, o.max_plans);
         Ok(Self {
             viewer,
             _runtime: runtime,
-            tx,
             commands,
             ctx: cc.egui_ctx.clone(),
             options,
@@ -148,8 +126,7 @@ impl ExplorerApp {
             logic_time: Duration::ZERO,
             last_frame: None,
             tab: Tab::Plan,
-            sweep_fields: SweepFields::default(),
-            sweep: None,
+            panels: Tab::ALL.iter().map(|t| t.panel()).collect(),
         })
     }
 
@@ -165,12 +142,12 @@ impl ExplorerApp {
 
     /// The store id of the last sweep's recording, once it exists.
     pub fn sweep_store_id(&self) -> Option<StoreId> {
-        self.sweep.as_ref().and_then(|s| s.shared.lock().store_id.clone())
+        self.controller.sweep_store_id()
     }
 
     /// Whether a sweep is running.
     pub fn is_sweeping(&self) -> bool {
-        self.sweep.as_ref().is_some_and(|s| !s.is_finished())
+        self.controller.is_sweeping()
     }
 
     /// Whether a plan has finished and its data has reached the viewer.
@@ -214,32 +191,58 @@ impl ExplorerApp {
     fn handle_pick(&mut self, pick: &Pick) {
         let Some([x, y, _]) = pick.position else { return };
         if self.tab == Tab::Sweep && pick.what.ends_with("/targets") {
-            let Some(t) = self.sweep.as_ref().and_then(|s| s.target_near(f64::from(x), f64::from(y))) else { return };
-            self.tab = Tab::Plan;
-            self.controller.open_target(&t);
+            if self.controller.open_sweep_target(f64::from(x), f64::from(y)) {
+                self.tab = Tab::Plan;
+            }
             return;
         }
         self.controller.pick_ground(x, y);
     }
 
-    /// Starts the sweep tab's sweep of the plan tab's problem (stopping a running one).
-    pub fn start_sweep(&mut self) -> Result<(), String> {
-        let base = self.controller.fields.check().map_err(|_| "fix the plan tab's red fields first".to_string())?;
-        let request = self.sweep_fields.request(&base.request)?;
-        if let Some(old) = &self.sweep {
-            old.stop();
+    /// Carries out what a panel asked for; failures become notes in the panel ("error: …").
+    pub fn execute(&mut self, action: Action) {
+        let c = &mut self.controller;
+        let outcome = match action {
+            Action::Plan => c.start_plan().map_err(|e| e.into_values().next().unwrap_or_default()),
+            Action::OpenPlan(path) => c.open_plan(&path),
+            Action::SavePlan(path) => c.save_plan(&path),
+            Action::Export(stem) => c.export(&stem).map(|_| ()),
+            Action::RunSweep => c.start_sweep(),
+            Action::CopyCommands => c.commands().map(|(line, python)| {
+                self.ctx.copy_text(format!("{line}\n{python}\n"));
+                c.notes.push("copied the command line and the Python call".into());
+            }),
+            other => {
+                self.execute_infallible(other);
+                Ok(())
+            }
+        };
+        if let Err(e) = outcome {
+            self.controller.notes.push(format!("error: {e}"));
         }
-        let what = [self.sweep_fields.grid.trim(), self.sweep_fields.random.trim()]
-            .iter()
-            .zip(["grid", "random"])
-            .filter(|(v, _)| !v.is_empty())
-            .map(|(v, k)| format!("{k} {v}"))
-            .collect::<Vec<_>>()
-            .join(" + ");
-        let runs = base.request.algorithm.to_string().replace(',', ", ");
-        let name = format!("sweep · {} · {what} · {runs}", base.request.system);
-        self.sweep = Some(Sweep::start(request, name, self.tx.clone(), self.ctx.clone()));
-        Ok(())
+    }
+
+    /// The actions that cannot fail.
+    fn execute_infallible(&mut self, action: Action) {
+        let c = &mut self.controller;
+        match action {
+            Action::Stop => c.stop(),
+            Action::StopSweep => c.stop_sweep(),
+            Action::Reset => c.fields = Fields::default(),
+            Action::Preset(p) => c.apply_preset(p),
+            Action::SaveRecording(id) => self.save_plan(id),
+            Action::Restore(i) => {
+                if let Some(id) = c.restore(i) {
+                    self.show_plan(&id);
+                }
+            }
+            Action::Plan
+            | Action::OpenPlan(_)
+            | Action::SavePlan(_)
+            | Action::Export(_)
+            | Action::RunSweep
+            | Action::CopyCommands => {}
+        }
     }
 
     /// Per frame: picks from the viewer, then the controller's poll; the recordings it drops
@@ -309,9 +312,13 @@ impl eframe::App for ExplorerApp {
         }
         let planning = self.is_planning();
         self.poll();
+        let mut actions = Vec::new();
         egui::Panel::left("endoplan_panel").default_size(360.0).resizable(false).show(ui, |ui| {
-            crate::app::panel_ui(self, ui);
+            self.panel_ui(ui, &mut actions);
         });
+        for action in actions {
+            self.execute(action);
+        }
         self.stats.own.push(t0.elapsed().as_secs_f64() * 1e3);
         self.viewer.ui(ui, frame);
         self.stats.record(self.logic_time + t0.elapsed(), planning);
@@ -335,5 +342,20 @@ impl eframe::App for ExplorerApp {
     }
 }
 
-pub mod panel_view;
-pub use panel_view::panel_ui;
+impl ExplorerApp {
+    /// The control panel: the title, the tabs' buttons, the shown tab's panel.
+    fn panel_ui(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        ui.add_space(6.0);
+        ui.heading("endoplan explorer");
+        ui.horizontal(|ui| {
+            for &t in Tab::ALL {
+                ui.selectable_value(&mut self.tab, t, t.title());
+            }
+        });
+        let view = View { stats: &self.stats, last_pick: self.picked.last() };
+        let i = Tab::ALL.iter().position(|t| *t == self.tab).unwrap_or(0);
+        if let Some(panel) = self.panels.get_mut(i) {
+            panel.ui(ui, &mut self.controller, &view, actions);
+        }
+    }
+}

@@ -1,37 +1,57 @@
 //! The explorer's controller, without UI or viewer: the request being edited ([`Fields`]), the
 //! plan lifecycle (start, stop, the plans being cancelled), live mode (re-plan [`DEBOUNCE`] after
-//! the last change), the history of kept plans bounded by `max_plans`, and ground clicks → target.
-//! The window ([`crate::app`]) hosts the viewer and draws the panels; it feeds the controller the
-//! clicks and carries out what [`Controller::poll`] returns (the recordings to close).
+//! the last change), the history of kept plans bounded by `max_plans` (a click restores a plan's
+//! fields), plan files (open, save), the command line and Python call of the fields, the export
+//! of the shown run, the sweep tab's sweep, and clicks → target.
+//! The window ([`crate::app`]) hosts the viewer and draws the panels ([`crate::panels`]); it
+//! feeds the controller the clicks and carries out what [`Controller::poll`] returns (the
+//! recordings to close).
 
-use std::collections::VecDeque;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use endoplan::cli::plan_file;
+use endoplan_core::config::{Defaults, Request};
 use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::re_log_channel::LogSender;
 
+use crate::fields::command::{command_line, python_call};
 use crate::fields::{Checked, FieldErrors, Fields};
+use crate::sweep_tab::{Sweep, SweepFields};
 use crate::worker::{Plan, PlanSpec, Row};
+
+pub mod history;
+pub mod presets;
+
+use history::{History, Kept};
+use presets::Preset;
 
 /// Live mode waits this long after the last change before it re-plans.
 pub const DEBOUNCE: Duration = Duration::from_millis(150);
 
-/// The plans, the fields being edited, live mode and the history.
+/// A click in a view, as the viewer reported it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pick {
+    /// The entity clicked, or the view ("view: NAME") when nothing was hit.
+    pub what: String,
+    /// The clicked point in the view's space, when the click hit geometry.
+    pub position: Option<[f32; 3]>,
+}
+
+/// The plans, the fields being edited, live mode, the history and the sweep.
 pub struct Controller {
     tx: LogSender,
     ctx: egui::Context,
     /// Log a pickable ground plane with every plan.
     pick_plane: bool,
-    /// Most plans kept; the oldest recordings are closed.
-    max_plans: usize,
     /// The fields as typed.
     pub fields: Fields,
     /// The current (running or last) plan.
     pub plan: Option<Plan>,
     retiring: Vec<Plan>,
-    history: VecDeque<StoreId>,
-    /// Notes shown in the panel (dropped plans, cancel latencies).
+    history: History,
+    /// Notes shown in the panel (dropped plans, cancel latencies, files written).
     pub notes: Vec<String>,
     /// Re-plan when a click sets the target.
     pub replan_on_pick: bool,
@@ -39,6 +59,12 @@ pub struct Controller {
     pub live: bool,
     /// Live mode: time from a change of the fields to its plan's end, one per finished plan.
     pub live_latencies: Vec<Duration>,
+    /// The preset last applied (its expected outcome is shown beside the live result).
+    pub preset: Option<Preset>,
+    /// The sweep tab's fields.
+    pub sweep_fields: SweepFields,
+    /// The sweep tab's last sweep.
+    pub sweep: Option<Sweep>,
     /// The fields of the last plan started (live mode compares with them).
     planned: Option<Fields>,
     /// The fields as last seen by `poll` (a difference is a change).
@@ -63,15 +89,17 @@ impl Controller {
             tx,
             ctx,
             pick_plane,
-            max_plans,
             fields,
             plan: None,
             retiring: Vec::new(),
-            history: VecDeque::new(),
+            history: History::new(max_plans),
             notes: Vec::new(),
             replan_on_pick: true,
             live,
             live_latencies: Vec::new(),
+            preset: None,
+            sweep_fields: SweepFields::default(),
+            sweep: None,
             planned: None,
             last_seen: None,
             changed_at: None,
@@ -94,9 +122,14 @@ impl Controller {
         self.plan.as_ref().map(|p| p.shared.lock().rows.clone()).unwrap_or_default()
     }
 
-    /// The kept plans' recordings, oldest first (at most `max_plans`).
-    pub fn history(&self) -> impl Iterator<Item = &StoreId> {
-        self.history.iter()
+    /// The current plan's recording, once it exists.
+    pub fn store_id(&self) -> Option<StoreId> {
+        self.plan.as_ref().and_then(|p| p.shared.lock().store_id.clone())
+    }
+
+    /// The kept plans, oldest first (at most `max_plans`).
+    pub fn history(&self) -> &History {
+        &self.history
     }
 
     /// Starts a plan of the fields (cancelling a running one); the fields' errors otherwise.
@@ -120,6 +153,19 @@ impl Controller {
         }
     }
 
+    /// Puts the fields of the `i`-th kept plan (oldest first) back into the panel; its recording.
+    pub fn restore(&mut self, i: usize) -> Option<StoreId> {
+        let kept = self.history.get(i)?.clone();
+        self.fields = kept.fields;
+        Some(kept.store_id)
+    }
+
+    /// Applies `preset`: its fields (the system's defaults for the rest), and its expectation.
+    pub fn apply_preset(&mut self, preset: Preset) {
+        self.fields = preset.fields();
+        self.preset = Some(preset);
+    }
+
     /// A click on the ground at (x, y): sets the target's first two coordinates (and re-plans).
     pub fn pick_ground(&mut self, x: f32, y: f32) {
         if self.fields.target.len() < 2 {
@@ -138,30 +184,107 @@ impl Controller {
         let _ = self.start_plan();
     }
 
+    /// Reads the plan file `path` (a plan document, or the plan a `--json` document or an .rrd
+    /// recording carries, as `endoplan --plan` reads it) into the fields; the CLI's one-line
+    /// error otherwise (the fields are left as they were).
+    pub fn open_plan(&mut self, path: &Path) -> Result<(), String> {
+        let plan = plan_file::read(path).map_err(|e| e.to_string())?;
+        let mut request = Request::default();
+        plan.apply_to_request(&mut request).map_err(|e| format!("--plan {}: {e}", path.display()))?;
+        let mut fields = Fields::from_request(&request, Defaults::RECORD_EVERY);
+        fields.record_every = self.fields.record_every.clone();
+        self.fields = fields;
+        self.notes.push(format!("opened the plan {}", path.display()));
+        Ok(())
+    }
+
+    /// Writes the fields' plan to `path` as a plan document (`endoplan --plan FILE` runs it),
+    /// atomically; the fields' first error or the CLI's one-line error otherwise.
+    pub fn save_plan(&mut self, path: &Path) -> Result<(), String> {
+        let checked = self.fields.check().map_err(first_error)?;
+        let plan = endoplan_core::plan::Plan::of_request(&checked.request);
+        plan_file::write(path, &plan).map_err(|e| e.to_string())?;
+        self.notes.push(format!("saved the plan to {}", path.display()));
+        Ok(())
+    }
+
+    /// The `endoplan …` line and the Python call that reproduce the fields' plan.
+    pub fn commands(&self) -> Result<(String, String), String> {
+        let checked = self.fields.check().map_err(first_error)?;
+        Ok((command_line(&checked.request, checked.record_every), python_call(&checked.request)))
+    }
+
+    /// Writes the shown run (the current plan, once finished) to `stem`.json (the CLI's JSON
+    /// document with each run's final path and per-iteration ‖e‖ and margin), `stem`.path.csv
+    /// and `stem`.iterations.csv; the files written, or why not.
+    pub fn export(&mut self, stem: &Path) -> Result<Vec<PathBuf>, String> {
+        let plan = self.plan.as_ref().ok_or("no plan to export yet")?;
+        let export = plan.shared.lock().export.clone().ok_or("the plan has not finished: nothing to export yet")?;
+        let written = export.write(stem).map_err(|e| e.to_string())?;
+        let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+        self.notes.push(format!("exported {}", names.join(", ")));
+        Ok(written)
+    }
+
+    /// Starts the sweep tab's sweep of the plan tab's problem (stopping a running one).
+    pub fn start_sweep(&mut self) -> Result<(), String> {
+        let base = self.fields.check().map_err(|_| "fix the plan tab's red fields first".to_string())?;
+        let request = self.sweep_fields.request(&base.request)?;
+        self.stop_sweep();
+        let what = [self.sweep_fields.grid.trim(), self.sweep_fields.random.trim()]
+            .iter()
+            .zip(["grid", "random"])
+            .filter(|(v, _)| !v.is_empty())
+            .map(|(v, k)| format!("{k} {v}"))
+            .collect::<Vec<_>>()
+            .join(" + ");
+        let runs = base.request.algorithm.to_string().replace(',', ", ");
+        let name = format!("sweep · {} · {what} · {runs}", base.request.system);
+        self.sweep = Some(Sweep::start(request, name, self.tx.clone(), self.ctx.clone()));
+        Ok(())
+    }
+
+    /// Asks the running sweep to stop (never waits).
+    pub fn stop_sweep(&self) {
+        if let Some(s) = &self.sweep {
+            s.stop();
+        }
+    }
+
+    /// Whether a sweep is running.
+    pub fn is_sweeping(&self) -> bool {
+        self.sweep.as_ref().is_some_and(|s| !s.is_finished())
+    }
+
+    /// The store id of the last sweep's recording, once it exists.
+    pub fn sweep_store_id(&self) -> Option<StoreId> {
+        self.sweep.as_ref().and_then(|s| s.shared.lock().store_id.clone())
+    }
+
+    /// A click at (x, y) on a sweep map's target marker: opens the problem there as a single
+    /// plan; whether there was one.
+    pub fn open_sweep_target(&mut self, x: f64, y: f64) -> bool {
+        let Some(t) = self.sweep.as_ref().and_then(|s| s.target_near(x, y)) else { return false };
+        self.open_target(&t);
+        true
+    }
+
     /// Per frame at `now`: live re-plans, ended plans, the history's bound. Returns the
     /// recordings dropped from the history, for the viewer to close.
     pub fn poll(&mut self, now: Instant) -> Vec<StoreId> {
         self.poll_live(now);
         self.reap_retiring();
-        if let Some(p) = self.plan.as_mut() {
-            p.reap();
-            let id = p.shared.lock().store_id.clone();
-            if let Some(id) = id.filter(|id| !self.history.contains(id)) {
-                self.history.push_back(id);
-            }
+        let Some(p) = self.plan.as_mut() else { return Vec::new() };
+        p.reap();
+        let id = p.shared.lock().store_id.clone().filter(|id| !self.history.contains(id));
+        let (Some(store_id), Some(fields)) = (id, self.planned.clone()) else { return Vec::new() };
+        let dropped = self.history.push(Kept { store_id, name: p.name.clone(), fields });
+        let max = self.history.max();
+        for old in &dropped {
+            let id = old.store_id.recording_id();
+            self.notes.push(format!("dropped the oldest plan (at most {max} are kept): recording {id}"));
         }
-        let mut dropped = Vec::new();
-        while self.history.len() > self.max_plans {
-            if let Some(old) = self.history.pop_front() {
-                self.notes.push(format!(
-                    "dropped the oldest plan (at most {} are kept): recording {}",
-                    self.max_plans,
-                    old.recording_id()
-                ));
-                dropped.push(old);
-            }
-        }
-        dropped
+        dropped.into_iter().map(|k| k.store_id).collect()
     }
 
     /// Notes the cancel latencies of the plans being cancelled, and forgets the ended ones.
@@ -203,6 +326,11 @@ impl Controller {
             let _ = self.start_plan();
         }
     }
+}
+
+/// The first of the fields' errors (the one a one-line message shows).
+fn first_error(errors: FieldErrors) -> String {
+    errors.into_values().next().unwrap_or_else(|| "the fields are not valid".into())
 }
 
 #[cfg(test)]

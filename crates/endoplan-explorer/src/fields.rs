@@ -14,6 +14,8 @@ use endoplan_core::model::SpeedHooks;
 use endoplan_core::sweep::spec::parse_box;
 use endoplan_core::systems::{registry, with_system, SystemKey, Visit};
 
+pub mod command;
+
 /// Most runs of one plan (the CLI's `--algorithm` takes 1 to 4).
 pub const RUN_SLOTS: usize = config::RUNS_MAX;
 
@@ -268,7 +270,7 @@ impl Fields {
         let (Some(request), Some(record_every), true) = (request, record_every, errors.is_empty()) else {
             return Err(errors);
         };
-        if let Err(e) = with_system(request.system, Validate(&request)) {
+        if let Err(e) = validate(&request) {
             errors.insert(Field::of_param(e.flag()), e.to_string());
             return Err(errors);
         }
@@ -402,6 +404,12 @@ impl Note<'_> {
     {
         text.trim().parse::<T>().map_or_else(|e| self.fail(field, format!("--{flag} '{}': {e}", text.trim())), Some)
     }
+}
+
+/// Validates `request` for its system, as the CLI does (`validate_for`): the error names the
+/// parameter in the CLI's words.
+pub fn validate(request: &Request) -> Result<(), ConfigError> {
+    with_system(request.system, Validate(request))
 }
 
 /// Validates a request for its system (the CLI's `validate_for`).

@@ -86,7 +86,9 @@ pub struct ShotReport {
     pub table: String,
 }
 
-/// Presses Plan, steps until the runs are done and in the viewer, renders one frame to `path`.
+/// Presses Plan, steps until the runs are done and in the viewer, renders one frame to `path`
+/// (its directory must exist: the binary checks it before planning, as the CLI checks its
+/// outputs).
 pub fn screenshot(
     path: &Path,
     size: egui::Vec2,
@@ -111,9 +113,6 @@ pub fn screenshot(
     }
     h.step();
     let image = h.render().map_err(HeadlessError::Picture)?;
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| HeadlessError::Picture(format!("{}: {e}", dir.display())))?;
-    }
     image.save(path).map_err(|e| HeadlessError::Picture(format!("{}: {e}", path.display())))?;
     let app = h.state();
     let table = app

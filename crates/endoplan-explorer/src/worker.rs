@@ -8,6 +8,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use endoplan::cli::plan_file;
 use endoplan::output::presentation::{self, Presentation, Visit};
 use endoplan::output::recording::{blueprint, view_props, RerunRecorder};
 use endoplan_core::config::{Config, RecordEvery, Request};
@@ -21,6 +22,7 @@ use rerun::external::re_viewer::external::parking_lot::Mutex;
 use rerun::external::re_viewer::external::re_log_channel::LogSender;
 use rerun::{Color, Mesh3D, RecordingStream, RecordingStreamBuilder};
 
+use crate::export::{Export, IterationPoint, Trace};
 use crate::sink::ViewerSink;
 
 /// What a plan is: the validated request, what its recording keeps, its name.
@@ -81,6 +83,8 @@ pub struct Shared {
     pub finished_at: Option<Instant>,
     /// Why the plan could not run.
     pub error: Option<String>,
+    /// The finished plan's document, paths and iterations (for the panel's Export).
+    pub export: Option<Export>,
 }
 
 /// A running (or finished) plan.
@@ -206,19 +210,25 @@ impl Visit for JobFor {
     {
         let Self { job, request } = self;
         let config = request.validate_for(sys).map_err(|e| e.to_string())?;
+        let plan = endoplan_core::plan::Plan::of_request(&request);
         let rec = open_stream(&job.name, job.tx.clone(), &config)?;
         {
             let mut s = job.shared.lock();
             s.store_id = rec.store_info().map(|i| i.store_id);
             s.rows = config.runs.iter().map(|r| Row::queued(&r.name)).collect();
         }
+        // The recording carries its plan, as the CLI's do (`endoplan --plan saved.rrd`).
+        rec.log_static(plan_file::PLAN_ENTITY, &rerun::TextDocument::new(plan.to_toml())).map_err(|e| e.to_string())?;
         if job.pick_plane {
             log_pick_planes(&rec, &config).map_err(|e| e.to_string())?;
         }
         let mut recorder = RerunRecorder::new(rec.clone(), &config, job.record_every);
-        let mut live = Live { inner: &mut recorder, job: &job, cancelled: false };
-        let _outcome = session::run(&config, &mut live);
+        let mut live = Live { inner: &mut recorder, job: &job, cancelled: false, iterations: Vec::new() };
+        let outcome = session::run(&config, &mut live);
+        let iterations = std::mem::take(&mut live.iterations);
         job.shared.lock().computed_at = Some(Instant::now());
+        let export = export_of(&config, &outcome, &plan, iterations);
+        job.shared.lock().export = export;
         let error = recorder.into_error();
         // Everything is in the viewer once the channel's flush marker has been processed.
         let flushed = rec.flush_with_timeout(Duration::from_secs(30));
@@ -229,6 +239,26 @@ impl Visit for JobFor {
             (None, Ok(())) => Ok(()),
         }
     }
+}
+
+/// The export of a finished plan: the CLI's `--json` document of it (with its `plan`, as
+/// `endoplan --json` writes it) and each run's path and iterations.
+fn export_of<S, const N: usize, const M: usize, const R: usize>(
+    config: &Config<S, N, M, R>,
+    outcome: &session::Outcome<N, M, R>,
+    plan: &endoplan_core::plan::Plan,
+    mut iterations: Vec<Vec<IterationPoint>>,
+) -> Option<Export>
+where
+    S: SpeedHooks<N, M, R>,
+{
+    let mut document = serde_json::to_value(outcome.document(config)).ok()?;
+    document.as_object_mut()?.insert("plan".into(), plan_file::json(plan));
+    iterations.resize(outcome.runs.len(), Vec::new());
+    let traces = outcome.runs.iter().zip(iterations).map(|(r, its)| Trace::of_run(r, its)).collect();
+    let info = config.system.info();
+    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect();
+    Some(Export { document, state: names(info.state), controls: names(info.controls), traces })
 }
 
 /// A new recording on the viewer's channel, with the CLI's blueprint.
@@ -294,6 +324,8 @@ struct Live<'a, const N: usize, const M: usize, const R: usize> {
     inner: &'a mut dyn Recorder<N, M, R>,
     job: &'a Job,
     cancelled: bool,
+    /// Every iteration of every run (by run index), for the export.
+    iterations: Vec<Vec<IterationPoint>>,
 }
 
 impl<const N: usize, const M: usize, const R: usize> Live<'_, N, M, R> {
@@ -310,6 +342,12 @@ impl<const N: usize, const M: usize, const R: usize> Live<'_, N, M, R> {
 impl<const N: usize, const M: usize, const R: usize> Recorder<N, M, R> for Live<'_, N, M, R> {
     fn iteration(&mut self, index: usize, run: &RunSpec, record: &IterationRecord<'_, N, M, R>) -> ControlFlow<()> {
         let flow = self.inner.iteration(index, run, record);
+        if self.iterations.len() <= index {
+            self.iterations.resize(index + 1, Vec::new());
+        }
+        let point =
+            IterationPoint { iteration: record.index, error_norm: record.error_norm, min_margin: record.min_margin };
+        self.iterations[index].push(point);
         self.update(index, |row| {
             row.status = "running".into();
             row.iteration = record.index;

@@ -9,9 +9,9 @@ use endoplan_core::config::{Request, RunList};
 use endoplan_core::model::SpeedHooks;
 use endoplan_core::session::{self, NoRecording};
 use endoplan_core::systems::{with_system, Visit};
-use endoplan_explorer::app::panel_view::TABLE_HEADER;
 use endoplan_explorer::app::{Pick, Tab};
 use endoplan_explorer::headless::{harness, step_until};
+use endoplan_explorer::panels::single::TABLE_HEADER;
 use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui::{self, accesskit::Role, Key, Modifiers};
 use rerun::external::re_viewer::MainThreadToken;
@@ -314,10 +314,10 @@ fn the_sweep_tab_runs_a_grid_and_a_click_on_a_target_opens_it_as_a_plan() {
     h.get_by_label("Run sweep").click();
     h.step();
     let done = |h: &Harness<'_, ExplorerApp>| {
-        h.state().sweep.as_ref().is_some_and(|s| s.is_finished()) && h.state().is_idle_and_ingested()
+        h.state().controller.sweep.as_ref().is_some_and(|s| s.is_finished()) && h.state().is_idle_and_ingested()
     };
     assert!(step_until(&mut h, TIMEOUT, done), "the sweep did not finish");
-    let sweep = h.state().sweep.as_ref().expect("a sweep");
+    let sweep = h.state().controller.sweep.as_ref().expect("a sweep");
     let (results, error) = {
         let shared = sweep.shared.lock();
         (shared.results.clone(), shared.error.clone())
@@ -376,4 +376,56 @@ fn beyond_max_plans_the_oldest_plan_is_closed_with_a_note() {
     h.step();
     h.step();
     assert_eq!(h.state().viewer().active_recording_id(), Some(&stores[1]), "the second plan is still there");
+}
+
+/// The round trip in the window: a plan file opened through the panel plans to the CLI's JSON of
+/// that plan; a click on the first plan in the history puts its fields back; Export writes the
+/// files.
+#[test]
+fn an_opened_plan_plans_to_the_clis_table_and_a_history_click_restores_it() {
+    let dir = std::env::temp_dir().join(format!("endoplan-explorer-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a directory");
+    let request = Request {
+        target: Some(vec![1.1, 0.6, -0.5]),
+        algorithm: "pinv,dc+guard".parse::<RunList>().expect("runs"),
+        max_iter: 60,
+        ..Request::default()
+    };
+    let path = dir.join("opened.toml");
+    std::fs::write(&path, endoplan_core::plan::Plan::of_request(&request).to_toml()).expect("a plan file");
+    let mut h = new_harness(ExplorerOptions::default());
+    type_into(&mut h, "plan file", &path.display().to_string());
+    h.get_by_label("Open plan").click();
+    h.step();
+    h.step();
+    let opened = h.state().controller.fields.clone();
+    let info = endoplan_core::systems::registry::info(request.system);
+    let full = Request { q0: Some(info.q0.clone()), horizon: Some(info.horizon), ..request.clone() };
+    assert_eq!(opened.check().expect("valid").request, full, "the opened plan's request");
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    h.step();
+    let expected = with_system(request.system, CliJson(request.clone()));
+    assert_eq!(table(&h), expected, "the table against the CLI's JSON of the opened plan");
+
+    type_into(&mut h, "target x", "1.4");
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the second plan did not finish");
+    h.step();
+    assert_eq!(h.state().controller.history().len(), 2);
+    let first = h.state().controller.history().get(0).expect("the first plan").name.clone();
+    h.get_by_label(&first).click();
+    h.step();
+    h.step();
+    assert_eq!(h.state().controller.fields, opened, "the history click restores the first plan's fields");
+
+    type_into(&mut h, "export to", &dir.join("shown").display().to_string());
+    h.get_by_label("Export").click();
+    h.step();
+    for suffix in [".json", ".path.csv", ".iterations.csv"] {
+        assert!(dir.join(format!("shown{suffix}")).exists(), "no shown{suffix}: {:?}", h.state().controller.notes);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -227,24 +227,28 @@ fn print_stdout(text: &str) -> Result<(), std::io::Error> {
     }
 }
 
+/// A clap error as the exit-code table has it: `--help` and `--version` print and exit 0; a bad
+/// flag or value prints one line and exits 2. clap's errors span several lines: those before the
+/// blank line (the problem and any "[possible values: …]") are joined into one, and the "For
+/// more information" tip is dropped. The explorer's command line uses it too.
+pub fn clap_failure(e: &clap::Error) -> Exit {
+    if !e.use_stderr() {
+        let _ = e.print();
+        return Exit::Done;
+    }
+    let text = e.to_string();
+    let line: Vec<&str> = text.lines().map(str::trim).take_while(|l| !l.is_empty()).collect();
+    eprintln!("{}", line.join(" "));
+    Exit::BadInput
+}
+
 /// The `endoplan` command: parses the arguments, runs, and returns the exit code of the table
 /// ([`crate::cli::exit`]); every error is one line on stderr.
 pub fn main() -> ExitCode {
     let parsed = Cli::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
     let (mut cli, matches) = match parsed {
         Ok(parsed) => parsed,
-        Err(e) => {
-            if !e.use_stderr() {
-                let _ = e.print();
-                return Exit::Done.into();
-            }
-            // clap's errors span several lines: join those before the blank line (the problem and
-            // any "[possible values: …]") into one, and drop the "For more information" tip.
-            let text = e.to_string();
-            let line: Vec<&str> = text.lines().map(str::trim).take_while(|l| !l.is_empty()).collect();
-            eprintln!("{}", line.join(" "));
-            return Exit::BadInput.into();
-        }
+        Err(e) => return clap_failure(&e).into(),
     };
     if let Err(e) = resolve_plans(&mut cli, &matches) {
         eprintln!("error: {e}");

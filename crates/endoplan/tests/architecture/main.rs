@@ -45,10 +45,19 @@ const CORE_LAYERS: &[Layer] = &[
 /// The application's layers, bottom first (the core is below all of them).
 const APP_LAYERS: &[Layer] = &[&["output"], &["sweep"], &["cli"]];
 /// The explorer's layers, bottom first: the viewer's log channel and frame timing; the panel's
-/// logic without UI; a plan or a sweep on a thread; the controller without UI (plans, live mode,
-/// history); the window; the headless harness.
-const EXPLORER_LAYERS: &[Layer] =
-    &[&["sink", "frame_stats"], &["fields"], &["worker", "sweep_tab"], &["controller"], &["app"], &["headless"]];
+/// logic without UI and a finished plan's export; a plan or a sweep on a thread; the controller
+/// without UI (plans, live mode, history, plan files, the sweep); the panels, one per tab, which
+/// draw from the controller and return actions; the window, which carries them out; the headless
+/// harness.
+const EXPLORER_LAYERS: &[Layer] = &[
+    &["sink", "frame_stats"],
+    &["fields", "export"],
+    &["worker", "sweep_tab"],
+    &["controller"],
+    &["panels"],
+    &["app"],
+    &["headless"],
+];
 /// The Python module's layers, bottom first: the conversions of arguments and results and
 /// Ctrl-C; the recordings (the application's recorders); the functions Python calls.
 const PYTHON_LAYERS: &[Layer] =
@@ -96,9 +105,7 @@ const CRATES: &[Crate] = &[
         dir: "crates/endoplan-explorer",
         layers: EXPLORER_LAYERS,
         uses: &["endoplan-core", "endoplan"],
-        // The window's panel is drawn by a child of the app that reads the app's state; issue 23
-        // (item 5) splits the app into a UI-free controller and one file per panel.
-        known: &["circle: app → app::panel_view → app"],
+        known: &[],
     },
     Crate {
         package: "endoplan-py",

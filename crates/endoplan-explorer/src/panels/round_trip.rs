@@ -1,0 +1,121 @@
+//! The single plan's round trip: presets with their expected outcome beside the live result,
+//! plan files (Open plan / Save plan), the command line and Python call of the fields (Copy
+//! command), the export of the shown run, and the history of kept plans (a click restores one).
+
+use std::path::PathBuf;
+
+use rerun::external::re_viewer::external::egui;
+
+use crate::controller::presets::Preset;
+use crate::controller::Controller;
+use crate::panels::interface::Action;
+use crate::panels::widgets::{error_text, plain_field};
+use crate::worker::Row;
+
+/// The file names typed in the panel.
+#[derive(Debug, Clone)]
+pub struct RoundTrip {
+    /// The plan file Open plan reads and Save plan writes.
+    pub plan_path: String,
+    /// The stem of the export's files (`STEM.json`, `STEM.path.csv`, `STEM.iterations.csv`).
+    pub export_stem: String,
+}
+
+impl Default for RoundTrip {
+    fn default() -> Self {
+        Self { plan_path: "plan.toml".into(), export_stem: "endoplan-export".into() }
+    }
+}
+
+/// The preset choice: applying one sets the fields (and its expectation for the table).
+pub fn presets_ui(ui: &mut egui::Ui, c: &Controller, actions: &mut Vec<Action>) {
+    let shown = c.preset.map_or_else(|| "—".to_string(), Preset::label);
+    egui::ComboBox::from_label("preset").selected_text(shown).width(240.0).show_ui(ui, |ui| {
+        for p in Preset::all() {
+            if ui.selectable_label(c.preset == Some(p), p.label()).clicked() {
+                actions.push(Action::Preset(p));
+            }
+        }
+    });
+}
+
+/// The preset's expectations beside the live result, while the shown plan is the preset's.
+pub fn verdicts_ui(ui: &mut egui::Ui, c: &Controller, rows: &[Row]) {
+    let Some(preset) = c.preset else { return };
+    let preset_name = preset.fields().check().ok().map(|p| p.name);
+    if preset_name.is_none() || preset_name != c.plan.as_ref().map(|p| p.name.clone()) {
+        return;
+    }
+    for v in preset.verdicts(rows) {
+        let text = egui::RichText::new(v).small();
+        ui.add(egui::Label::new(text).wrap());
+    }
+}
+
+impl RoundTrip {
+    /// Plan file, command, export, then the history.
+    pub fn ui(&mut self, ui: &mut egui::Ui, c: &Controller, actions: &mut Vec<Action>) {
+        egui::CollapsingHeader::new("plan file, command, export").default_open(true).show(ui, |ui| {
+            ui.horizontal(|ui| plain_field(ui, "plan file", &mut self.plan_path, 230.0));
+            ui.horizontal(|ui| {
+                let path = PathBuf::from(self.plan_path.trim());
+                if ui.button("Open plan").on_hover_text("read a plan document, a --json document or an .rrd").clicked()
+                {
+                    actions.push(Action::OpenPlan(path.clone()));
+                }
+                if ui
+                    .button("Save plan")
+                    .on_hover_text("write the fields as a plan document (endoplan --plan FILE)")
+                    .clicked()
+                {
+                    actions.push(Action::SavePlan(path));
+                }
+                if ui.button("Copy command").on_hover_text("the endoplan line and the Python call").clicked() {
+                    actions.push(Action::CopyCommands);
+                }
+            });
+            match c.commands() {
+                Ok((line, python)) => {
+                    ui.add(egui::Label::new(egui::RichText::new(line).monospace().small()).wrap());
+                    ui.add(egui::Label::new(egui::RichText::new(python).monospace().small()).wrap());
+                }
+                Err(e) => error_text(ui, &e),
+            }
+            ui.horizontal(|ui| plain_field(ui, "export to", &mut self.export_stem, 150.0));
+            let ready = c.plan.as_ref().is_some_and(|p| p.shared.lock().export.is_some());
+            let export = ui.add_enabled(ready, egui::Button::new("Export"));
+            let hint = "STEM.json (the CLI's schema, with paths and iterations), STEM.path.csv, STEM.iterations.csv";
+            if export.on_hover_text(hint).clicked() {
+                actions.push(Action::Export(PathBuf::from(self.export_stem.trim())));
+            }
+        });
+        history_ui(ui, c, actions);
+    }
+}
+
+/// The kept plans, newest first; a click puts its fields back and shows its recording.
+fn history_ui(ui: &mut egui::Ui, c: &Controller, actions: &mut Vec<Action>) {
+    let history = c.history();
+    let title = format!("history ({} of at most {})", history.len(), history.max());
+    egui::CollapsingHeader::new(title).id_salt("history").default_open(true).show(ui, |ui| {
+        let current = c.store_id();
+        for (i, kept) in history.iter().enumerate().rev() {
+            let text = egui::RichText::new(&kept.name).small();
+            let shown = current.as_ref() == Some(&kept.store_id);
+            if ui.selectable_label(shown, text).on_hover_text("restore these settings").clicked() {
+                actions.push(Action::Restore(i));
+            }
+        }
+    });
+}
+
+/// The last notes, newest first (errors in red).
+pub fn notes_ui(ui: &mut egui::Ui, c: &Controller) {
+    for n in c.notes.iter().rev().take(4) {
+        if n.starts_with("error: ") {
+            error_text(ui, n);
+        } else {
+            ui.small(n);
+        }
+    }
+}
