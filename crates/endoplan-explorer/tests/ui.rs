@@ -394,6 +394,9 @@ fn an_opened_plan_plans_to_the_clis_table_and_a_history_click_restores_it() {
     let path = dir.join("opened.toml");
     std::fs::write(&path, endoplan_core::plan::Plan::of_request(&request).to_toml()).expect("a plan file");
     let mut h = new_harness(ExplorerOptions::default());
+    h.get_by_label("files & history").click();
+    h.step();
+    assert_eq!(h.state().tab, Tab::Files);
     type_into(&mut h, "plan file", &path.display().to_string());
     h.get_by_label("Open plan").click();
     h.step();
@@ -402,6 +405,8 @@ fn an_opened_plan_plans_to_the_clis_table_and_a_history_click_restores_it() {
     let info = endoplan_core::systems::registry::info(request.system);
     let full = Request { q0: Some(info.q0.clone()), horizon: Some(info.horizon), ..request.clone() };
     assert_eq!(opened.check().expect("valid").request, full, "the opened plan's request");
+    h.get_by_label("single plan").click();
+    h.step();
     h.get_by_label("Plan").click();
     h.step();
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
@@ -415,6 +420,8 @@ fn an_opened_plan_plans_to_the_clis_table_and_a_history_click_restores_it() {
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the second plan did not finish");
     h.step();
     assert_eq!(h.state().controller.history().len(), 2);
+    h.get_by_label("files & history").click();
+    h.step();
     let first = h.state().controller.history().get(0).expect("the first plan").name.clone();
     h.get_by_label(&first).click();
     h.step();

@@ -3,7 +3,6 @@
 //! ([`crate::app`]) carries out. A new panel is one file here and one line in [`tabs!`].
 
 pub mod interface;
-pub mod round_trip;
 pub mod widgets;
 
 pub use interface::{Action, Panel, View};
@@ -43,5 +42,6 @@ macro_rules! tabs {
 
 tabs! {
     Plan => single::SinglePlan, "single plan";
+    Files => round_trip::RoundTrip, "files & history";
     Sweep => sweep::SweepPanel, "sweep";
 }

@@ -1,18 +1,16 @@
-//! The single plan's round trip: presets with their expected outcome beside the live result,
-//! plan files (Open plan / Save plan), the command line and Python call of the fields (Copy
-//! command), the export of the shown run, and the history of kept plans (a click restores one).
+//! The round trip of the single plan, a tab of its own: plan files (Open plan / Save plan), the
+//! command line and Python call of the fields (Copy command), the export of the shown run, and
+//! the history of kept plans (a click restores one).
 
 use std::path::PathBuf;
 
 use rerun::external::re_viewer::external::egui;
 
-use crate::controller::presets::Preset;
 use crate::controller::Controller;
-use crate::panels::interface::Action;
+use crate::panels::interface::{Action, Panel, View};
 use crate::panels::widgets::{error_text, plain_field};
-use crate::worker::Row;
 
-/// The file names typed in the panel.
+/// The round trip's panel and the file names typed in it.
 #[derive(Debug, Clone)]
 pub struct RoundTrip {
     /// The plan file Open plan reads and Save plan writes.
@@ -27,34 +25,10 @@ impl Default for RoundTrip {
     }
 }
 
-/// The preset choice: applying one sets the fields (and its expectation for the table).
-pub fn presets_ui(ui: &mut egui::Ui, c: &Controller, actions: &mut Vec<Action>) {
-    let shown = c.preset.map_or_else(|| "—".to_string(), Preset::label);
-    egui::ComboBox::from_label("preset").selected_text(shown).width(240.0).show_ui(ui, |ui| {
-        for p in Preset::all() {
-            if ui.selectable_label(c.preset == Some(p), p.label()).clicked() {
-                actions.push(Action::Preset(p));
-            }
-        }
-    });
-}
-
-/// The preset's expectations beside the live result, while the shown plan is the preset's.
-pub fn verdicts_ui(ui: &mut egui::Ui, c: &Controller, rows: &[Row]) {
-    let Some(preset) = c.preset else { return };
-    let preset_name = preset.fields().check().ok().map(|p| p.name);
-    if preset_name.is_none() || preset_name != c.plan.as_ref().map(|p| p.name.clone()) {
-        return;
-    }
-    for v in preset.verdicts(rows) {
-        let text = egui::RichText::new(v).small();
-        ui.add(egui::Label::new(text).wrap());
-    }
-}
-
-impl RoundTrip {
-    /// Plan file, command, export, then the history.
-    pub fn ui(&mut self, ui: &mut egui::Ui, c: &Controller, actions: &mut Vec<Action>) {
+impl Panel for RoundTrip {
+    /// Plan file, command, export, then the history and the notes.
+    fn ui(&mut self, ui: &mut egui::Ui, c: &mut Controller, _view: &View<'_>, actions: &mut Vec<Action>) {
+        ui.label(format!("the single plan's fields: {}, runs {}", c.fields.system, c.fields.run_list()));
         egui::CollapsingHeader::new("plan file, command, export").default_open(true).show(ui, |ui| {
             ui.horizontal(|ui| plain_field(ui, "plan file", &mut self.plan_path, 230.0));
             ui.horizontal(|ui| {
@@ -90,6 +64,8 @@ impl RoundTrip {
             }
         });
         history_ui(ui, c, actions);
+        ui.separator();
+        notes_ui(ui, c);
     }
 }
 

@@ -1,35 +1,34 @@
-//! The single plan's panel: one widget per single-run CLI flag, the buttons, the plan's status,
-//! the results table, and the round trip (presets, plan files, commands, export, history:
-//! [`super::round_trip`]).
+//! The single plan's panel: the presets, one widget per single-run CLI flag, the buttons, the
+//! plan's status, the results table with the preset's expectations beside it. Plan files,
+//! commands, export and history are the next tab's ([`super::round_trip`]).
 
 use endoplan_core::config::{ParamId, RunName};
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
 use endoplan_core::systems::{registry, SystemKey};
 use rerun::external::re_viewer::external::egui;
 
+use crate::controller::presets::Preset;
 use crate::controller::Controller;
 use crate::fields::{label, run_choices, Field, FieldErrors, Fields, RUN_SLOTS};
 use crate::panels::interface::{Action, Panel, View};
-use crate::panels::round_trip::{self, RoundTrip};
+use crate::panels::round_trip::notes_ui;
 use crate::panels::widgets::{choice, error_label, field, field_pairs, text_edit};
 use crate::worker::Row;
 
 /// The results table's header (the UI test finds the table by it).
 pub const TABLE_HEADER: [&str; 6] = ["run", "status", "iter", "‖e‖", "crossings", "min margin"];
 
-/// The single plan's panel and its own state (the file names typed).
+/// The single plan's panel.
 #[derive(Debug, Default)]
-pub struct SinglePlan {
-    round_trip: RoundTrip,
-}
+pub struct SinglePlan;
 
 impl Panel for SinglePlan {
     /// Presets, fields, buttons, plan status, results table, history, notes.
     fn ui(&mut self, ui: &mut egui::Ui, c: &mut Controller, view: &View<'_>, actions: &mut Vec<Action>) {
-        round_trip::presets_ui(ui, c, actions);
+        presets_ui(ui, c, actions);
         let check = c.fields.check();
         let errors = check.as_ref().err().cloned().unwrap_or_default();
-        egui::ScrollArea::vertical().id_salt("fields").max_height(ui.available_height() * 0.5).show(ui, |ui| {
+        egui::ScrollArea::vertical().id_salt("fields").max_height(ui.available_height() * 0.62).show(ui, |ui| {
             problem_ui(&mut c.fields, ui, &errors);
             ui.separator();
             runs_ui(&mut c.fields, ui, &errors);
@@ -44,18 +43,39 @@ impl Panel for SinglePlan {
         ui.separator();
         let rows = c.rows();
         results_table(ui, &rows);
-        round_trip::verdicts_ui(ui, c, &rows);
-        egui::ScrollArea::vertical().id_salt("round trip").show(ui, |ui| {
-            self.round_trip.ui(ui, c, actions);
-            ui.separator();
-            frames_ui(c, view, ui);
-            if let Some(p) = view.last_pick {
-                let at =
-                    p.position.map_or_else(|| "no position".to_string(), |[x, y, z]| format!("({x:.3}, {y:.3}, {z:.3})"));
-                ui.small(format!("last click: {} at {at}", p.what));
+        verdicts_ui(ui, c, &rows);
+        ui.separator();
+        frames_ui(c, view, ui);
+        if let Some(p) = view.last_pick {
+            let at = p.position.map_or_else(|| "no position".to_string(), |[x, y, z]| format!("({x:.3}, {y:.3}, {z:.3})"));
+            ui.small(format!("last click: {} at {at}", p.what));
+        }
+        notes_ui(ui, c);
+    }
+}
+
+/// The preset choice: applying one sets the fields (and its expectation for the table).
+fn presets_ui(ui: &mut egui::Ui, c: &Controller, actions: &mut Vec<Action>) {
+    let shown = c.preset.map_or_else(|| "—".to_string(), Preset::label);
+    egui::ComboBox::from_label("preset").selected_text(shown).width(240.0).show_ui(ui, |ui| {
+        for p in Preset::all() {
+            if ui.selectable_label(c.preset == Some(p), p.label()).clicked() {
+                actions.push(Action::Preset(p));
             }
-            round_trip::notes_ui(ui, c);
-        });
+        }
+    });
+}
+
+/// The preset's expectations beside the live result, while the shown plan is the preset's.
+fn verdicts_ui(ui: &mut egui::Ui, c: &Controller, rows: &[Row]) {
+    let Some(preset) = c.preset else { return };
+    let preset_name = preset.fields().check().ok().map(|p| p.name);
+    if preset_name.is_none() || preset_name != c.plan.as_ref().map(|p| p.name.clone()) {
+        return;
+    }
+    for v in preset.verdicts(rows) {
+        let text = egui::RichText::new(v).small();
+        ui.add(egui::Label::new(text).wrap());
     }
 }
 
