@@ -101,7 +101,7 @@ impl Preset {
                 let Some(r) = rows.iter().find(|r| r.run == e.run && is_final(&r.status)) else {
                     return format!("{}: {} — measured: –", e.run, e.claim);
                 };
-                let converged = r.status == "converged";
+                let converged = outcome_word(&r.status) == "converged";
                 let holds =
                     e.crosses.is_none_or(|c| c == (r.crossings > 0)) && e.converges.is_none_or(|c| c == converged);
                 let verdict = if holds { "as expected" } else { "not as expected" };
@@ -114,4 +114,9 @@ impl Preset {
 /// Whether a run's status is its last one.
 fn is_final(status: &str) -> bool {
     !matches!(status, "queued" | "running")
+}
+
+/// The status without the resolution badge (`--check-resolution`: "converged · resolved").
+fn outcome_word(status: &str) -> &str {
+    status.split(" · ").next().unwrap_or(status)
 }

@@ -301,6 +301,11 @@ fn presets_set_their_problem_and_judge_the_live_result_by_their_claim() {
     let v = Preset::Paper.verdicts(&[row("pinv", "converged", 3), row("dc", "converged", 1)]);
     assert!(v[0].starts_with("pinv: ") && v[0].ends_with("3 crossings: as expected"), "{v:?}");
     assert!(v[1].ends_with("1 crossings: not as expected"), "{v:?}");
+    // With --check-resolution the status carries the badge; the verdict reads the outcome.
+    let v = Preset::PaperGuarded
+        .verdicts(&[row("pinv+guard", "converged · resolved", 0), row("dc+guard", "not converged · UNRESOLVED", 0)]);
+    assert!(v[0].ends_with("converged · resolved, 0 crossings: as expected"), "{v:?}");
+    assert!(v[1].ends_with("0 crossings: not as expected"), "{v:?}");
     let v = Preset::Paper.verdicts(&[row("pinv", "running", 3)]);
     assert!(v.iter().all(|v| v.ends_with("measured: –")), "{v:?}");
 }
