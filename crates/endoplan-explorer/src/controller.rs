@@ -2,7 +2,7 @@
 //! plan lifecycle (start, stop, the plans being cancelled), live mode (re-plan [`DEBOUNCE`] after
 //! the last change), the history of kept plans bounded by `max_plans` (a click restores a plan's
 //! fields), plan files (open, save), the command line and Python call of the fields, the export
-//! of the shown run, the sweep tab's sweep, and clicks → target.
+//! of the last plan, the sweep tab's sweep, and clicks → target.
 //! The window ([`crate::app`]) hosts the viewer and draws the panels ([`crate::panels`]); it
 //! feeds the controller the clicks and carries out what [`Controller::poll`] returns (the
 //! recordings to close).
@@ -214,7 +214,7 @@ impl Controller {
         Ok((command_line(&checked.request, checked.record_every), python_call(&checked.request)))
     }
 
-    /// Writes the shown run (the current plan, once finished) to `stem`.json (the CLI's JSON
+    /// Writes the last plan (the results table's, once ended) to `stem`.json (the CLI's JSON
     /// document with each run's final path and per-iteration ‖e‖ and margin), `stem`.path.csv
     /// and `stem`.iterations.csv; the files written, or why not.
     pub fn export(&mut self, stem: &Path) -> Result<Vec<PathBuf>, String> {

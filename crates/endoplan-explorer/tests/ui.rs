@@ -66,13 +66,19 @@ impl Visit for CliJson {
         let doc = serde_json::to_value(session::run(&config, &mut NoRecording).document(&config)).expect("JSON");
         let runs = doc["runs"].as_array().expect("runs").clone();
         let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().replace('_', " ");
+        // `--check-resolution`: the verdict as the table's badge after the status.
+        let badge = |v: &serde_json::Value| match v.as_bool() {
+            Some(true) => " · resolved",
+            Some(false) => " · UNRESOLVED",
+            None => "",
+        };
         let float =
             |v: &serde_json::Value, f: &dyn Fn(f64) -> String, none: &str| v.as_f64().map_or(none.to_string(), f);
         runs.iter()
             .map(|r| {
                 vec![
                     text(&r["name"]),
-                    text(&r["status"]),
+                    format!("{}{}", text(&r["status"]), badge(&r["resolved"])),
                     r["iterations"].to_string(),
                     float(&r["final_error"], &|e| format!("{e:.3e}"), "NaN"),
                     r["crossings"].as_array().map_or(0, Vec::len).to_string(),
@@ -111,6 +117,23 @@ fn a_typed_target_plans_and_fills_the_table_and_a_bad_field_disables_plan() {
     type_into(&mut h, "gamma γ", "0");
     assert!(h.get_by_label("Plan").accesskit_node().is_disabled(), "Plan must be disabled with γ out of range");
     h.get_by_label("--gamma 0 is out of range: expected a number in (0, 1]");
+}
+
+/// `--check-resolution` (the panel's checkbox): each run's status in the table carries the
+/// verdict's badge, as the CLI's JSON of the same flags has it.
+#[test]
+fn the_resolution_verdict_shows_as_a_badge_in_the_table() {
+    let request = Request { max_iter: 40, check_resolution: true, ..Request::default() };
+    let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+    let mut h = new_harness(ExplorerOptions { fields, ..ExplorerOptions::default() });
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    h.step();
+    let shown = table(&h);
+    let statuses: Vec<&str> = shown.iter().map(|r| r[1].as_str()).collect();
+    assert!(statuses.iter().all(|s| s.ends_with(" · resolved") || s.ends_with(" · UNRESOLVED")), "no badge: {shown:?}");
+    assert_eq!(shown, with_system(request.system, CliJson(request.clone())), "the table against the CLI's JSON");
 }
 
 /// A point of the first run's 3D view, in points, at the default 1600×1000 layout with the

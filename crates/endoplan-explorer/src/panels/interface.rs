@@ -31,7 +31,7 @@ pub enum Action {
     SavePlan(PathBuf),
     /// Copy the `endoplan …` line and the Python call of the fields to the clipboard.
     CopyCommands,
-    /// Write the shown run to `STEM.json`, `STEM.path.csv`, `STEM.iterations.csv`.
+    /// Write the last plan to `STEM.json`, `STEM.path.csv`, `STEM.iterations.csv`.
     Export(PathBuf),
     /// Start the sweep tab's sweep.
     RunSweep,

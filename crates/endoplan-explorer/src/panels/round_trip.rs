@@ -1,5 +1,5 @@
 //! The round trip of the single plan, a tab of its own: plan files (Open plan / Save plan), the
-//! command line and Python call of the fields (Copy command), the export of the shown run, and
+//! command line and Python call of the fields (Copy command), the export of the last plan, and
 //! the history of kept plans (a click restores one).
 
 use std::path::PathBuf;
