@@ -84,12 +84,17 @@ mod tests {
     use endoplan::cli::args::Cli;
     use endoplan_core::plan::Plan;
 
-    /// The words of a shell line (single quotes as `shell_word` writes them).
+    /// The words of a shell line (single quotes and `\\'` as `shell_word` writes them).
     fn split(line: &str) -> Vec<String> {
         let (mut words, mut word, mut quoted, mut any) = (Vec::new(), String::new(), false, false);
-        for c in line.chars() {
+        let mut chars = line.chars();
+        while let Some(c) = chars.next() {
             match c {
                 '\'' => (quoted, any) = (!quoted, true),
+                '\\' if !quoted => {
+                    word.extend(chars.next());
+                    any = true;
+                }
                 ' ' if !quoted => {
                     if any || !word.is_empty() {
                         words.push(std::mem::take(&mut word));
