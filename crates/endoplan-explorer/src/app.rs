@@ -97,6 +97,8 @@ impl ExplorerApp {
             })),
             ..Default::default()
         };
+        // Before the viewer's own hook, which takes the arrow keys for its time cursor.
+        crate::panels::shortcuts::install(&cc.egui_ctx);
         let (commands, command_rx) = re_viewer::command_channel();
         let mut viewer = re_viewer::App::with_commands(
             token,
@@ -313,9 +315,11 @@ impl eframe::App for ExplorerApp {
         let planning = self.is_planning();
         self.poll();
         let mut actions = Vec::new();
-        egui::Panel::left("endoplan_panel").default_size(360.0).resizable(false).show(ui, |ui| {
+        let panel = egui::Panel::left("endoplan_panel").default_size(360.0).resizable(false).show(ui, |ui| {
             self.panel_ui(ui, &mut actions);
         });
+        let keys_on = (self.tab == Tab::Plan).then_some(panel.response.rect);
+        crate::panels::shortcuts::set_panel_rect(ui.ctx(), keys_on);
         for action in actions {
             self.execute(action);
         }

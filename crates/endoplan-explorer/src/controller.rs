@@ -178,6 +178,19 @@ impl Controller {
         }
     }
 
+    /// Moves the target's first two coordinates (x, y) by (dx, dy), as the arrow keys do: x ← x +
+    /// dx, y ← y + dy, written to 3 decimals; a coordinate that is not a number is left as typed.
+    pub fn nudge_target(&mut self, dx: f64, dy: f64) {
+        if self.fields.target.len() < 2 {
+            return;
+        }
+        for (text, d) in self.fields.target.iter_mut().zip([dx, dy]) {
+            if let (Ok(v), true) = (text.trim().parse::<f64>(), d != 0.0) {
+                *text = format!("{:.3}", v + d);
+            }
+        }
+    }
+
     /// Opens `target` as a single plan (a sweep map's problem).
     pub fn open_target(&mut self, target: &[f64]) {
         self.fields.target = target.iter().map(|v| format!("{v}")).collect();

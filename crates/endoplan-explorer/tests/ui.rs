@@ -11,6 +11,7 @@ use endoplan_core::session::{self, NoRecording};
 use endoplan_core::systems::{with_system, Visit};
 use endoplan_explorer::app::{Pick, Tab};
 use endoplan_explorer::headless::{harness, step_until};
+use endoplan_explorer::panels::shortcuts::NUDGE;
 use endoplan_explorer::panels::single::TABLE_HEADER;
 use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui::{self, accesskit::Role, Key, Modifiers};
@@ -458,4 +459,83 @@ fn an_opened_plan_plans_to_the_clis_table_and_a_history_click_restores_it() {
         assert!(dir.join(format!("shown{suffix}")).exists(), "no shown{suffix}: {:?}", h.state().controller.notes);
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A point of the control panel below its widgets (the keyboard shortcuts act while the pointer
+/// is over the panel), and one of the viewer.
+const ON_PANEL: egui::Pos2 = egui::pos2(180.0, 990.0);
+const ON_VIEWER: egui::Pos2 = egui::pos2(900.0, 500.0);
+
+/// Presses `key` with the pointer at `at`, and steps twice.
+fn press_at(h: &mut Harness<'static, ExplorerApp>, at: egui::Pos2, key: Key) {
+    h.hover_at(at);
+    h.step();
+    h.key_press(key);
+    h.step();
+    h.step();
+}
+
+#[test]
+fn enter_over_the_panel_plans_the_fields_and_over_the_viewer_does_not() {
+    let request = Request { max_iter: 3, ..Request::default() };
+    let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+    let mut h = new_harness(ExplorerOptions { fields, ..ExplorerOptions::default() });
+    press_at(&mut h, ON_VIEWER, Key::Enter);
+    assert!(h.state().controller.plan.is_none(), "Enter over the viewer planned");
+    press_at(&mut h, ON_PANEL, Key::Enter);
+    let name = h.state().controller.plan.as_ref().map(|p| p.name.clone());
+    assert_eq!(name, h.state().controller.fields.check().ok().map(|c| c.name), "Enter over the panel plans the fields");
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    let first = h.state().controller.store_id();
+    h.state_mut().controller.fields.gamma = "0".into();
+    press_at(&mut h, ON_PANEL, Key::Enter);
+    assert_eq!(h.state().controller.store_id(), first, "Enter planned bad fields");
+}
+
+#[test]
+fn esc_over_the_panel_stops_the_running_plan() {
+    let request = Request {
+        target: Some(vec![3.0, -2.0, -0.785]),
+        algorithm: "dc,pinv".parse::<RunList>().expect("runs"),
+        ..Request::default()
+    };
+    let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+    let mut h = new_harness(ExplorerOptions { fields, ..ExplorerOptions::default() });
+    h.get_by_label("Plan").click();
+    h.step();
+    until_running(&mut h, 5);
+    press_at(&mut h, ON_PANEL, Key::Escape);
+    let cancelled = h.state().controller.plan.as_ref().is_some_and(|p| p.cancelled_at.is_some());
+    assert!(cancelled, "Esc did not cancel the plan");
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not end");
+    let rows = h.state().rows();
+    assert_eq!((rows[0].status.as_str(), rows[1].status.as_str()), ("stopped", "stopped"), "{rows:?}");
+}
+
+#[test]
+fn arrow_keys_over_the_panel_move_the_target_by_the_nudge() {
+    let mut h = new_harness(ExplorerOptions::default());
+    let target = |h: &Harness<'static, ExplorerApp>| h.state().controller.fields.target[..2].to_vec();
+    let at = |x: f64, y: f64| vec![format!("{x:.3}"), format!("{y:.3}")];
+    let [x0, y0] = [0, 1].map(|i| Fields::default().target[i].parse::<f64>().expect("a number"));
+    h.hover_at(ON_PANEL);
+    h.step();
+    for key in [Key::ArrowRight, Key::ArrowRight, Key::ArrowUp] {
+        h.key_press(key);
+    }
+    h.step();
+    h.step();
+    assert_eq!(target(&h), at(x0 + 2.0 * NUDGE, y0 + NUDGE));
+    for key in [Key::ArrowLeft, Key::ArrowDown, Key::ArrowDown] {
+        press_at(&mut h, ON_PANEL, key);
+    }
+    assert_eq!(target(&h), at(x0 + NUDGE, y0 - NUDGE));
+    let before = target(&h);
+    press_at(&mut h, ON_VIEWER, Key::ArrowRight);
+    assert_eq!(target(&h), before, "an arrow key over the viewer is the viewer's");
+    h.get_by_label("target y").click();
+    h.step();
+    press_at(&mut h, ON_PANEL, Key::ArrowUp);
+    assert_eq!(target(&h), before, "an arrow key in a text field moves its cursor");
+    assert!(h.state().controller.plan.is_none(), "a nudge plans only in live mode");
 }

@@ -12,6 +12,7 @@ use crate::controller::Controller;
 use crate::fields::{label, run_choices, Field, FieldErrors, Fields, RUN_SLOTS};
 use crate::panels::interface::{Action, Panel, View};
 use crate::panels::round_trip::notes_ui;
+use crate::panels::shortcuts::{self, Shortcut, NUDGE};
 use crate::panels::widgets::{choice, error_label, field, field_pairs, text_edit};
 use crate::worker::Row;
 
@@ -39,6 +40,7 @@ impl Panel for SinglePlan {
         ui.checkbox(&mut c.replan_on_pick, "re-plan on a click on the ground");
         ui.checkbox(&mut c.live, "re-plan on change (live)");
         buttons_ui(c, ui, check.is_ok(), actions);
+        shortcuts_ui(c, ui, check.is_ok(), actions);
         status_ui(c, ui);
         ui.separator();
         let rows = c.rows();
@@ -144,6 +146,19 @@ fn settings_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
     }
     ui.checkbox(&mut f.check_resolution, format!("{} (--check-resolution)", label(ParamId::CheckResolution)));
     field(ui, "record-every", &mut f.record_every, errors, Field::RecordEvery);
+}
+
+/// The keyboard shortcuts of this frame ([`shortcuts`]): Enter plans (as Plan: not while a
+/// field is bad), Esc stops, the arrow keys move the target.
+fn shortcuts_ui(c: &mut Controller, ui: &egui::Ui, valid: bool, actions: &mut Vec<Action>) {
+    for s in shortcuts::take(ui.ctx()) {
+        match s {
+            Shortcut::Plan if valid => actions.push(Action::Plan),
+            Shortcut::Plan => {}
+            Shortcut::Stop => actions.push(Action::Stop),
+            Shortcut::Nudge(dx, dy) => c.nudge_target(f64::from(dx) * NUDGE, f64::from(dy) * NUDGE),
+        }
+    }
 }
 
 /// Plan (disabled while a field is bad), Stop, Save .rrd…, Reset.
