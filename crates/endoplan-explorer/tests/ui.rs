@@ -9,9 +9,10 @@ use endoplan_core::config::{Request, RunList};
 use endoplan_core::model::SpeedHooks;
 use endoplan_core::session::{self, NoRecording};
 use endoplan_core::systems::{with_system, Visit};
-use endoplan_explorer::app::panel_view::TABLE_HEADER;
 use endoplan_explorer::app::{Pick, Tab};
 use endoplan_explorer::headless::{harness, step_until};
+use endoplan_explorer::panels::shortcuts::NUDGE;
+use endoplan_explorer::panels::single::TABLE_HEADER;
 use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui::{self, accesskit::Role, Key, Modifiers};
 use rerun::external::re_viewer::MainThreadToken;
@@ -66,13 +67,19 @@ impl Visit for CliJson {
         let doc = serde_json::to_value(session::run(&config, &mut NoRecording).document(&config)).expect("JSON");
         let runs = doc["runs"].as_array().expect("runs").clone();
         let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().replace('_', " ");
+        // `--check-resolution`: the verdict as the table's badge after the status.
+        let badge = |v: &serde_json::Value| match v.as_bool() {
+            Some(true) => " · resolved",
+            Some(false) => " · UNRESOLVED",
+            None => "",
+        };
         let float =
             |v: &serde_json::Value, f: &dyn Fn(f64) -> String, none: &str| v.as_f64().map_or(none.to_string(), f);
         runs.iter()
             .map(|r| {
                 vec![
                     text(&r["name"]),
-                    text(&r["status"]),
+                    format!("{}{}", text(&r["status"]), badge(&r["resolved"])),
                     r["iterations"].to_string(),
                     float(&r["final_error"], &|e| format!("{e:.3e}"), "NaN"),
                     r["crossings"].as_array().map_or(0, Vec::len).to_string(),
@@ -111,6 +118,23 @@ fn a_typed_target_plans_and_fills_the_table_and_a_bad_field_disables_plan() {
     type_into(&mut h, "gamma γ", "0");
     assert!(h.get_by_label("Plan").accesskit_node().is_disabled(), "Plan must be disabled with γ out of range");
     h.get_by_label("--gamma 0 is out of range: expected a number in (0, 1]");
+}
+
+/// `--check-resolution` (the panel's checkbox): each run's status in the table carries the
+/// verdict's badge, as the CLI's JSON of the same flags has it.
+#[test]
+fn the_resolution_verdict_shows_as_a_badge_in_the_table() {
+    let request = Request { max_iter: 40, check_resolution: true, ..Request::default() };
+    let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+    let mut h = new_harness(ExplorerOptions { fields, ..ExplorerOptions::default() });
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    h.step();
+    let shown = table(&h);
+    let statuses: Vec<&str> = shown.iter().map(|r| r[1].as_str()).collect();
+    assert!(statuses.iter().all(|s| s.ends_with(" · resolved") || s.ends_with(" · UNRESOLVED")), "no badge: {shown:?}");
+    assert_eq!(shown, with_system(request.system, CliJson(request.clone())), "the table against the CLI's JSON");
 }
 
 /// A point of the first run's 3D view, in points, at the default 1600×1000 layout with the
@@ -314,10 +338,10 @@ fn the_sweep_tab_runs_a_grid_and_a_click_on_a_target_opens_it_as_a_plan() {
     h.get_by_label("Run sweep").click();
     h.step();
     let done = |h: &Harness<'_, ExplorerApp>| {
-        h.state().sweep.as_ref().is_some_and(|s| s.is_finished()) && h.state().is_idle_and_ingested()
+        h.state().controller.sweep.as_ref().is_some_and(|s| s.is_finished()) && h.state().is_idle_and_ingested()
     };
     assert!(step_until(&mut h, TIMEOUT, done), "the sweep did not finish");
-    let sweep = h.state().sweep.as_ref().expect("a sweep");
+    let sweep = h.state().controller.sweep.as_ref().expect("a sweep");
     let (results, error) = {
         let shared = sweep.shared.lock();
         (shared.results.clone(), shared.error.clone())
@@ -376,4 +400,142 @@ fn beyond_max_plans_the_oldest_plan_is_closed_with_a_note() {
     h.step();
     h.step();
     assert_eq!(h.state().viewer().active_recording_id(), Some(&stores[1]), "the second plan is still there");
+}
+
+/// The round trip in the window: a plan file opened through the panel plans to the CLI's JSON of
+/// that plan; a click on the first plan in the history puts its fields back; Export writes the
+/// files.
+#[test]
+fn an_opened_plan_plans_to_the_clis_table_and_a_history_click_restores_it() {
+    let dir = std::env::temp_dir().join(format!("endoplan-explorer-ui-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a directory");
+    let request = Request {
+        target: Some(vec![1.1, 0.6, -0.5]),
+        algorithm: "pinv,dc+guard".parse::<RunList>().expect("runs"),
+        max_iter: 60,
+        ..Request::default()
+    };
+    let path = dir.join("opened.toml");
+    std::fs::write(&path, endoplan_core::plan::Plan::of_request(&request).to_toml()).expect("a plan file");
+    let mut h = new_harness(ExplorerOptions::default());
+    h.get_by_label("files & history").click();
+    h.step();
+    assert_eq!(h.state().tab, Tab::Files);
+    type_into(&mut h, "plan file", &path.display().to_string());
+    h.get_by_label("Open plan").click();
+    h.step();
+    h.step();
+    let opened = h.state().controller.fields.clone();
+    let info = endoplan_core::systems::registry::info(request.system);
+    let full = Request { q0: Some(info.q0.clone()), horizon: Some(info.horizon), ..request.clone() };
+    assert_eq!(opened.check().expect("valid").request, full, "the opened plan's request");
+    h.get_by_label("single plan").click();
+    h.step();
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    h.step();
+    let expected = with_system(request.system, CliJson(request.clone()));
+    assert_eq!(table(&h), expected, "the table against the CLI's JSON of the opened plan");
+
+    type_into(&mut h, "target x", "1.4");
+    h.get_by_label("Plan").click();
+    h.step();
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the second plan did not finish");
+    h.step();
+    assert_eq!(h.state().controller.history().len(), 2);
+    h.get_by_label("files & history").click();
+    h.step();
+    let first = h.state().controller.history().get(0).expect("the first plan").name.clone();
+    h.get_by_label(&first).click();
+    h.step();
+    h.step();
+    assert_eq!(h.state().controller.fields, opened, "the history click restores the first plan's fields");
+
+    type_into(&mut h, "export to", &dir.join("shown").display().to_string());
+    h.get_by_label("Export").click();
+    h.step();
+    for suffix in [".json", ".path.csv", ".iterations.csv"] {
+        assert!(dir.join(format!("shown{suffix}")).exists(), "no shown{suffix}: {:?}", h.state().controller.notes);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A point of the control panel below its widgets (the keyboard shortcuts act while the pointer
+/// is over the panel), and one of the viewer.
+const ON_PANEL: egui::Pos2 = egui::pos2(180.0, 990.0);
+const ON_VIEWER: egui::Pos2 = egui::pos2(900.0, 500.0);
+
+/// Presses `key` with the pointer at `at`, and steps twice.
+fn press_at(h: &mut Harness<'static, ExplorerApp>, at: egui::Pos2, key: Key) {
+    h.hover_at(at);
+    h.step();
+    h.key_press(key);
+    h.step();
+    h.step();
+}
+
+#[test]
+fn enter_over_the_panel_plans_the_fields_and_over_the_viewer_does_not() {
+    let request = Request { max_iter: 3, ..Request::default() };
+    let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+    let mut h = new_harness(ExplorerOptions { fields, ..ExplorerOptions::default() });
+    press_at(&mut h, ON_VIEWER, Key::Enter);
+    assert!(h.state().controller.plan.is_none(), "Enter over the viewer planned");
+    press_at(&mut h, ON_PANEL, Key::Enter);
+    let name = h.state().controller.plan.as_ref().map(|p| p.name.clone());
+    assert_eq!(name, h.state().controller.fields.check().ok().map(|c| c.name), "Enter over the panel plans the fields");
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
+    let first = h.state().controller.store_id();
+    h.state_mut().controller.fields.gamma = "0".into();
+    press_at(&mut h, ON_PANEL, Key::Enter);
+    assert_eq!(h.state().controller.store_id(), first, "Enter planned bad fields");
+}
+
+#[test]
+fn esc_over_the_panel_stops_the_running_plan() {
+    let request = Request {
+        target: Some(vec![3.0, -2.0, -0.785]),
+        algorithm: "dc,pinv".parse::<RunList>().expect("runs"),
+        ..Request::default()
+    };
+    let fields = Fields::from_request(&request, endoplan_core::config::Defaults::RECORD_EVERY);
+    let mut h = new_harness(ExplorerOptions { fields, ..ExplorerOptions::default() });
+    h.get_by_label("Plan").click();
+    h.step();
+    until_running(&mut h, 5);
+    press_at(&mut h, ON_PANEL, Key::Escape);
+    let cancelled = h.state().controller.plan.as_ref().is_some_and(|p| p.cancelled_at.is_some());
+    assert!(cancelled, "Esc did not cancel the plan");
+    assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not end");
+    let rows = h.state().rows();
+    assert_eq!((rows[0].status.as_str(), rows[1].status.as_str()), ("stopped", "stopped"), "{rows:?}");
+}
+
+#[test]
+fn arrow_keys_over_the_panel_move_the_target_by_the_nudge() {
+    let mut h = new_harness(ExplorerOptions::default());
+    let target = |h: &Harness<'static, ExplorerApp>| h.state().controller.fields.target[..2].to_vec();
+    let at = |x: f64, y: f64| vec![format!("{x:.3}"), format!("{y:.3}")];
+    let [x0, y0] = [0, 1].map(|i| Fields::default().target[i].parse::<f64>().expect("a number"));
+    h.hover_at(ON_PANEL);
+    h.step();
+    for key in [Key::ArrowRight, Key::ArrowRight, Key::ArrowUp] {
+        h.key_press(key);
+    }
+    h.step();
+    h.step();
+    assert_eq!(target(&h), at(x0 + 2.0 * NUDGE, y0 + NUDGE));
+    for key in [Key::ArrowLeft, Key::ArrowDown, Key::ArrowDown] {
+        press_at(&mut h, ON_PANEL, key);
+    }
+    assert_eq!(target(&h), at(x0 + NUDGE, y0 - NUDGE));
+    let before = target(&h);
+    press_at(&mut h, ON_VIEWER, Key::ArrowRight);
+    assert_eq!(target(&h), before, "an arrow key over the viewer is the viewer's");
+    h.get_by_label("target y").click();
+    h.step();
+    press_at(&mut h, ON_PANEL, Key::ArrowUp);
+    assert_eq!(target(&h), before, "an arrow key in a text field moves its cursor");
+    assert!(h.state().controller.plan.is_none(), "a nudge plans only in live mode");
 }
