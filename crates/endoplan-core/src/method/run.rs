@@ -32,6 +32,25 @@ pub struct Problem<const N: usize, const R: usize> {
     pub steps: usize,
 }
 
+#[cfg(test)]
+impl<const N: usize, const R: usize> Problem<N, R> {
+    /// The system's default problem from its [`crate::model::SystemInfo`] with h = 2 and `steps`
+    /// RK4 steps, for tests of a system's own planning.
+    pub(crate) fn default_of<S, const M: usize>(sys: &S, steps: usize) -> Self
+    where
+        S: crate::model::ControlSystem<N, M, R> + ?Sized,
+    {
+        let info = sys.info();
+        Self {
+            q0: SVector::from_column_slice(&info.q0),
+            target: SVector::from_column_slice(&info.target),
+            horizon: info.horizon,
+            harmonics: 2,
+            steps,
+        }
+    }
+}
+
 /// The algorithm's parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {

@@ -1,28 +1,9 @@
-//! Helpers for the systems' tests: a system's default problem, and its analytic matrices against
-//! finite differences.
+//! Helpers for the systems' tests: their analytic matrices against finite differences (a
+//! system's default problem for its planning tests is `Problem::default_of`, in the method).
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::model::hooks::SpeedHooks;
-
-/// The system's default problem from its [`SystemInfo`] with h = 2 and `steps` RK4 steps, for
-/// tests of a system's own planning.
-pub(crate) fn default_problem<S, const N: usize, const M: usize, const R: usize>(
-    sys: &S,
-    steps: usize,
-) -> crate::method::planner::Problem<N, R>
-where
-    S: SpeedHooks<N, M, R>,
-{
-    let info = sys.info();
-    crate::method::planner::Problem {
-        q0: SVector::from_column_slice(&info.q0),
-        target: SVector::from_column_slice(&info.target),
-        horizon: info.horizon,
-        harmonics: 2,
-        steps,
-    }
-}
 
 /// Checks a system's analytic matrices at `samples` of (q, u): A(q, u) against central finite
 /// differences of G(q)u (to 1e-8), C(q) against those of k(q) (to 1e-9), and the costate product

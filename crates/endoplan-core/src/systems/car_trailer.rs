@@ -270,7 +270,7 @@ mod tests {
     }
 
     fn default_problem(sys: &CarTrailer) -> Problem<N, R> {
-        crate::model::testing::default_problem(sys, 500)
+        crate::method::planner::Problem::default_of(sys, 500)
     }
 
     #[test]

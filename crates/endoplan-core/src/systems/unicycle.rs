@@ -159,7 +159,7 @@ mod tests {
     }
 
     fn default_problem(sys: &Unicycle) -> Problem<N, R> {
-        crate::model::testing::default_problem(sys, 500)
+        crate::method::planner::Problem::default_of(sys, 500)
     }
 
     fn lambda0(p: &Problem<N, R>) -> DVector<f64> {

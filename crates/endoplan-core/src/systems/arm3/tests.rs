@@ -274,7 +274,7 @@ mod planning {
     use std::ops::ControlFlow;
 
     fn default_problem(arm: &Arm3) -> Problem<N, R> {
-        crate::model::testing::default_problem(arm, 500)
+        crate::method::planner::Problem::default_of(arm, 500)
     }
 
     fn run(algorithm: Algorithm) -> Run<N, M, R> {
