@@ -1,5 +1,8 @@
 //! UI tests of the explorer in an `egui_kittest` harness on wgpu (software Vulkan works). Run
 //! them one at a time: `cargo test -p endoplan-explorer --profile explorer -- --test-threads=1`.
+//!
+//! Over 500 lines on purpose: each test drives the same window through the harness helpers at
+//! its top (`new_harness`, `type_into`, `table`, `until_running`), which a split would have to share.
 
 use std::time::Duration;
 

@@ -1,6 +1,9 @@
 //! The Rerun recording, read back with rerun's own decoder, compared with the `--json` summary of
 //! the same run; and the `--save` file behaviours (bad locations, atomic replacement, viewer sinks
 //! that are unavailable).
+//!
+//! Over 500 lines on purpose: every test here reads a recording back through the same decoding
+//! helpers (`read_chunks`, `entity_iterations`, `record`), which a split would have to share.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::BufReader;
