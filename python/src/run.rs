@@ -2,8 +2,8 @@
 //! and its final path — as Python attributes (a getter each, as pyo3 wants them).
 
 use endoplan_core::method::planner::IterationRecord;
-use endoplan_core::method::trajectory::Trajectory;
 use endoplan_core::method::planner::Status;
+use endoplan_core::method::trajectory::Trajectory;
 use endoplan_core::report::{RunJson, SingleRunJson, ThetaJson};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;

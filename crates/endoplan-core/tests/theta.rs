@@ -236,7 +236,10 @@ fn the_fixed_step_guard_keeps_its_push_through_the_early_motion() {
 fn theta_step_values_are_parsed_written_back_and_bad_ones_refused() {
     let parse = |s: &str| s.parse::<ThetaStep>();
     assert_eq!(parse("fixed"), Ok(ThetaStep::Fixed));
-    assert_eq!(parse("adaptive"), Ok(ThetaStep::Adaptive { rtol: Defaults::THETA_RTOL, pair: Pair::BogackiShampineNewton }));
+    assert_eq!(
+        parse("adaptive"),
+        Ok(ThetaStep::Adaptive { rtol: Defaults::THETA_RTOL, pair: Pair::BogackiShampineNewton })
+    );
     assert_eq!(parse("adaptive:1e-2"), Ok(ThetaStep::Adaptive { rtol: 1e-2, pair: Pair::HeunEuler }));
     assert_eq!(parse("adaptive:1e-3"), Ok(ThetaStep::Adaptive { rtol: 1e-3, pair: Pair::BogackiShampineNewton }));
     assert_eq!(parse("adaptive:1e-6"), Ok(ThetaStep::Adaptive { rtol: 1e-6, pair: Pair::BogackiShampine }));
