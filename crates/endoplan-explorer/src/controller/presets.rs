@@ -2,7 +2,7 @@
 //! problem, each with what is expected of its runs — the paper's claim or the measured result of
 //! the docs — to be shown beside the live result.
 
-use endoplan_core::config::{Defaults, Request, RunList};
+use endoplan_core::config::{Defaults, Request, RunList, RunWord};
 use endoplan_core::systems::SystemKey;
 
 use crate::fields::Fields;
@@ -58,8 +58,10 @@ impl Preset {
         match self {
             Preset::Paper => base,
             Preset::PaperGuarded => {
-                let runs: RunList = "pinv+guard,dc+guard".parse().expect("a valid run list");
-                let request = Request { algorithm: runs, ..Request::default() };
+                // The paper's runs (pinv, dc), each with +guard.
+                let paper = Request::default();
+                let words = paper.algorithm.0.iter().map(|w| RunWord { guard: true, ..*w }).collect();
+                let request = Request { algorithm: RunList(words), ..paper };
                 Fields::from_request(&request, Defaults::RECORD_EVERY)
             }
             Preset::System(k) => base.with_system(k),
