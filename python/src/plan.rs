@@ -167,11 +167,7 @@ impl Plan {
         width: Option<Bound<'py, PyAny>>,
         height: Option<Bound<'py, PyAny>>,
     ) -> PyResult<()> {
-        // The viewer first: without it, one line says what to install, before anything is solved.
-        let notebook = py.import("endoplan.notebook")?;
-        let viewer = notebook.call_method1("viewer", (width, height))?;
-        notebook.call_method1("show", (viewer, self.to_rrd(py)?))?;
-        Ok(())
+        crate::rrd::show(py, (width, height), || self.to_rrd(py))
     }
 
     fn __len__(&self) -> usize {

@@ -31,6 +31,21 @@ pub struct SweepRecord {
     pub elapsed: Duration,
 }
 
+/// Shows the recording `rrd` makes inline in Jupyter with Rerun's notebook viewer
+/// (`endoplan.notebook`), `width` and `height` in pixels or "auto". The viewer is made first:
+/// without it, one line says what to install, before `rrd` solves anything.
+pub fn show<'py>(
+    py: pyo3::Python<'py>,
+    (width, height): (Option<pyo3::Bound<'py, pyo3::PyAny>>, Option<pyo3::Bound<'py, pyo3::PyAny>>),
+    rrd: impl FnOnce() -> pyo3::PyResult<pyo3::Bound<'py, pyo3::types::PyBytes>>,
+) -> pyo3::PyResult<()> {
+    use pyo3::types::PyAnyMethods as _;
+    let notebook = py.import("endoplan.notebook")?;
+    let viewer = notebook.call_method1("viewer", (width, height))?;
+    notebook.call_method1("show", (viewer, rrd()?))?;
+    Ok(())
+}
+
 #[cfg(feature = "rrd")]
 pub use with_recorder::{plan_bytes, save_plan, save_sweep, sweep_bytes};
 #[cfg(not(feature = "rrd"))]

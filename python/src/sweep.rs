@@ -298,10 +298,7 @@ impl Sweep {
         width: Option<Bound<'py, PyAny>>,
         height: Option<Bound<'py, PyAny>>,
     ) -> PyResult<()> {
-        let notebook = py.import("endoplan.notebook")?;
-        let viewer = notebook.call_method1("viewer", (width, height))?;
-        notebook.call_method1("show", (viewer, self.to_rrd(py)?))?;
-        Ok(())
+        crate::rrd::show(py, (width, height), || self.to_rrd(py))
     }
 
     fn __repr__(&self) -> String {
