@@ -157,16 +157,18 @@ pub enum StopReason {
     /// projected DC inverse needs F⁻¹ at every sample of the path, and F is singular there), so
     /// it cannot be continued: located as an event of the flow ([`crate::method::events`]).
     #[error(
-        "the flow ends on the watched {what} ({touched}) at θ* = {theta:.6} ± {tolerance:.1e} (iteration {k}; \
-         the path's crossings there: {labels}; smallest margin {margin:.1e})"
+        "the flow ends on the watched {what} ({touched}) at θ* = {theta:.6}, located to {tolerance:.1e} on this \
+         θ-step's flow (iteration {k}; the path's crossings there: {labels}; smallest margin {margin:.1e})"
     )]
     EndsOnWatchedSet {
         /// The iteration (the accepted steps up to θ*).
         k: usize,
         /// θ*: where a sample of the path reaches the set.
         theta: f64,
-        /// The width of the bracket θ* was located to (the run's last iterate is at its near
-        /// end, θ* − tolerance, the last point where the field is defined).
+        /// The width of the bracket θ* was located to on the computed flow (the run's last iterate
+        /// is at its near end, θ* − tolerance, the last point where the field is defined). Not
+        /// the error against the exact flow: the step's global error moves θ* by more (about
+        /// 2·RTOL median, 8·RTOL at the 90th percentile, docs/theta-flow.md).
         tolerance: f64,
         /// What is watched ("pole").
         what: &'static str,
