@@ -8,9 +8,9 @@
 //! planner is deterministic, so the runs are the same; the recording is refused (and no file is
 //! left) if any run's numbers differ from the `Plan`'s, wall times aside.
 //!
-//! The recorder compiles Rerun into the extension; it is the cargo feature `rrd` (docs/python.md
-//! has the install times and the command). Without it, each of these raises `RuntimeError`
-//! saying how to build it.
+//! The recorder compiles Rerun into the extension; it is the cargo feature `rrd`, on by default
+//! (docs/python.md has the install times and the commands). A build without it
+//! (`--no-default-features`) raises `RuntimeError` in each of these, saying how to build it.
 
 use std::time::Duration;
 
@@ -63,8 +63,8 @@ mod without_recorder {
     use crate::rrd::SweepRecord;
 
     /// The one line a build without the recorder answers.
-    const NO_RECORDER: &str = "this build of endoplan has no recorder: reinstall it with \
-                               `MATURIN_PEP517_ARGS=\"--features rrd\" pip install ./python` (see docs/python.md)";
+    const NO_RECORDER: &str = "this build of endoplan has no recorder (built without the default cargo feature \
+                               rrd): reinstall it with `pip install ./python` (see docs/python.md)";
 
     /// Refuses: no recorder in this build.
     pub fn save_plan(_: Python<'_>, _: &Request, _: &Document, _: &Path) -> PyResult<()> {

@@ -22,7 +22,7 @@ from endoplan import notebook
 from conftest import without_times
 
 needs_recorder = pytest.mark.skipif(
-    not endoplan.has_recorder, reason="this build has no recorder (the cargo feature rrd, docs/python.md)"
+    not endoplan.has_recorder, reason="this build has no recorder (built with --no-default-features, docs/python.md)"
 )
 
 # A problem that plans in well under a second, with two runs (one guarded) and crossings.
@@ -181,5 +181,5 @@ def test_without_the_recorder_each_recording_says_how_to_build_it_in_one_line(pl
     for call in (lambda: planned.save_rrd(tmp_path / "p.rrd"), planned.to_rrd, lambda: sweep.save_rrd(tmp_path / "s.rrd")):
         with pytest.raises(RuntimeError) as e:
             call()
-        assert "\n" not in str(e.value) and '--features rrd' in str(e.value)
+        assert "\n" not in str(e.value) and "reinstall it with `pip install ./python`" in str(e.value)
     assert list(tmp_path.iterdir()) == []

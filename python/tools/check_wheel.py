@@ -6,7 +6,9 @@
 - `import endoplan` loads the package from that environment's site-packages, not from the source
   tree (the script runs from a scratch directory), and its extension module is the wheel's;
 - `endoplan.plan()` gives the paper's problem as the CLI `CLI --json` does, number for number
-  (the planning times and the CLI's `plan` key aside).
+  (the planning times and the CLI's `plan` key aside);
+- with the recorder (`endoplan.has_recorder`) `save_rrd` writes a file; without it
+  (`--no-default-features`) it raises `RuntimeError` in one line naming `pip install ./python`.
 
 Exits 1 with one line per failed check.
 """
@@ -25,6 +27,24 @@ def without_times(document):
     for run in doc["runs"]:
         run.pop("wall_time_s", None)
     return doc
+
+
+def check_recorder(endoplan):
+    """A wheel with the recorder writes a recording; one without it (`--no-default-features`)
+    refuses in one line that says how to get it, and writes nothing."""
+    path = os.path.join(tempfile.mkdtemp(), "p.rrd")
+    result = endoplan.plan(steps=100, max_iter=50)
+    if endoplan.has_recorder:
+        result.save_rrd(path)
+        return [] if os.path.getsize(path) > 0 else [f"save_rrd wrote an empty {path}"]
+    try:
+        result.save_rrd(path)
+    except RuntimeError as e:
+        message = str(e)
+        if "\n" in message or "pip install ./python" not in message:
+            return [f"save_rrd without the recorder: {message!r} is not one line naming pip install ./python"]
+        return [f"save_rrd without the recorder wrote {path}"] if os.path.exists(path) else []
+    return ["save_rrd without the recorder did not raise RuntimeError"]
 
 
 def main(wheel, cli):
@@ -46,6 +66,7 @@ def main(wheel, cli):
     got = endoplan.plan().to_dict()
     if without_times(got) != without_times(expected):
         failures.append("endoplan.plan() differs from the CLI's --json on the paper's problem")
+    failures.extend(check_recorder(endoplan))
     for line in failures:
         print(f"check_wheel: {line}", file=sys.stderr)
     if not failures:
