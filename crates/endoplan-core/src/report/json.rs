@@ -104,7 +104,7 @@ pub struct RunJson {
     pub j_evaluations: usize,
     /// θ reached: Σ Δθ over the accepted steps.
     pub theta_reached: f64,
-    /// Accepted steps the linearly implicit ROS2 step took across the guarded flow's stiff layer
+    /// Accepted steps the linearly implicit ROS34PW2 step took across the guarded flow's stiff layer
     /// next to the watched set (adaptive, pole guard).
     #[cfg_attr(feature = "serde", serde(default))]
     pub stiff_steps: usize,

@@ -13,6 +13,7 @@ use crate::method::events::{self, step::Watching};
 use crate::method::run::{Settings, StopReason};
 use crate::method::step::{ends_on_watched_set, Iterate, Step};
 use crate::method::theta_step::fixed::MAX_HALVINGS;
+use crate::method::theta_step::rosw;
 use crate::method::theta_step::stepper::{Accepted, Attempt, Failure, Flow, ThetaStepper};
 use crate::method::theta_step::stiff::{self, Detector, StiffMode};
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
@@ -103,8 +104,8 @@ impl AdaptiveStep {
     }
 
     /// After an accepted explicit step of Δθ = `delta_theta` to `accepted` (whose evaluation
-    /// `flow.it` holds): whether the stiff layer now takes the steps over (ROS2's estimate is of
-    /// order 1: exponent 1/2).
+    /// `flow.it` holds): whether the stiff layer now takes the steps over (ROS34PW2's estimate is
+    /// of order 2: exponent 1/3).
     fn watch_stiffness<S, const N: usize, const M: usize, const R: usize>(
         &mut self,
         flow: &mut Flow<'_, S, N, M, R>,
@@ -119,7 +120,7 @@ impl AdaptiveStep {
         if self.detector.stiff_after(h, mode.as_ref()) {
             if let Some(ctl) = self.ctl.as_mut() {
                 self.stiff = true;
-                ctl.exponent = 0.5;
+                ctl.exponent = rosw::EXPONENT;
             }
         }
     }
@@ -186,7 +187,7 @@ impl ThetaStepper for AdaptiveStep {
 }
 
 /// The pair and RTOL, as every attempt reads them, and the stiff layer's model when the
-/// linearly implicit step ([`stiff::ros2_attempt`]) takes the steps.
+/// linearly implicit step ([`stiff::rosw_attempt`]) takes the steps.
 struct Stepping<'a> {
     rtol: f64,
     pair: Pair,
@@ -240,7 +241,7 @@ where
         }
         let attempt = match stepping.mode {
             Some(mode) => {
-                stiff::ros2_attempt(flow, (stepping.rtol, mode, PUSH_FADE_ONSET), x, d, (h, ctl.sigma), guard, k)
+                stiff::rosw_attempt(flow, (stepping.rtol, mode, PUSH_FADE_ONSET), x, d, (h, ctl.sigma), guard, k)
             }
             None => attempt(flow, stepping, x, d, (h, ctl.sigma), guard, k),
         };
@@ -407,7 +408,7 @@ where
     let watching = if terminal { Watching::SingularSet } else { Watching::ClassChanges };
     let slope = |s: &Step| &s.correction * sigma - &s.push;
     let slopes = (slope(d), slope(step));
-    // ROS2's steps are located on their chord.
+    // The linearly implicit steps are located on their chord.
     let pair = if stepping.mode.is_some() { Pair::HeunEuler } else { stepping.pair };
     let (sys, problem) = (flow.sys, flow.problem);
     let at = |s: f64| dense_output(pair, (&x.lambda, &next.lambda), (&slopes.0, &slopes.1), h, s);

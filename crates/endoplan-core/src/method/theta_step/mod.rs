@@ -25,6 +25,7 @@
 
 pub mod adaptive;
 pub mod fixed;
+pub(crate) mod rosw;
 pub mod stepper;
 pub(crate) mod stiff;
 
@@ -217,7 +218,7 @@ pub struct ThetaStats {
     /// Forward passes spent locating events (adaptive: included in `k_evaluations`; fixed: not,
     /// the fixed step's iterates and counts are those without event location).
     pub event_evaluations: usize,
-    /// Accepted steps taken by the linearly implicit ROS2 step across the guarded flow's stiff
+    /// Accepted steps taken by the linearly implicit ROS34PW2 step across the guarded flow's stiff
     /// layer next to the watched set (adaptive only; [`stiff`]).
     pub stiff_steps: usize,
     /// Costate sweeps (one node's margin gradient each) the explicit adaptive stepper spent

@@ -12,15 +12,13 @@
 //! one real eigenvalue −μ = −κρc gᵀn along n that grows like 1/m² (measured on the paper's
 //! `pinv+guard` at RTOL 1e-8: about −2e6 per unit η at m = 5e-6, next to an O(1e3) rest), so an
 //! explicit pair's steps sit at its stability limit Δη·μ ≈ 2 whatever RTOL asks, and the resolved
-//! flow creeps. Once that is detected ([`Detector`]), the adaptive stepper takes ROS2 steps
-//! (Verwer, Spee, Blom & Hundsdorfer 1999), a two-stage Rosenbrock-W method of order 2 for any
-//! approximation A of ∂f/∂λ, here the rank-one A = −μ n ĝᵀ (ĝ = g/gᵀn, [`StiffMode`]):
-//!
-//! (I − γΔηA)k₁ = f(λ_n),  (I − γΔηA)k₂ = f(λ_n + Δη k₁) − 2k₁,  γ = 1 + 1/√2,
-//! λ_{n+1} = λ_n + Δη(3/2 k₁ + 1/2 k₂),  error estimate Δη(k₁ + k₂)/2 (against λ_n + Δη k₁).
-//!
-//! It is L-stable in the stiff mode (its field is the same flow: only the stepping changes), and
-//! with A = 0 it is Heun's method, so the rest of the spectrum keeps the explicit bound. The
+//! flow creeps. Once that is detected ([`Detector`]), the adaptive stepper takes linearly
+//! implicit steps with the rank-one A = −μ n ĝᵀ (ĝ = g/gᵀn, [`StiffMode`]) as its model of
+//! ∂f/∂λ: ROS34PW2 ([`rosw`]), a Rosenbrock-W method of order 3 for any such approximation,
+//! L-stable in the stiff mode (its field is the same flow: only the stepping changes). With
+//! A = 0 it is an explicit order-3 scheme, so the rest of the spectrum keeps an explicit bound.
+//! (Until issue 24.4's second part, the two-stage ROS2 of order 2, whose first-order estimate
+//! bound its steps at RTOL 1e-8 where the flow slides along the set: docs/theta-flow.md.) The
 //! stepper goes back to its explicit pair once Δη·μ falls below [`EXIT`] or the path leaves the
 //! layer ([`NEAR`]).
 
@@ -30,12 +28,11 @@ use crate::method::guard;
 use crate::method::inverse::Quantities;
 use crate::method::run::StopReason;
 use crate::method::step::{Iterate, Step};
+use crate::method::theta_step::rosw;
 use crate::method::theta_step::stepper::{Attempt, Flow};
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
 
-/// γ of ROS2: 1 + 1/√2.
-pub(crate) const GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
 /// The path's smallest margin below which a stiff guarded step is taken for the barrier's layer.
 pub(crate) const NEAR: f64 = 1e-2;
 /// Δη·μ at or above which an accepted explicit step counts as stiff (the explicit pairs' real
@@ -70,11 +67,17 @@ impl StiffMode {
         (gn > 0.0 && mu.is_finite()).then(|| Self { g_hat: g / gn, n, mu })
     }
 
-    /// (I − γΔηA)⁻¹ b = b − (a/(1 + a)) n (ĝᵀb), a = γΔημ (Sherman–Morrison).
-    pub(crate) fn solve(&self, b: &DVector<f64>, h: f64) -> DVector<f64> {
-        let a = GAMMA * h * self.mu;
+    /// (I − γΔηA)⁻¹ b = b − (a/(1 + a)) n (ĝᵀb), a = γΔημ (Sherman–Morrison), for
+    /// `gamma_h` = γΔη.
+    pub(crate) fn solve(&self, b: &DVector<f64>, gamma_h: f64) -> DVector<f64> {
+        let a = gamma_h * self.mu;
         let c = a / (1.0 + a) * self.g_hat.dot(b);
         b - &self.n * c
+    }
+
+    /// A v = −μ n (ĝᵀv).
+    pub(crate) fn apply(&self, v: &DVector<f64>) -> DVector<f64> {
+        &self.n * (-self.mu * self.g_hat.dot(v))
     }
 }
 
@@ -105,7 +108,7 @@ pub(crate) fn layer<const N: usize, const M: usize, const R: usize>(
 
 /// The stiff mode at λ_n = `x`, whose evaluation `flow.it` holds, with the push faded from
 /// `onset`: None where the path is not next to the set, the run has no guard, or the model is
-/// degenerate. Its node gradient costs one costate sweep: a J evaluation when the ROS2 step uses
+/// degenerate. Its node gradient costs one costate sweep: a J evaluation when the stiff step uses
 /// it (`probe` false), a `stiff_probes` count when the explicit stepper only watches for the
 /// layer (`probe`).
 pub(crate) fn mode_at<S, const N: usize, const M: usize, const R: usize>(
@@ -164,12 +167,12 @@ impl Detector {
     }
 }
 
-/// One ROS2 step of Δη = `h` from λ_n = `x` (slope `d` there) with the correction's weight σ
-/// and the stiff model `mode`: the second stage evaluated (K, J, the step), then the error test,
-/// then λ_{n+1} evaluated (its path checked for crossings first when `guard`), as
-/// [`super::adaptive`]'s explicit attempts, the push faded from `onset`.
+/// One ROS34PW2 step ([`rosw`]) of Δη = `h` from λ_n = `x` (slope `d` there) with the
+/// correction's weight σ and the stiff model `mode`: the stages 2 … 4 evaluated (K, J, the step),
+/// then the error test, then λ_{n+1} evaluated (its path checked for crossings first when
+/// `guard`), the push faded from `onset`.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn ros2_attempt<S, const N: usize, const M: usize, const R: usize>(
+pub(crate) fn rosw_attempt<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
     (rtol, mode, onset): (f64, &StiffMode, f64),
     x: &Iterate<N, M, R>,
@@ -182,15 +185,13 @@ where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
     let field = |s: &Step| &s.push - &s.correction * sigma;
-    let k1 = mode.solve(&field(d), h);
-    let stage = &x.lambda + &k1 * h;
-    let (_, second) = match evaluate(flow, &stage, (k, onset), None) {
+    let stages = rosw::step(&x.lambda, field(d), h, mode, |point| {
+        evaluate(flow, point, (k, onset), None).map(|(_, step)| field(&step))
+    });
+    let (lambda, estimate) = match stages {
         Ok(v) => v,
         Err(a) => return a,
     };
-    let k2 = mode.solve(&(field(&second) - &k1 * 2.0), h);
-    let lambda = &x.lambda + (&k1 * 1.5 + &k2 * 0.5) * h;
-    let estimate = (&k1 + &k2) * (0.5 * h);
     let size = scaled_norm(x.lambda.as_slice()).max(scaled_norm(lambda.as_slice()));
     let err = scaled_norm(estimate.as_slice()) / (rtol * (1.0 + size));
     if !err.is_finite() || err > 1.0 {
@@ -245,35 +246,17 @@ mod tests {
 
     #[test]
     fn the_filtered_solve_inverts_i_minus_gamma_h_a() {
-        // (I − γΔηA) applied to the solve gives b back, for A = −μ n ĝᵀ.
+        // (I − γΔηA) applied to the solve gives b back, for A = −μ n ĝᵀ, and A n = −μ n.
         let g = DVector::from_vec(vec![0.3, -1.0, 0.5, 2.0]);
         let n = DVector::from_vec(vec![0.2, -0.7, 0.1, 1.1]);
         let mode = StiffMode::new(g, n, 1e6).expect("gᵀn > 0");
         let b = DVector::from_vec(vec![1.0, 2.0, -3.0, 0.5]);
-        for h in [1e-8, 1e-4, 1.0] {
-            let x = mode.solve(&b, h);
-            let a_x = -&mode.n * (mode.mu * mode.g_hat.dot(&x));
-            let back = &x - a_x * (GAMMA * h);
-            assert!((back - &b).norm() < 1e-9 * b.norm(), "h = {h}");
+        for gamma_h in [1e-8, 1e-4, 1.0] {
+            let x = mode.solve(&b, gamma_h);
+            let back = &x - mode.apply(&x) * gamma_h;
+            assert!((back - &b).norm() < 1e-9 * b.norm(), "γh = {gamma_h}");
         }
-    }
-
-    #[test]
-    fn ros2_is_l_stable_in_the_stiff_mode_and_second_order_on_a_linear_flow() {
-        // y' = −μ y with the exact A: the step's amplification tends to 0 as Δημ → ∞ and is
-        // exp(−Δημ) + O((Δημ)³) for small Δημ.
-        let step = |z: f64| {
-            // μ = 1, Δη = z: f(y) = −y.
-            let k1 = -1.0 / (1.0 + GAMMA * z);
-            let k2 = (-(1.0 + z * k1) - 2.0 * k1) / (1.0 + GAMMA * z);
-            1.0 + z * (1.5 * k1 + 0.5 * k2)
-        };
-        assert!(step(1e8).abs() < 1e-6);
-        // Local error O(z³): halving the step divides it by about 8 (order 2).
-        let error = |z: f64| (step(z) - (-z).exp()).abs();
-        for z in [4e-2_f64, 2e-2, 1e-2] {
-            let ratio = error(z) / error(z / 2.0);
-            assert!((7.0..9.0).contains(&ratio), "z = {z}: ratio {ratio}");
-        }
+        let an = mode.apply(&mode.n) + &mode.n * mode.mu;
+        assert!(an.norm() < 1e-9 * mode.mu * mode.n.norm());
     }
 }

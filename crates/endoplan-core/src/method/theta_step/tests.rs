@@ -73,8 +73,8 @@ fn the_adaptive_step_keeps_within_the_bound() {
 #[test]
 fn the_resolved_guarded_pseudoinverse_crosses_its_stiff_layer_in_the_linearly_implicit_step() {
     // The paper's pinv+guard at adaptive:1e-8 creeps along the pole with explicit steps at their
-    // stability limit (25 187 accepted steps before the ROS2 step); with it, it converges within
-    // 20 000 steps, never an iterate crossing, and the ROS2 steps are counted.
+    // stability limit (25 187 accepted steps before the linearly implicit step); with it, it
+    // converges within 20 000 steps, never an iterate crossing, and the stiff steps are counted.
     use crate::method::planner::solve;
     use crate::method::run::Status;
     use crate::method::theta_step::ThetaStep;
@@ -87,4 +87,29 @@ fn the_resolved_guarded_pseudoinverse_crosses_its_stiff_layer_in_the_linearly_im
     assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
     assert_eq!(run.iterates_crossing, 0);
     assert!(run.theta.stiff_steps > 0 && run.theta.stiff_steps < run.theta.accepted);
+}
+
+#[test]
+fn a_resolved_guarded_run_that_slides_along_the_pole_finishes_within_20000_steps() {
+    // Problem 0 of `sweep --random 100 --seed 1`: its pinv+guard flow at adaptive:1e-8 slides
+    // along the pole at |dλ/dη| ≈ 100 for θ ≈ 2.5–6 and 20–25; with the order-2 ROS2 in the
+    // layer it stopped at the 20 000-step cap at θ = 59 (‖e‖ = 0.64), with ROS34PW2 it
+    // converges (3894 steps, docs/theta-flow.md).
+    use crate::method::planner::solve;
+    use crate::method::run::Status;
+    use crate::method::theta_step::ThetaStep;
+    let request = Request {
+        theta_step: ThetaStep::adaptive(1e-8),
+        max_iter: 20_000,
+        target: Some(vec![1.1331231503445618, 1.4915635145254023, -std::f64::consts::FRAC_PI_4]),
+        ..Request::default()
+    };
+    let config = request.validate_for(RollingBall::default()).unwrap();
+    let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv, pole_guard: true };
+    let run = solve(&config.system, &config.problem, &config.settings, spec, &config.lambda0, |_| {
+        std::ops::ControlFlow::Continue(())
+    });
+    assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
+    assert_eq!(run.iterates_crossing, 0);
+    assert!(run.theta.stiff_steps > 0 && run.theta.accepted < 20_000);
 }
