@@ -49,36 +49,98 @@ pub(crate) const STIFF_STEPS: usize = 20;
 /// its pair.
 pub(crate) const EXIT: f64 = 0.5;
 
-/// The rank-one model A = −μ n ĝᵀ of the stiff part of ∂f/∂λ (ĝᵀn = 1, so A n = −μ n).
-pub(crate) struct StiffMode {
+/// Nodes the stiff step's model takes, the ones whose samples weigh most in c: where the path
+/// runs along the set it is near it at several nodes, and each adds a stiff eigenvalue (measured
+/// on problem 97 of `sweep --random 100 --seed 1`, `pinv+guard` at RTOL 1e-8: −1.35e9, −2.3e7
+/// and −1.3e6 per unit η next to an O(1e2) rest; with one node the second bound the step at
+/// Δη·2.3e7 ≈ 2, the explicit limit of ROS34PW2's unmodelled part).
+pub(crate) const RANK: usize = 3;
+
+/// One term of the model: A ∋ −s n gᵀ.
+struct Term {
+    /// g = ∇m at the node.
+    g: DVector<f64>,
     /// n = (I − J#_W J)W⁻¹g, the direction the push's stiff part acts in.
-    pub(crate) n: DVector<f64>,
-    /// ĝ = g / gᵀn.
-    pub(crate) g_hat: DVector<f64>,
-    /// μ = κρ c gᵀn ≥ 0, the stiff mode's rate per unit η.
+    n: DVector<f64>,
+    /// s = κρ c_node, c_node the node's share of c.
+    s: f64,
+}
+
+/// The model A = −Σ_j s_j n_j g_jᵀ of the stiff part of ∂f/∂λ, one term per node next to the
+/// set (rank one: A = −μ n ĝᵀ with ĝ = g/gᵀn, so A n = −μ n).
+pub(crate) struct StiffMode {
+    terms: Vec<Term>,
+    /// μ ≥ 0, the model's largest rate per unit η (rank one: κρ c gᵀn).
     pub(crate) mu: f64,
 }
 
 impl StiffMode {
-    /// The model from g = ∇m at the node nearest to the set, n, and the push's scale κρc.
+    /// The rank-one model from g = ∇m at the node nearest to the set, n, and the push's scale
+    /// κρc.
     pub(crate) fn new(g: DVector<f64>, n: DVector<f64>, scale: f64) -> Option<Self> {
         let gn = g.dot(&n);
         let mu = scale * gn;
-        (gn > 0.0 && mu.is_finite()).then(|| Self { g_hat: g / gn, n, mu })
+        (gn > 0.0 && mu.is_finite()).then(|| Self { terms: vec![Term { g, n, s: scale }], mu })
     }
 
-    /// (I − γΔηA)⁻¹ b = b − (a/(1 + a)) n (ĝᵀb), a = γΔημ (Sherman–Morrison), for
-    /// `gamma_h` = γΔη.
+    /// The model of the terms (g_j, n_j, s_j), μ the largest eigenvalue of the r×r matrix
+    /// [s_j g_iᵀn_j], whose eigenvalues are A's nonzero ones with the sign changed.
+    fn of_terms(terms: Vec<(DVector<f64>, DVector<f64>, f64)>) -> Option<Self> {
+        let terms: Vec<Term> = terms.into_iter().map(|(g, n, s)| Term { g, n, s }).collect();
+        let r = terms.len();
+        let small = nalgebra::DMatrix::from_fn(r, r, |i, j| terms[j].s * terms[i].g.dot(&terms[j].n));
+        let mu = small.complex_eigenvalues().iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+        (r > 0 && mu > 0.0 && mu.is_finite()).then_some(Self { terms, mu })
+    }
+
+    /// (I − γΔηA)⁻¹ b for `gamma_h` = γΔη, by Woodbury: with U = [γΔη s_j n_j] and G = [g_j],
+    /// b − U (I + GᵀU)⁻¹ Gᵀb (rank one: b − (a/(1 + a)) n (ĝᵀb), a = γΔημ, Sherman–Morrison).
     pub(crate) fn solve(&self, b: &DVector<f64>, gamma_h: f64) -> DVector<f64> {
-        let a = gamma_h * self.mu;
-        let c = a / (1.0 + a) * self.g_hat.dot(b);
-        b - &self.n * c
+        let r = self.terms.len();
+        let t = &self.terms;
+        let m = nalgebra::DMatrix::from_fn(r, r, |i, j| {
+            f64::from(u8::from(i == j)) + gamma_h * t[j].s * t[i].g.dot(&t[j].n)
+        });
+        let rhs = nalgebra::DVector::from_fn(r, |i, _| t[i].g.dot(b));
+        // I + GᵀU is I plus a matrix similar to a positive semi-definite one: invertible.
+        let Some(y) = m.lu().solve(&rhs) else { return b.clone() };
+        let mut x = b.clone();
+        for (term, yj) in t.iter().zip(y.iter()) {
+            x.axpy(-gamma_h * term.s * yj, &term.n, 1.0);
+        }
+        x
     }
 
-    /// A v = −μ n (ĝᵀv).
+    /// A v = −Σ_j s_j n_j (g_jᵀv).
     pub(crate) fn apply(&self, v: &DVector<f64>) -> DVector<f64> {
-        &self.n * (-self.mu * self.g_hat.dot(v))
+        let mut out = DVector::zeros(v.len());
+        for term in &self.terms {
+            out.axpy(-term.s * term.g.dot(v), &term.n, 1.0);
+        }
+        out
     }
+}
+
+/// The nodes the stiff step's model takes ([`RANK`] at most): each stage sample's share
+/// w_i 2/m_i² of c goes to its nearer node, the nodes with the largest shares are kept, and the
+/// rest of c goes to the first (so that the shares add up to c, as in the rank-one model).
+fn heaviest_nodes<const N: usize, const M: usize, const R: usize>(x: &Iterate<N, M, R>, dt: f64) -> Vec<(usize, f64)> {
+    const B: [f64; 4] = [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0];
+    let m = &x.stage_margins;
+    let steps = m.len().saturating_sub(1) / 4;
+    let mut share = vec![0.0; steps + 1];
+    for (i, v) in m.iter().take(4 * steps).enumerate() {
+        share[i / 4 + usize::from(i % 4 >= 2)] += dt * B[i % 4] * 2.0 / (v * v);
+    }
+    let total: f64 = share.iter().sum();
+    let mut nodes: Vec<(usize, f64)> = share.into_iter().enumerate().collect();
+    nodes.sort_by(|a, b| b.1.total_cmp(&a.1));
+    nodes.truncate(RANK);
+    let kept: f64 = nodes.iter().map(|n| n.1).sum();
+    if let Some(first) = nodes.first_mut() {
+        first.1 += total - kept;
+    }
+    nodes
 }
 
 /// c = Σ_i w_i 2/m_i² over the path's RK4 stage samples (4 per step of width `dt`, weights
@@ -108,9 +170,9 @@ pub(crate) fn layer<const N: usize, const M: usize, const R: usize>(
 
 /// The stiff mode at λ_n = `x`, whose evaluation `flow.it` holds, with the push faded from
 /// `onset`: None where the path is not next to the set, the run has no guard, or the model is
-/// degenerate. Its node gradient costs one costate sweep: a J evaluation when the stiff step uses
-/// it (`probe` false), a `stiff_probes` count when the explicit stepper only watches for the
-/// layer (`probe`).
+/// degenerate. Each node gradient costs one costate sweep: the explicit stepper, which only
+/// watches for the layer (`probe`), takes the rank-one model at the node nearest to the set, one
+/// `stiff_probes` count; the stiff step takes the [`RANK`] heaviest nodes, a J evaluation each.
 pub(crate) fn mode_at<S, const N: usize, const M: usize, const R: usize>(
     flow: &mut Flow<'_, S, N, M, R>,
     x: &Iterate<N, M, R>,
@@ -124,18 +186,27 @@ where
         return None;
     }
     let (c, node) = layer(x, flow.it.dt())?;
+    let fade = guard::push_fade(scaled_norm(x.error.as_slice()), flow.initial_error, onset);
+    let scale = flow.settings.pole_kappa * fade;
+    let inverse = flow.spec.algorithm.inverse();
     if probe {
         flow.tally.theta.stiff_probes += 1;
-    } else {
-        flow.tally.theta.count_evaluation(false, true);
+        let g = flow.it.node_margin_gradient(flow.sys, node)?;
+        let q = Quantities::of(flow.it, flow.gram);
+        let w = q.weight(inverse.null_space_metric()).ok()?;
+        let n = guard::null_space_barrier(&flow.it.jacobian, &w, &g, flow.settings.damping).ok()?;
+        return StiffMode::new(g, n, scale * c);
     }
-    let g = flow.it.node_margin_gradient(flow.sys, node)?;
-    let inverse = flow.spec.algorithm.inverse();
-    let q = Quantities::of(flow.it, flow.gram);
-    let w = q.weight(inverse.null_space_metric()).ok()?;
-    let n = guard::null_space_barrier(&flow.it.jacobian, &w, &g, flow.settings.damping).ok()?;
-    let fade = guard::push_fade(scaled_norm(x.error.as_slice()), flow.initial_error, onset);
-    StiffMode::new(g, n, flow.settings.pole_kappa * fade * c)
+    let mut terms = Vec::with_capacity(RANK);
+    for (node, share) in heaviest_nodes(x, flow.it.dt()) {
+        flow.tally.theta.count_evaluation(false, true);
+        let Some(g) = flow.it.node_margin_gradient(flow.sys, node) else { continue };
+        let q = Quantities::of(flow.it, flow.gram);
+        let w = q.weight(inverse.null_space_metric()).ok()?;
+        let n = guard::null_space_barrier(&flow.it.jacobian, &w, &g, flow.settings.damping).ok()?;
+        terms.push((g, n, scale * share));
+    }
+    StiffMode::of_terms(terms)
 }
 
 /// Counts the accepted explicit steps in a row that sat at the explicit pair's stability limit
@@ -249,14 +320,37 @@ mod tests {
         // (I − γΔηA) applied to the solve gives b back, for A = −μ n ĝᵀ, and A n = −μ n.
         let g = DVector::from_vec(vec![0.3, -1.0, 0.5, 2.0]);
         let n = DVector::from_vec(vec![0.2, -0.7, 0.1, 1.1]);
-        let mode = StiffMode::new(g, n, 1e6).expect("gᵀn > 0");
+        let mode = StiffMode::new(g, n.clone(), 1e6).expect("gᵀn > 0");
         let b = DVector::from_vec(vec![1.0, 2.0, -3.0, 0.5]);
         for gamma_h in [1e-8, 1e-4, 1.0] {
             let x = mode.solve(&b, gamma_h);
             let back = &x - mode.apply(&x) * gamma_h;
             assert!((back - &b).norm() < 1e-9 * b.norm(), "γh = {gamma_h}");
         }
-        let an = mode.apply(&mode.n) + &mode.n * mode.mu;
-        assert!(an.norm() < 1e-9 * mode.mu * mode.n.norm());
+        let an = mode.apply(&n) + &n * mode.mu;
+        assert!(an.norm() < 1e-9 * mode.mu * n.norm());
+    }
+
+    #[test]
+    fn the_woodbury_solve_inverts_i_minus_gamma_h_a_for_three_nodes() {
+        // Three terms with rates 1e9, 2e7, 1e6 and nearly parallel gradients (nodes side by
+        // side), as next to the pole: (I − γΔηA) applied to the solve gives b back.
+        let g = |a: f64| DVector::from_vec(vec![1.0, a, 0.5 - a, 2.0, -a]);
+        let terms: Vec<(DVector<f64>, DVector<f64>, f64)> = [(0.0, 1e9), (0.01, 2e7), (-0.02, 1e6)]
+            .iter()
+            .map(|&(a, rate)| {
+                let n = g(a) * 0.3 + DVector::from_vec(vec![0.0, 0.1, 0.0, 0.0, a]);
+                let s = rate / g(a).dot(&n);
+                (g(a), n, s)
+            })
+            .collect();
+        let mode = StiffMode::of_terms(terms).expect("positive rates");
+        assert!(mode.mu > 1e9 && mode.mu < 1.1e9, "μ = {:e}", mode.mu);
+        let b = DVector::from_vec(vec![1.0, 2.0, -3.0, 0.5, 0.25]);
+        for gamma_h in [1e-10, 1e-7, 1e-3] {
+            let x = mode.solve(&b, gamma_h);
+            let residual = (&x - mode.apply(&x) * gamma_h - &b).norm();
+            assert!(residual < 1e-7 * b.norm(), "γh = {gamma_h}: residual {residual:e}");
+        }
     }
 }

@@ -89,27 +89,43 @@ fn the_resolved_guarded_pseudoinverse_crosses_its_stiff_layer_in_the_linearly_im
     assert!(run.theta.stiff_steps > 0 && run.theta.stiff_steps < run.theta.accepted);
 }
 
-#[test]
-fn a_resolved_guarded_run_that_slides_along_the_pole_finishes_within_20000_steps() {
-    // Problem 0 of `sweep --random 100 --seed 1`: its pinv+guard flow at adaptive:1e-8 slides
-    // along the pole at |dλ/dη| ≈ 100 for θ ≈ 2.5–6 and 20–25; with the order-2 ROS2 in the
-    // layer it stopped at the 20 000-step cap at θ = 59 (‖e‖ = 0.64), with ROS34PW2 it
-    // converges (3894 steps, docs/theta-flow.md).
+/// `pinv+guard` at adaptive:1e-8 with the sweep's cap of 20 000 steps, to `target` (a problem of
+/// `sweep --random 100 --seed 1`).
+fn resolved_guarded_pinv(target: [f64; 2]) -> crate::method::run::Run<5, 2, 3> {
     use crate::method::planner::solve;
-    use crate::method::run::Status;
     use crate::method::theta_step::ThetaStep;
     let request = Request {
         theta_step: ThetaStep::adaptive(1e-8),
         max_iter: 20_000,
-        target: Some(vec![1.1331231503445618, 1.4915635145254023, -std::f64::consts::FRAC_PI_4]),
+        target: Some(vec![target[0], target[1], -std::f64::consts::FRAC_PI_4]),
         ..Request::default()
     };
     let config = request.validate_for(RollingBall::default()).unwrap();
     let spec = RunSpec { name: "pinv+guard".into(), algorithm: Algorithm::Pinv, pole_guard: true };
-    let run = solve(&config.system, &config.problem, &config.settings, spec, &config.lambda0, |_| {
+    solve(&config.system, &config.problem, &config.settings, spec, &config.lambda0, |_| {
         std::ops::ControlFlow::Continue(())
-    });
-    assert_eq!(run.status, Status::Converged, "{:?}", run.reason);
+    })
+}
+
+#[test]
+fn a_resolved_guarded_run_that_slides_along_the_pole_finishes_within_20000_steps() {
+    // Problem 0: its flow slides along the pole at |dλ/dη| ≈ 100 for θ ≈ 2.5–6 and 20–25; with
+    // the order-2 ROS2 in the layer it stopped at the cap at θ = 59 (‖e‖ = 0.64), with ROS34PW2
+    // it converges (3894 steps with the rank-one model, docs/theta-flow.md).
+    let run = resolved_guarded_pinv([1.1331231503445618, 1.4915635145254023]);
+    assert_eq!(run.status, crate::method::run::Status::Converged, "{:?}", run.reason);
+    assert_eq!(run.iterates_crossing, 0);
+    assert!(run.theta.stiff_steps > 0 && run.theta.accepted < 20_000);
+}
+
+#[test]
+fn a_resolved_guarded_run_near_the_pole_at_three_nodes_finishes_within_20000_steps() {
+    // Problem 97: its path runs within 6e-8 of the pole with three stiff eigenvalues (−1.35e9,
+    // −2.3e7, −1.3e6 per unit η); a rank-one model left the second to the explicit part of the
+    // step, which bound Δη at ≈ 1e-7 and stopped the run at the cap at θ = 2.45; the model of
+    // the three heaviest nodes converges (8419 steps).
+    let run = resolved_guarded_pinv([0.3068040429602332, 1.963111352147594]);
+    assert_eq!(run.status, crate::method::run::Status::Converged, "{:?}", run.reason);
     assert_eq!(run.iterates_crossing, 0);
     assert!(run.theta.stiff_steps > 0 && run.theta.accepted < 20_000);
 }
