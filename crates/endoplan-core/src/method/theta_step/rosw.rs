@@ -6,15 +6,21 @@
 //! (I − γhA) k_i = f(λ_n + h Σ_{j<i} α_ij k_j) + hA Σ_{j<i} γ_ij k_j,  i = 1 … 4,
 //! λ_{n+1} = λ_n + h Σ b_i k_i,  error estimate h Σ (b_i − b̂_i) k_i,
 //!
-//! with the rank-one A = −μ n ĝᵀ of [`StiffMode`], so that every (I − γhA) solve is a
-//! Sherman–Morrison update and A·v one dot product. Measured on the capped guarded runs of
+//! with the stiff layer's low-rank A ([`Model`], `stiff::StiffMode`), so that every (I − γhA)
+//! solve is a Woodbury update and A·v a few dot products. Measured on the capped guarded runs of
 //! issue 24 (docs/theta-flow.md): where the flow slides along the pole at |f| ≈ 10²–10³ per
 //! unit η, the second-order ROS2 took Δη ≈ 4e-9–1e-5 at RTOL 1e-8, its first-order estimate
 //! bound by the fast motion; this step's second-order estimate allows far longer ones.
 
 use nalgebra::DVector;
 
-use crate::method::theta_step::stiff::StiffMode;
+/// The model A of the field's Jacobian that a Rosenbrock-W step uses.
+pub(crate) trait Model {
+    /// (I − γhA)⁻¹ b for `gamma_h` = γh.
+    fn solve(&self, b: &DVector<f64>, gamma_h: f64) -> DVector<f64>;
+    /// A v.
+    fn apply(&self, v: &DVector<f64>) -> DVector<f64>;
+}
 
 /// γ, the diagonal of ROS34PW2's stage matrix.
 pub(crate) const GAMMA: f64 = 4.358_665_215_084_59e-1;
@@ -46,7 +52,7 @@ pub(crate) fn step<E>(
     y: &DVector<f64>,
     f0: DVector<f64>,
     h: f64,
-    mode: &StiffMode,
+    mode: &impl Model,
     mut field: impl FnMut(&DVector<f64>) -> Result<DVector<f64>, E>,
 ) -> Result<(DVector<f64>, DVector<f64>), E> {
     let mut k: Vec<DVector<f64>> = Vec::with_capacity(4);
@@ -81,6 +87,23 @@ pub(crate) fn step<E>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A = −μ n ĝᵀ with ĝᵀn = 1, solved by Sherman–Morrison.
+    struct RankOne {
+        n: DVector<f64>,
+        g_hat: DVector<f64>,
+        mu: f64,
+    }
+
+    impl Model for RankOne {
+        fn solve(&self, b: &DVector<f64>, gamma_h: f64) -> DVector<f64> {
+            let a = gamma_h * self.mu;
+            b - &self.n * (a / (1.0 + a) * self.g_hat.dot(b))
+        }
+        fn apply(&self, v: &DVector<f64>) -> DVector<f64> {
+            &self.n * (-self.mu * self.g_hat.dot(v))
+        }
+    }
 
     /// γ of ROS2 (Verwer, Spee, Blom & Hundsdorfer 1999), the stiff layer's step before this one.
     const ROS2_GAMMA: f64 = 1.0 + std::f64::consts::FRAC_1_SQRT_2;
@@ -125,7 +148,7 @@ mod tests {
         for _ in 0..n {
             let g = DVector::from_vec(vec![1.0, -y[1].cos() + y[1].sin() / mu]);
             let e1 = DVector::from_vec(vec![1.0, 0.0]);
-            let mode = StiffMode::new(g, e1, if exact { mu } else { 0.0 }).expect("gᵀn = 1");
+            let mode = RankOne { n: e1, g_hat: g, mu: if exact { mu } else { 0.0 } };
             let f0 = f(&y);
             y = match method {
                 Method::Ros34pw2 => step(&y, f0, h, &mode, |p| Ok::<_, ()>(f(p))).expect("no error").0,
@@ -172,8 +195,7 @@ mod tests {
         // y' = −μy with the exact model: the amplification R(z), z = Δημ, is below 1 for every
         // z > 0, tends to 0 as z → ∞ (L-stability), and is exp(−z) + O(z⁴) for small z.
         let amplification = |z: f64| {
-            let mode =
-                StiffMode::new(DVector::from_element(1, 1.0), DVector::from_element(1, 1.0), 1.0).expect("gᵀn = 1");
+            let mode = RankOne { n: DVector::from_element(1, 1.0), g_hat: DVector::from_element(1, 1.0), mu: 1.0 };
             let y = DVector::from_element(1, 1.0);
             let (next, _) = step(&y, -&y, z, &mode, |p| Ok::<_, ()>(-p)).expect("no error");
             next[0]

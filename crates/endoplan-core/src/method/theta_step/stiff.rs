@@ -92,10 +92,12 @@ impl StiffMode {
         let mu = small.complex_eigenvalues().iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
         (r > 0 && mu > 0.0 && mu.is_finite()).then_some(Self { terms, mu })
     }
+}
 
+impl rosw::Model for StiffMode {
     /// (I − γΔηA)⁻¹ b for `gamma_h` = γΔη, by Woodbury: with U = [γΔη s_j n_j] and G = [g_j],
     /// b − U (I + GᵀU)⁻¹ Gᵀb (rank one: b − (a/(1 + a)) n (ĝᵀb), a = γΔημ, Sherman–Morrison).
-    pub(crate) fn solve(&self, b: &DVector<f64>, gamma_h: f64) -> DVector<f64> {
+    fn solve(&self, b: &DVector<f64>, gamma_h: f64) -> DVector<f64> {
         let r = self.terms.len();
         let t = &self.terms;
         let m = nalgebra::DMatrix::from_fn(r, r, |i, j| {
@@ -112,7 +114,7 @@ impl StiffMode {
     }
 
     /// A v = −Σ_j s_j n_j (g_jᵀv).
-    pub(crate) fn apply(&self, v: &DVector<f64>) -> DVector<f64> {
+    fn apply(&self, v: &DVector<f64>) -> DVector<f64> {
         let mut out = DVector::zeros(v.len());
         for term in &self.terms {
             out.axpy(-term.s * term.g.dot(v), &term.n, 1.0);
@@ -314,6 +316,7 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::method::theta_step::rosw::Model;
 
     #[test]
     fn the_filtered_solve_inverts_i_minus_gamma_h_a() {
