@@ -4,7 +4,9 @@
 //! or hit the cap), the other diagnostics on log scales (tabs), the text log of statuses and
 //! events, and the summary. The 3D cameras frame the start–target box with a margin (not the
 //! path, which can stray tens of metres), the curve views their four panels. The time panel
-//! starts on the `iteration` timeline; the side panels are collapsed.
+//! starts on the `iteration` timeline; the side panels are collapsed. With a pinned reference
+//! (the explorer's "pin as reference", [`default_blueprint_with_reference`]) each 3D view also
+//! holds the pinned runs' final paths and target, and the ‖e‖ and margin plots their series.
 
 use rerun::blueprint::components::{Eye3DKind, PanelState};
 use rerun::blueprint::{
@@ -36,19 +38,26 @@ pub fn curves_title(r: &RunSpec, state_panels: &[CurvePanel], controls: usize) -
     format!("{}: {} against t", r.name, panels.join(" | "))
 }
 
-/// The 3D view of one run: everything under `/ALG` except the 2D curves, scalars and texts.
-fn scene(key: &str, title: &str) -> ContainerLike {
-    Spatial3DView::new(title)
-        .with_origin(format!("/{key}"))
-        .with_contents([
-            format!("+ /{key}/**"),
-            format!("- {}", entities::all_under(key, entities::CURVES)),
-            format!("- {}", entities::all_under(key, entities::CONTROLS)),
-            format!("- {}", entities::all_under(key, entities::METRICS)),
-            format!("- {}", entities::of(key, entities::STATUS)),
-            format!("- {}", entities::of(key, entities::EVENTS)),
-        ])
-        .into()
+/// The pinned reference's series that share the plots of the runs' own.
+pub const REFERENCE_METRICS: [Metric; 4] =
+    [Metric::ErrorNorm, Metric::Log10Error, Metric::MinMargin, Metric::Log10MinMargin];
+
+/// The 3D view of one run: everything under `/ALG` except the 2D curves, scalars and texts, and
+/// the pinned runs' (`reference`: their keys) final paths and target.
+fn scene(key: &str, title: &str, reference: &[String]) -> ContainerLike {
+    let mut contents = vec![
+        format!("+ /{key}/**"),
+        format!("- {}", entities::all_under(key, entities::CURVES)),
+        format!("- {}", entities::all_under(key, entities::CONTROLS)),
+        format!("- {}", entities::all_under(key, entities::METRICS)),
+        format!("- {}", entities::of(key, entities::STATUS)),
+        format!("- {}", entities::of(key, entities::EVENTS)),
+    ];
+    contents.extend(reference.iter().map(|r| format!("+ {}", entities::of(&entities::reference(r), entities::PATH))));
+    if !reference.is_empty() {
+        contents.push(format!("+ {}", entities::reference_target()));
+    }
+    Spatial3DView::new(title).with_origin(format!("/{key}")).with_contents(contents).into()
 }
 
 /// The Fig. 2 panels of one run.
@@ -62,16 +71,21 @@ fn curves(key: &str, title: &str) -> ContainerLike {
         .into()
 }
 
-/// A time series view of some metrics of every run.
-fn metric(runs: &[RunSpec], metrics: &[Metric], title: &str) -> ContainerLike {
-    let contents: Vec<String> =
+/// A time series view of some metrics of every run (and of the pinned runs, `reference`, those
+/// of [`REFERENCE_METRICS`]).
+fn metric(runs: &[RunSpec], metrics: &[Metric], title: &str, reference: &[String]) -> ContainerLike {
+    let mut contents: Vec<String> =
         runs.iter().flat_map(|r| metrics.iter().map(move |m| format!("+ {}", m.path(&r.key())))).collect();
+    let shared = metrics.iter().filter(|m| REFERENCE_METRICS.contains(m));
+    for m in shared {
+        contents.extend(reference.iter().map(|r| format!("+ {}", m.path(&entities::reference(r)))));
+    }
     TimeSeriesView::new(title).with_origin("/").with_contents(contents).into()
 }
 
 /// A time series view of one metric of every run, titled by its label.
-fn metric_tab(runs: &[RunSpec], m: Metric, margin: &str) -> ContainerLike {
-    metric(runs, &[m], &m.label(margin))
+fn metric_tab(runs: &[RunSpec], m: Metric, margin: &str, reference: &[String]) -> ContainerLike {
+    metric(runs, &[m], &m.label(margin), reference)
 }
 
 /// The camera of a 3D view: orbiting the centre of the box around `points` (start, target and
@@ -104,14 +118,29 @@ pub fn default_blueprint<S, const N: usize, const M: usize, const R: usize>(
 where
     S: Presentation<N, M, R> + 'static,
 {
+    default_blueprint_with_reference(config, &[])
+}
+
+/// The default blueprint whose views also show the pinned runs of keys `reference` (logged
+/// under [`entities::reference`]); [`default_blueprint`] with none.
+pub fn default_blueprint_with_reference<S, const N: usize, const M: usize, const R: usize>(
+    config: &Config<S, N, M, R>,
+    reference: &[String],
+) -> BlueprintWithProperties
+where
+    S: Presentation<N, M, R> + 'static,
+{
     let runs = &config.runs;
     let state_panels = config.system.panels();
     let columns: Vec<ContainerLike> = runs
         .iter()
         .map(|r| {
-            Vertical::new([scene(&r.key(), &scene_title(r)), curves(&r.key(), &curves_title(r, state_panels, M))])
-                .with_row_shares([0.58, 0.42])
-                .into()
+            Vertical::new([
+                scene(&r.key(), &scene_title(r), reference),
+                curves(&r.key(), &curves_title(r, state_panels, M)),
+            ])
+            .with_row_shares([0.58, 0.42])
+            .into()
         })
         .collect();
     let names: Vec<&str> = runs.iter().map(|r| r.name.as_str()).collect();
@@ -125,14 +154,14 @@ where
         Metric::Damping,
         Metric::ErrorNorm,
     ]);
-    let diagnostics = Tabs::new(tabs.map(|m| metric_tab(runs, m, margin)));
+    let diagnostics = Tabs::new(tabs.map(|m| metric_tab(runs, m, margin, reference)));
     let log_contents: Vec<String> = runs
         .iter()
         .flat_map(|r| [entities::STATUS, entities::EVENTS].map(|sub| format!("+ {}", entities::of(&r.key(), sub))))
         .collect();
     let error_title = format!("{} — {}", Metric::Log10Error.label(margin), names.join(", "));
     let bottom = Horizontal::new([
-        metric(runs, &[Metric::Log10Error, Metric::Stop], &error_title),
+        metric(runs, &[Metric::Log10Error, Metric::Stop], &error_title, reference),
         diagnostics.into(),
         TextLogView::new("status and events").with_origin("/").with_contents(log_contents).into(),
         TextDocumentView::new("summary").with_origin(entities::SUMMARY).into(),

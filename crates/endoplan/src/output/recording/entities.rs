@@ -20,6 +20,7 @@
 //! | `/ALG/status` | how the run ended (TextLog) | `iteration` = K |
 //! | `/ALG/events` | the thinning, the first iterate whose path crosses the watched set, rejected steps (TextLog) | `iteration` |
 //! | `/summary` | the results table, then the parameters (markdown, [`super::summary`]) | static |
+//! | `/reference/ALG/path`, `/reference/ALG/metrics/NAME`, `/reference/target` | the explorer's pinned plan ("pin as reference"), only in the explorer's recordings: each pinned run's final path (thin, dim) and its ‖e‖ and margin series ([`super::blueprint::REFERENCE_METRICS`]), and the pinned target | static; the series on `iteration` |
 
 /// The path of the selected iterate.
 pub const PATH: &str = "path";
@@ -45,6 +46,19 @@ pub const STATUS: &str = "status";
 pub const EVENTS: &str = "events";
 /// The summary document (not under a run).
 pub const SUMMARY: &str = "/summary";
+/// A pinned plan's entities (the explorer's "pin as reference"), not under a run.
+pub const REFERENCE: &str = "reference";
+
+/// The key under which the pinned run `key` is logged, `reference/{key}`: [`of`] and
+/// [`super::Metric::path`] of it give `/reference/{key}/…`.
+pub fn reference(key: &str) -> String {
+    format!("{REFERENCE}/{key}")
+}
+
+/// The pinned plan's target marker.
+pub fn reference_target() -> String {
+    format!("/{REFERENCE}/{TARGET}")
+}
 
 /// The entity `sub` of the run `key`: `/{key}/{sub}`.
 pub fn of(key: &str, sub: &str) -> String {

@@ -9,6 +9,11 @@
 //! iterations per algorithm (`/histograms/ALG`, bars with their bin widths), and the summary. With
 //! a swept third output coordinate (the ball's ψ) or several horizons, each layer is drawn beside the previous one, titled.
 //! Outcome colours are never used for algorithms (run colours: [`run_color`]).
+//!
+//! With a pinned sweep (the explorer's sweep pin, [`send_with_pinned`]) its maps come first in
+//! the row, under `/pinned/ALG`, titled "pinned · …", framed like the new sweep's maps (one
+//! geometry for both problem sets), so that two sweeps (guard off and on) are compared side by
+//! side.
 
 mod summary;
 
@@ -48,6 +53,11 @@ mod entity {
     /// problem beneath).
     pub fn map(key: &str) -> String {
         format!("/{key}")
+    }
+
+    /// The map keys of a pinned sweep's algorithm `key`: `pinned/{key}`.
+    pub fn pinned(key: &str) -> String {
+        format!("pinned/{key}")
     }
 
     /// `sub` on algorithm `key`'s map.
@@ -175,11 +185,12 @@ impl MapGeometry {
     }
 
     /// A camera looking straight down on the framing (x to the right, y up on the screen), high
-    /// enough for the viewer's field of view to hold it in a view about 1.5 times wider than tall.
-    fn eye(&self, layers: usize) -> EyeControls3D {
+    /// enough for the viewer's field of view to hold it in a view about `aspect` times wider
+    /// than tall (1.5 for the maps of one sweep side by side).
+    fn eye(&self, layers: usize, aspect: f64) -> EyeControls3D {
         let [x0, y0, x1, y1] = self.bounds(layers);
         let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        let h = ((x1 - x0) / 1.5).max(y1 - y0);
+        let h = ((x1 - x0) / aspect).max(y1 - y0);
         EyeControls3D::new()
             .with_kind(Eye3DKind::Orbital)
             .with_look_target([cx as f32, cy as f32, 0.0])
@@ -198,12 +209,36 @@ fn map_title(results: &SweepResults, a: usize) -> String {
     format!("{}: targets by outcome (top view, x →, y ↑)", name(results, a))
 }
 
-/// The layout: the algorithms' maps side by side, plots and summary below, side panels
-/// collapsed; each map framed on the target region.
-fn blueprint(results: &SweepResults, geometry: &MapGeometry, layers: usize) -> BlueprintWithProperties {
+/// The title of a pinned sweep's algorithm `a`'s map view.
+fn pinned_title(pinned: &SweepResults, a: usize) -> String {
+    format!("pinned · {}: targets by outcome", name(pinned, a))
+}
+
+/// The map views: the pinned sweep's (if any), then the algorithms', with their titles.
+fn map_views(results: &SweepResults, pinned: Option<&SweepResults>) -> Vec<(String, String)> {
+    let mut views: Vec<(String, String)> = Vec::new();
+    if let Some(p) = pinned {
+        let n = p.summary.algorithms.len();
+        views.extend((0..n).map(|a| (pinned_title(p, a), entity::map(&entity::pinned(&key(p, a))))));
+    }
     let n = results.summary.algorithms.len();
-    let maps: Vec<ContainerLike> = (0..n)
-        .map(|a| Spatial3DView::new(map_title(results, a)).with_origin(entity::map(&key(results, a))).into())
+    views.extend((0..n).map(|a| (map_title(results, a), entity::map(&key(results, a)))));
+    views
+}
+
+/// The layout: the (pinned sweep's and) algorithms' maps side by side, plots and summary below,
+/// side panels collapsed; each map framed on the target region.
+fn blueprint(
+    results: &SweepResults,
+    geometry: &MapGeometry,
+    layers: usize,
+    pinned: Option<&SweepResults>,
+) -> BlueprintWithProperties {
+    let n = results.summary.algorithms.len();
+    let views = map_views(results, pinned);
+    let maps: Vec<ContainerLike> = views
+        .iter()
+        .map(|(title, origin)| Spatial3DView::new(title.clone()).with_origin(origin.clone()).into())
         .collect();
     let mut below: Vec<ContainerLike> =
         vec![TimeSeriesView::new("iterations per problem").with_origin(entity::PLOTS).into()];
@@ -227,8 +262,9 @@ fn blueprint(results: &SweepResults, geometry: &MapGeometry, layers: usize) -> B
     .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
     .with_auto_layout(false)
     .with_auto_views(false);
-    let eye = geometry.eye(layers);
-    let properties = (0..n).map(|a| ViewProperty::new(map_title(results, a), "EyeControls3D", &eye)).collect();
+    // The maps share the row: with a pinned sweep's beside them each view is narrower.
+    let eye = geometry.eye(layers, 1.5 * n.max(1) as f64 / views.len().max(1) as f64);
+    let properties = views.iter().map(|(title, _)| ViewProperty::new(title.clone(), "EyeControls3D", &eye)).collect();
     BlueprintWithProperties { blueprint, properties }
 }
 
@@ -273,15 +309,14 @@ pub fn histograms(results: &SweepResults) -> Option<Histogram> {
     Some(Histogram { starts, width: width as f64, counts })
 }
 
-/// The static map of algorithm `a`: paths (thin, darker), targets, start, legend, layer titles.
+/// The static map of algorithm `a` under `/{k}`: paths (thin, darker), targets, start, legend,
+/// layer titles.
 fn log_map(
     rec: &RecordingStream,
-    results: &SweepResults,
-    a: usize,
+    (results, a, k): (&SweepResults, usize, &str),
     g: &MapGeometry,
     layer: &[usize],
 ) -> Result<(), rerun::RecordingStreamError> {
-    let k = key(results, a);
     let rows: Vec<(usize, &ProblemResult, &RunRow)> =
         results.problems.iter().enumerate().filter_map(|(i, p)| p.runs.get(a).map(|r| (i, p, r))).collect();
     rec.log_static(
@@ -324,7 +359,7 @@ fn log_map(
             .with_radii([rerun::Radius::new_ui_points(5.0)])
             .with_show_labels(true),
     )?;
-    log_layer_titles(rec, &k, results, g, layer)
+    log_layer_titles(rec, k, results, g, layer)
 }
 
 /// With several layers (the ball's ψ, T) side by side: a title above each.
@@ -359,15 +394,39 @@ fn log_layer_titles(
     )
 }
 
-fn log_all(rec: &RecordingStream, results: &SweepResults) -> Result<(), rerun::RecordingStreamError> {
+/// The maps' geometry and the layers: of the sweep's problems and the pinned sweep's together.
+fn geometry(results: &SweepResults, pinned: Option<&SweepResults>) -> (MapGeometry, usize) {
+    let mut problems = results.problems.clone();
+    problems.extend(pinned.into_iter().flat_map(|p| p.problems.iter().cloned()));
+    let n_layers = [Some(results), pinned]
+        .into_iter()
+        .flatten()
+        .map(|r| layers(&r.problems).into_iter().max().map_or(1, |m| m + 1))
+        .max()
+        .unwrap_or(1);
+    (MapGeometry::of(&problems, n_layers), n_layers)
+}
+
+fn log_all(
+    rec: &RecordingStream,
+    results: &SweepResults,
+    pinned: Option<&SweepResults>,
+) -> Result<(), rerun::RecordingStreamError> {
     let problems = &results.problems;
     let layer = layers(problems);
-    let n_layers = layer.iter().max().map_or(1, |m| m + 1);
-    let g = MapGeometry::of(problems, n_layers);
+    let (g, _) = geometry(results, pinned);
+    if let Some(p) = pinned {
+        let pinned_layer = layers(&p.problems);
+        for a in 0..p.summary.algorithms.len() {
+            let k = entity::pinned(&key(p, a));
+            rec.log_static(entity::map(&k), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
+            log_map(rec, (p, a, &k), &g, &pinned_layer)?;
+        }
+    }
     let n_alg = results.summary.algorithms.len();
     for a in 0..n_alg {
         rec.log_static(entity::map(&key(results, a)), &ViewCoordinates::RIGHT_HAND_Z_UP())?;
-        log_map(rec, results, a, &g, &layer)?;
+        log_map(rec, (results, a, &key(results, a)), &g, &layer)?;
     }
     for a in 0..n_alg {
         rec.log_static(
@@ -419,13 +478,21 @@ pub const APPLICATION_ID: &str = "endoplan-sweep";
 /// Sends the sweep's layout and everything it shows (maps, plots, histograms, summary) into
 /// `rec`, a stream of application id [`APPLICATION_ID`] (a file, or the explorer's viewer).
 pub fn send(rec: &RecordingStream, results: &SweepResults) -> Result<(), String> {
-    let layer = layers(&results.problems);
-    let n_layers = layer.iter().max().map_or(1, |m| m + 1);
-    let g = MapGeometry::of(&results.problems, n_layers);
-    view_props::send(rec, APPLICATION_ID, &blueprint(results, &g, n_layers))?;
+    send_with_pinned(rec, results, None)
+}
+
+/// [`send`], with the maps of the `pinned` sweep (if any) beside the sweep's own, under
+/// `/pinned/ALG`.
+pub fn send_with_pinned(
+    rec: &RecordingStream,
+    results: &SweepResults,
+    pinned: Option<&SweepResults>,
+) -> Result<(), String> {
+    let (g, n_layers) = geometry(results, pinned);
+    view_props::send(rec, APPLICATION_ID, &blueprint(results, &g, n_layers, pinned))?;
     rec.set_log_time_enabled(false);
     rec.set_log_tick_enabled(false);
-    log_all(rec, results).map_err(|e| e.to_string())
+    log_all(rec, results, pinned).map_err(|e| e.to_string())
 }
 
 /// Writes the recording to `path` atomically ([`AtomicFile`]: a uniquely named temporary file
