@@ -206,10 +206,13 @@ impl ExplorerApp {
         let c = &mut self.controller;
         let outcome = match action {
             Action::Plan => c.start_plan().map_err(|e| e.into_values().next().unwrap_or_default()),
+            Action::Preview => c.preview().map_err(|e| e.into_values().next().unwrap_or_default()),
             Action::OpenPlan(path) => c.open_plan(&path),
             Action::SavePlan(path) => c.save_plan(&path),
             Action::Export(stem) => c.export(&stem).map(|_| ()),
             Action::RunSweep => c.start_sweep(),
+            Action::Pin => c.pin(),
+            Action::PinSweep => c.pin_sweep(),
             Action::CopyCommands => c.commands().map(|(line, python)| {
                 self.ctx.copy_text(format!("{line}\n{python}\n"));
                 c.notes.push("copied the command line and the Python call".into());
@@ -230,6 +233,8 @@ impl ExplorerApp {
         match action {
             Action::Stop => c.stop(),
             Action::StopSweep => c.stop_sweep(),
+            Action::Unpin => c.unpin(),
+            Action::UnpinSweep => c.unpin_sweep(),
             Action::Reset => c.fields = Fields::default(),
             Action::Preset(p) => c.apply_preset(p),
             Action::SaveRecording(id) => self.save_plan(id),
@@ -239,10 +244,13 @@ impl ExplorerApp {
                 }
             }
             Action::Plan
+            | Action::Preview
             | Action::OpenPlan(_)
             | Action::SavePlan(_)
             | Action::Export(_)
             | Action::RunSweep
+            | Action::Pin
+            | Action::PinSweep
             | Action::CopyCommands => {}
         }
     }

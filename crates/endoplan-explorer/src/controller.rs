@@ -8,17 +8,21 @@
 //! recordings to close).
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use endoplan::cli::plan_file;
 use endoplan_core::config::{Defaults, Request};
 use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::egui;
+use rerun::external::re_viewer::external::parking_lot::Mutex;
 use rerun::external::re_viewer::external::re_log_channel::LogSender;
 
 use crate::fields::command::{command_line, python_call};
 use crate::fields::{Checked, FieldErrors, Fields};
-use crate::sweep_tab::{Sweep, SweepFields};
+use crate::preview::{preview_request, Preview, PreviewShared, PREVIEW_RTOL};
+use crate::reference::Reference;
+use crate::sweep_tab::{PinnedSweep, Sweep, SweepFields};
 use crate::worker::{Plan, PlanSpec, Row};
 
 pub mod history;
@@ -65,6 +69,16 @@ pub struct Controller {
     pub sweep_fields: SweepFields,
     /// The sweep tab's last sweep.
     pub sweep: Option<Sweep>,
+    /// The pinned plan, shown beside every later plan of its system.
+    pinned: Option<Arc<Reference>>,
+    /// The pinned sweep, whose maps are shown beside every later sweep's.
+    pinned_sweep: Option<Arc<PinnedSweep>>,
+    /// The previews of the drag under way (until the next full plan).
+    preview: Option<Preview>,
+    /// The previews of ended drags, until their recordings can be closed.
+    ended_previews: Vec<Preview>,
+    /// The RTOL of the previews' adaptive θ-step.
+    pub preview_rtol: f64,
     /// The fields of the last plan started (live mode compares with them).
     planned: Option<Fields>,
     /// The fields as last seen by `poll` (a difference is a change).
@@ -100,6 +114,11 @@ impl Controller {
             preset: None,
             sweep_fields: SweepFields::default(),
             sweep: None,
+            pinned: None,
+            pinned_sweep: None,
+            preview: None,
+            ended_previews: Vec::new(),
+            preview_rtol: PREVIEW_RTOL,
             planned: None,
             last_seen: None,
             changed_at: None,
@@ -112,14 +131,42 @@ impl Controller {
         self.plan.as_ref().is_some_and(|p| !p.is_finished())
     }
 
-    /// Whether no plan runs and none is still being cancelled.
+    /// Whether no plan or preview runs and none is still being cancelled.
     pub fn is_idle(&self) -> bool {
-        !self.is_planning() && self.retiring.is_empty()
+        let previewing =
+            self.preview.iter().any(Preview::is_busy) || self.ended_previews.iter().any(Preview::is_running);
+        !self.is_planning() && self.retiring.is_empty() && !previewing
     }
 
-    /// The results table of the current plan.
+    /// The results table: the drag's last preview's while one is shown, else the current plan's.
     pub fn rows(&self) -> Vec<Row> {
-        self.plan.as_ref().map(|p| p.shared.lock().rows.clone()).unwrap_or_default()
+        let preview = self.preview.as_ref().map(|p| p.shared.lock().rows.clone()).filter(|r| !r.is_empty());
+        preview.unwrap_or_else(|| self.plan.as_ref().map(|p| p.shared.lock().rows.clone()).unwrap_or_default())
+    }
+
+    /// Previews the fields (a drag on the target pad): the adaptive θ-step at [`Self::preview_rtol`],
+    /// only the final paths and the table logged, into the drag's preview recording, one preview
+    /// at a time ([`Preview::request`]); cancels a running plan. The next full plan ends the drag.
+    pub fn preview(&mut self) -> Result<(), FieldErrors> {
+        let Checked { request, .. } = self.fields.check()?;
+        self.stop();
+        let name = format!("preview · {} · {}", request.system, request.algorithm.to_string().replace(',', ", "));
+        let request = preview_request(&request, self.preview_rtol);
+        let reference = self.pinned.clone();
+        let (tx, ctx) = (&self.tx, &self.ctx);
+        let preview = self.preview.get_or_insert_with(|| Preview::new(tx.clone(), ctx.clone()));
+        preview.request(request, name, reference);
+        Ok(())
+    }
+
+    /// The drag's previews (counts, times, table), while a drag is under way.
+    pub fn preview_shared(&self) -> Option<Arc<Mutex<PreviewShared>>> {
+        self.preview.as_ref().map(|p| p.shared.clone())
+    }
+
+    /// The drag's preview recording, once it exists.
+    pub fn preview_store_id(&self) -> Option<StoreId> {
+        self.preview.as_ref().and_then(Preview::store_id)
     }
 
     /// The current plan's recording, once it exists.
@@ -136,14 +183,45 @@ impl Controller {
     pub fn start_plan(&mut self) -> Result<(), FieldErrors> {
         let Checked { request, record_every, name } = self.fields.check()?;
         self.stop();
+        if let Some(mut p) = self.preview.take() {
+            p.cancel_running();
+            self.ended_previews.push(p);
+        }
         if let Some(old) = self.plan.take() {
             self.retiring.push(old);
         }
-        let spec = PlanSpec { request, record_every, name, pick_plane: self.pick_plane };
+        let reference = self.pinned.clone().filter(|r| r.system == request.system);
+        if let (Some(r), None) = (&self.pinned, &reference) {
+            self.notes.push(format!("the pinned plan is of the {} system: not shown with this one", r.system));
+        }
+        let spec = PlanSpec { request, record_every, name, pick_plane: self.pick_plane, reference };
         self.plan = Some(Plan::start(spec, self.tx.clone(), self.ctx.clone()));
         self.planned = Some(self.fields.clone());
         self.plan_changed_at = if self.live { self.changed_at } else { None };
         Ok(())
+    }
+
+    /// Pins the results table's plan, once it has ended, as the reference of every later plan
+    /// (its final paths as ghosts in their 3D views, its ‖e‖ and margin in their plots).
+    pub fn pin(&mut self) -> Result<(), String> {
+        let plan = self.plan.as_ref().ok_or("no plan to pin yet")?;
+        let export = plan.shared.lock().export.clone().ok_or("the plan has not finished: nothing to pin yet")?;
+        let reference = Reference::of(&plan.name, &plan.request, &export);
+        self.notes.push(format!("pinned {} as the reference of the next plans", reference.name));
+        self.pinned = Some(Arc::new(reference));
+        Ok(())
+    }
+
+    /// Unpins the reference: later plans show only themselves.
+    pub fn unpin(&mut self) {
+        if let Some(r) = self.pinned.take() {
+            self.notes.push(format!("unpinned {}", r.name));
+        }
+    }
+
+    /// The pinned plan, if any.
+    pub fn pinned(&self) -> Option<&Reference> {
+        self.pinned.as_deref()
     }
 
     /// Cancels the running plan (it stops after its current iteration; never waits).
@@ -253,8 +331,30 @@ impl Controller {
             .join(" + ");
         let runs = base.request.algorithm.to_string().replace(',', ", ");
         let name = format!("sweep · {} · {what} · {runs}", base.request.system);
-        self.sweep = Some(Sweep::start(request, name, self.tx.clone(), self.ctx.clone()));
+        let pinned = self.pinned_sweep.clone();
+        self.sweep = Some(Sweep::start(request, name, (self.tx.clone(), self.ctx.clone()), pinned));
         Ok(())
+    }
+
+    /// Pins the last sweep, once solved: its maps are shown beside every later sweep's.
+    pub fn pin_sweep(&mut self) -> Result<(), String> {
+        let sweep = self.sweep.as_ref().ok_or("no sweep to pin yet")?;
+        let results = sweep.shared.lock().results.clone().ok_or("the sweep has not finished: nothing to pin yet")?;
+        self.notes.push(format!("pinned {} beside the next sweeps", sweep.name));
+        self.pinned_sweep = Some(Arc::new(PinnedSweep { name: sweep.name.clone(), results }));
+        Ok(())
+    }
+
+    /// Unpins the sweep: later sweeps show only their own maps.
+    pub fn unpin_sweep(&mut self) {
+        if let Some(p) = self.pinned_sweep.take() {
+            self.notes.push(format!("unpinned {}", p.name));
+        }
+    }
+
+    /// The pinned sweep, if any.
+    pub fn pinned_sweep(&self) -> Option<&PinnedSweep> {
+        self.pinned_sweep.as_deref()
     }
 
     /// Asks the running sweep to stop (never waits).
@@ -287,6 +387,34 @@ impl Controller {
     pub fn poll(&mut self, now: Instant) -> Vec<StoreId> {
         self.poll_live(now);
         self.reap_retiring();
+        if let Some(p) = self.preview.as_mut() {
+            p.poll();
+        }
+        let mut closed = self.reap_previews();
+        closed.extend(self.keep_plan());
+        closed
+    }
+
+    /// The recordings of ended drags' previews, once their previews have ended and the plan
+    /// that followed has its own recording (which the viewer shows instead).
+    fn reap_previews(&mut self) -> Vec<StoreId> {
+        if self.store_id().is_none() {
+            return Vec::new();
+        }
+        let (ended, running): (Vec<Preview>, Vec<Preview>) =
+            self.ended_previews.drain(..).partition(|p| !p.is_running());
+        self.ended_previews = running;
+        ended
+            .into_iter()
+            .filter_map(|mut p| {
+                p.reap();
+                p.store_id()
+            })
+            .collect()
+    }
+
+    /// Keeps the current plan in the history once its recording exists; the recordings dropped.
+    fn keep_plan(&mut self) -> Vec<StoreId> {
         let Some(p) = self.plan.as_mut() else { return Vec::new() };
         p.reap();
         let id = p.shared.lock().store_id.clone().filter(|id| !self.history.contains(id));
@@ -332,7 +460,9 @@ impl Controller {
             self.changed_at = Some(now);
         }
         let stale = self.planned.as_ref() != Some(&self.fields);
-        let Some(at) = self.changed_at.filter(|_| self.live && stale) else { return };
+        // A drag on the pad previews; its release plans.
+        let dragging = self.preview.is_some();
+        let Some(at) = self.changed_at.filter(|_| self.live && stale && !dragging) else { return };
         if now.saturating_duration_since(at) < DEBOUNCE {
             self.ctx.request_repaint_after(DEBOUNCE);
         } else if self.fields.check().is_ok() {
@@ -346,5 +476,7 @@ fn first_error(errors: FieldErrors) -> String {
     errors.into_values().next().unwrap_or_else(|| "the fields are not valid".into())
 }
 
+#[cfg(test)]
+mod pin_tests;
 #[cfg(test)]
 mod tests;

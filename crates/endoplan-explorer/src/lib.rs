@@ -20,6 +20,8 @@ pub mod fields;
 pub mod frame_stats;
 pub mod headless;
 pub mod panels;
+pub mod preview;
+pub mod reference;
 pub mod sink;
 pub mod sweep_tab;
 pub mod worker;

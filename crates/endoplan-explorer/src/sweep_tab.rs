@@ -1,6 +1,7 @@
 //! The sweep tab's logic: a small grid or random sweep of the panel's problem on a worker thread
 //! (the CLI's `endoplan sweep`, without files), its recording (the CLI's outcome maps) sent into
-//! the embedded viewer, and the problem nearest a clicked map point.
+//! the embedded viewer (beside a pinned sweep's maps, if one is pinned), and the problem nearest
+//! a clicked map point.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -86,6 +87,15 @@ impl SweepFields {
     }
 }
 
+/// A pinned sweep: its name and results (its maps are shown beside every later sweep's).
+#[derive(Debug, Clone)]
+pub struct PinnedSweep {
+    /// The pinned sweep's recording name.
+    pub name: String,
+    /// Its results.
+    pub results: SweepResults,
+}
+
 /// What the sweep's worker shares with the UI.
 #[derive(Debug, Default)]
 pub struct SweepShared {
@@ -113,13 +123,19 @@ pub struct Sweep {
 }
 
 impl Sweep {
-    /// Starts `request` on a worker thread; its recording goes to `tx`, named `name`.
-    pub fn start(request: SweepRequest, name: String, tx: LogSender, ctx: egui::Context) -> Self {
+    /// Starts `request` on a worker thread; its recording goes to `tx`, named `name`, with the
+    /// maps of the `pinned` sweep (if any) beside its own.
+    pub fn start(
+        request: SweepRequest,
+        name: String,
+        (tx, ctx): (LogSender, egui::Context),
+        pinned: Option<Arc<PinnedSweep>>,
+    ) -> Self {
         let cancel = Arc::new(AtomicBool::new(false));
         let shared = Arc::new(Mutex::new(SweepShared::default()));
         let (c, s, n) = (cancel.clone(), shared.clone(), name.clone());
         let thread = std::thread::Builder::new().name("endoplan-sweep".into()).spawn(move || {
-            let outcome = solve_and_send(&request, &n, tx, &c, &s);
+            let outcome = solve_and_send(&request, (&n, tx), pinned.as_deref(), &c, &s);
             let mut g = s.lock();
             match outcome {
                 Ok(results) => g.results = Some(results),
@@ -156,11 +172,11 @@ impl Sweep {
     }
 }
 
-/// Solves the sweep and sends its recording into the viewer.
+/// Solves the sweep and sends its recording (named `name`) into the viewer through `tx`.
 fn solve_and_send(
     request: &SweepRequest,
-    name: &str,
-    tx: LogSender,
+    (name, tx): (&str, LogSender),
+    pinned: Option<&PinnedSweep>,
     cancel: &AtomicBool,
     shared: &Mutex<SweepShared>,
 ) -> Result<SweepResults, String> {
@@ -170,7 +186,7 @@ fn solve_and_send(
         .set_sinks(vec![Box::new(ViewerSink::new(tx)) as Box<dyn rerun::sink::LogSink>])
         .map_err(|e| e.to_string())?;
     shared.lock().store_id = rec.store_info().map(|i| i.store_id);
-    rrd::send(&rec, &results)?;
+    rrd::send_with_pinned(&rec, &results, pinned.map(|p| &p.results))?;
     rec.flush_with_timeout(std::time::Duration::from_secs(30)).map_err(|e| e.to_string())?;
     Ok(results)
 }

@@ -23,6 +23,7 @@ use rerun::external::re_viewer::external::re_log_channel::LogSender;
 use rerun::{Color, Mesh3D, RecordingStream, RecordingStreamBuilder};
 
 use crate::export::{Export, IterationPoint, Trace};
+use crate::reference::Reference;
 use crate::sink::ViewerSink;
 
 /// What a plan is: the validated request, what its recording keeps, its name.
@@ -36,6 +37,8 @@ pub struct PlanSpec {
     pub name: String,
     /// Log a pickable ground plane under each run's scene (clicks on the ground give a position).
     pub pick_plane: bool,
+    /// The pinned plan to show beside this one (of the same system), if any.
+    pub reference: Option<Arc<Reference>>,
 }
 
 /// The recording's application id: one per system and run set ("endoplan-ball-pinv-dc-guard"),
@@ -91,6 +94,8 @@ pub struct Shared {
 pub struct Plan {
     /// The recording's name.
     pub name: String,
+    /// What it plans.
+    pub request: Request,
     /// Raised to stop the plan after the current iteration.
     pub cancel: Arc<AtomicBool>,
     /// Rows, store id, end.
@@ -108,7 +113,7 @@ impl Plan {
     /// Starts `request` on a worker thread, recording into `tx` as a recording named `name`;
     /// `ctx` is asked to repaint after every iteration.
     pub fn start(spec: PlanSpec, tx: LogSender, ctx: egui::Context) -> Self {
-        let PlanSpec { request, record_every, name, pick_plane } = spec;
+        let PlanSpec { request, record_every, name, pick_plane, reference } = spec;
         let cancel = Arc::new(AtomicBool::new(false));
         let shared = Arc::new(Mutex::new(Shared::default()));
         let job = Job {
@@ -119,7 +124,9 @@ impl Plan {
             ctx,
             pick_plane,
             record_every,
+            reference,
         };
+        let planned = request.clone();
         let started = Instant::now();
         let thread = std::thread::Builder::new().name("endoplan-plan".into()).spawn(move || {
             let system = request.system;
@@ -141,7 +148,7 @@ impl Plan {
                 None
             }
         };
-        Self { name, cancel, shared, started, cancelled_at: None, rows_at_cancel: None, thread }
+        Self { name, request: planned, cancel, shared, started, cancelled_at: None, rows_at_cancel: None, thread }
     }
 
     /// Asks the worker to stop after its current iteration (never waits).
@@ -195,6 +202,7 @@ struct Job {
     ctx: egui::Context,
     pick_plane: bool,
     record_every: RecordEvery,
+    reference: Option<Arc<Reference>>,
 }
 
 struct JobFor {
@@ -211,7 +219,8 @@ impl Visit for JobFor {
         let Self { job, request } = self;
         let config = request.validate_for(sys).map_err(|e| e.to_string())?;
         let plan = endoplan_core::plan::Plan::of_request(&request);
-        let rec = open_stream(&job.name, job.tx.clone(), &config)?;
+        let reference = job.reference.as_deref().filter(|r| r.system == request.system);
+        let rec = open_stream(&job.name, job.tx.clone(), &config, reference)?;
         {
             let mut s = job.shared.lock();
             s.store_id = rec.store_info().map(|i| i.store_id);
@@ -221,6 +230,9 @@ impl Visit for JobFor {
         rec.log_static(plan_file::PLAN_ENTITY, &rerun::TextDocument::new(plan.to_toml())).map_err(|e| e.to_string())?;
         if job.pick_plane {
             log_pick_planes(&rec, &config).map_err(|e| e.to_string())?;
+        }
+        if let Some(r) = reference {
+            r.log(&rec, &config.system).map_err(|e| format!("the pinned plan: {e}"))?;
         }
         let mut recorder = RerunRecorder::new(rec.clone(), &config, job.record_every);
         let mut live = Live { inner: &mut recorder, job: &job, cancelled: false, iterations: Vec::new() };
@@ -261,11 +273,13 @@ where
     Some(Export { document, state: names(info.state), controls: names(info.controls), traces })
 }
 
-/// A new recording on the viewer's channel, with the CLI's blueprint.
-fn open_stream<S, const N: usize, const M: usize, const R: usize>(
+/// A new recording on the viewer's channel, with the CLI's blueprint (whose views also show the
+/// pinned `reference`, if any).
+pub(crate) fn open_stream<S, const N: usize, const M: usize, const R: usize>(
     name: &str,
     tx: LogSender,
     config: &Config<S, N, M, R>,
+    reference: Option<&Reference>,
 ) -> Result<RecordingStream, String>
 where
     S: Presentation<N, M, R> + 'static,
@@ -275,7 +289,8 @@ where
         .recording_name(name)
         .set_sinks(vec![Box::new(ViewerSink::new(tx)) as Box<dyn rerun::sink::LogSink>])
         .map_err(|e| e.to_string())?;
-    view_props::send(&rec, app_id, &blueprint::default_blueprint(config))?;
+    let keys = reference.map(Reference::keys).unwrap_or_default();
+    view_props::send(&rec, app_id, &blueprint::default_blueprint_with_reference(config, &keys))?;
     rec.set_log_time_enabled(false);
     rec.set_log_tick_enabled(false);
     Ok(rec)
@@ -419,7 +434,13 @@ mod tests {
         let c = fields.check().expect("valid fields");
         let (tx, rx) = crate::sink::channel();
         let count = drain(rx);
-        let spec = PlanSpec { request: c.request, record_every: c.record_every, name: c.name, pick_plane: true };
+        let spec = PlanSpec {
+            request: c.request,
+            record_every: c.record_every,
+            name: c.name,
+            pick_plane: true,
+            reference: None,
+        };
         (Plan::start(spec, tx, egui::Context::default()), count)
     }
 

@@ -15,6 +15,8 @@ use crate::frame_stats::FrameStats;
 pub enum Action {
     /// Start a plan of the fields.
     Plan,
+    /// Preview the fields (a drag on the target pad): final paths and the table only.
+    Preview,
     /// Cancel the running plan.
     Stop,
     /// Open the viewer's save dialog for a plan's recording (.rrd).
@@ -37,6 +39,14 @@ pub enum Action {
     RunSweep,
     /// Stop the running sweep.
     StopSweep,
+    /// Pin the results table's plan as the reference of the later plans.
+    Pin,
+    /// Unpin the reference.
+    Unpin,
+    /// Pin the last sweep (its maps beside the later sweeps').
+    PinSweep,
+    /// Unpin the sweep.
+    UnpinSweep,
 }
 
 /// What a panel shows besides the controller: the window's own measurements.

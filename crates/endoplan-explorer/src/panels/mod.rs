@@ -3,6 +3,7 @@
 //! ([`crate::app`]) carries out. A new panel is one file here and one line in [`tabs!`].
 
 pub mod interface;
+pub mod pad;
 pub mod shortcuts;
 pub mod widgets;
 

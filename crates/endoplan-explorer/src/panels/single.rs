@@ -11,6 +11,7 @@ use crate::controller::presets::Preset;
 use crate::controller::Controller;
 use crate::fields::{label, run_choices, Field, FieldErrors, Fields, RUN_SLOTS};
 use crate::panels::interface::{Action, Panel, View};
+use crate::panels::pad::Pad;
 use crate::panels::round_trip::notes_ui;
 use crate::panels::shortcuts::{self, Shortcut, NUDGE};
 use crate::panels::widgets::{choice, error_label, field, field_pairs, text_edit};
@@ -19,17 +20,21 @@ use crate::worker::Row;
 /// The results table's header (the UI test finds the table by it).
 pub const TABLE_HEADER: [&str; 6] = ["run", "status", "iter", "‖e‖", "crossings", "min margin"];
 
-/// The single plan's panel.
+/// The single plan's panel (its target pad's drag state).
 #[derive(Debug, Default)]
-pub struct SinglePlan;
+pub struct SinglePlan {
+    pad: Pad,
+}
 
 impl Panel for SinglePlan {
     /// Presets, fields, buttons, plan status, results table, history, notes.
     fn ui(&mut self, ui: &mut egui::Ui, c: &mut Controller, view: &View<'_>, actions: &mut Vec<Action>) {
         presets_ui(ui, c, actions);
+        let pad = egui::CollapsingHeader::new("target pad").default_open(true).show(ui, |ui| self.pad.ui(ui, c, actions));
+        pad.header_response.on_hover_text("drag the point (x, y) or the handle (heading): previews, then plans on release");
         let check = c.fields.check();
         let errors = check.as_ref().err().cloned().unwrap_or_default();
-        egui::ScrollArea::vertical().id_salt("fields").max_height(ui.available_height() * 0.62).show(ui, |ui| {
+        egui::ScrollArea::vertical().id_salt("fields").max_height(ui.available_height() * 0.55).show(ui, |ui| {
             problem_ui(&mut c.fields, ui, &errors);
             ui.separator();
             runs_ui(&mut c.fields, ui, &errors);
@@ -40,6 +45,7 @@ impl Panel for SinglePlan {
         ui.checkbox(&mut c.replan_on_pick, "re-plan on a click on the ground");
         ui.checkbox(&mut c.live, "re-plan on change (live)");
         buttons_ui(c, ui, check.is_ok(), actions);
+        pin_ui(c, ui, actions);
         shortcuts_ui(c, ui, check.is_ok(), actions);
         status_ui(c, ui);
         ui.separator();
@@ -182,6 +188,23 @@ fn buttons_ui(c: &Controller, ui: &mut egui::Ui, valid: bool, actions: &mut Vec<
     });
 }
 
+/// Pin as reference (once the table's plan has ended), Unpin, and what is pinned.
+fn pin_ui(c: &Controller, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+    let ended = c.plan.as_ref().is_some_and(|p| p.shared.lock().export.is_some());
+    ui.horizontal(|ui| {
+        let hint = "show this plan's final paths and its ‖e‖ and margin beside every later plan";
+        if ui.add_enabled(ended, egui::Button::new("Pin as reference")).on_hover_text(hint).clicked() {
+            actions.push(Action::Pin);
+        }
+        if ui.add_enabled(c.pinned().is_some(), egui::Button::new("Unpin")).clicked() {
+            actions.push(Action::Unpin);
+        }
+    });
+    if let Some(r) = c.pinned() {
+        ui.small(format!("pinned: {}", r.name));
+    }
+}
+
 fn status_ui(c: &Controller, ui: &mut egui::Ui) {
     let Some(p) = &c.plan else {
         ui.label("no plan yet");
@@ -231,5 +254,12 @@ fn frames_ui(c: &Controller, view: &View<'_>, ui: &mut egui::Ui) {
     }
     if let Some(l) = c.live_latencies.last() {
         ui.small(format!("live: change → plan finished {:.0} ms", l.as_secs_f64() * 1e3));
+    }
+    if let Some(p) = c.preview_shared() {
+        let s = p.lock();
+        if let Some(t) = s.total_times.last() {
+            let ms = t.as_secs_f64() * 1e3;
+            ui.small(format!("preview: {} shown, {} cancelled; last {ms:.0} ms", s.finished, s.cancelled));
+        }
     }
 }

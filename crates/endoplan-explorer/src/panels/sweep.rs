@@ -31,6 +31,7 @@ impl Panel for SweepPanel {
                 actions.push(Action::StopSweep);
             }
         });
+        pin_ui(ui, c, actions);
         ui.small("click a target in a map to open it as a single plan");
         let Some(s) = &c.sweep else { return };
         ui.small(&s.name);
@@ -46,5 +47,22 @@ impl Panel for SweepPanel {
                 ui.label(format!("solving… {:.1} s", s.started.elapsed().as_secs_f64()));
             }
         }
+    }
+}
+
+/// Pin sweep (once solved), Unpin sweep, and what is pinned.
+fn pin_ui(ui: &mut egui::Ui, c: &Controller, actions: &mut Vec<Action>) {
+    let solved = c.sweep.as_ref().is_some_and(|s| s.shared.lock().results.is_some());
+    ui.horizontal(|ui| {
+        let hint = "show this sweep's outcome maps beside every later sweep's";
+        if ui.add_enabled(solved, egui::Button::new("Pin sweep")).on_hover_text(hint).clicked() {
+            actions.push(Action::PinSweep);
+        }
+        if ui.add_enabled(c.pinned_sweep().is_some(), egui::Button::new("Unpin sweep")).clicked() {
+            actions.push(Action::UnpinSweep);
+        }
+    });
+    if let Some(p) = c.pinned_sweep() {
+        ui.small(format!("pinned: {}", p.name));
     }
 }
