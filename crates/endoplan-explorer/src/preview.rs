@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 
 use endoplan::output::presentation::{self, Presentation, Visit};
 use endoplan::output::recording::{entities, outcome_text, scene::Scene, stream::Stream, summary_markdown};
-use endoplan_core::config::{Config, Defaults, Request};
+use endoplan_core::config::{Config, Request};
 use endoplan_core::method::planner::{IterationRecord, RunSpec};
 use endoplan_core::method::theta_step::ThetaStep;
 use endoplan_core::model::SpeedHooks;
@@ -32,9 +32,12 @@ use rerun::{Color, Points3D, RecordingStream, TextDocument};
 use crate::reference::Reference;
 use crate::worker::{open_stream, Row};
 
-/// The preview's RTOL of the adaptive θ-step: the default's, `--theta-step adaptive` (see
-/// docs/explorer.md, "Preview rate", for what was measured at looser ones).
-pub const PREVIEW_RTOL: f64 = Defaults::THETA_RTOL;
+/// The preview's RTOL of the adaptive θ-step: `--theta-step adaptive:1e-2` (Heun–Euler, the
+/// former default; the default is [`endoplan_core::config::Defaults::THETA_RTOL`] = 5e-3): on
+/// the paper's problem the preview of pinv+guard took 0.62× the start-to-shown time of the
+/// default's, with the same outcome classes (docs/explorer.md, "Preview rate"); the release
+/// plans at the fields' own θ-step.
+pub const PREVIEW_RTOL: f64 = 1e-2;
 
 /// The preview of `request`: the adaptive θ-step at `rtol` (its pair as `--theta-step
 /// adaptive:RTOL` chooses it), no resolution check.

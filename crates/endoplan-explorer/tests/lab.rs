@@ -98,11 +98,6 @@ fn preview_counts(h: &Harness<'_, ExplorerApp>) -> (usize, usize, usize) {
     })
 }
 
-/// Steps until the drag has shown `n` previews.
-fn until_shown(h: &mut Harness<'static, ExplorerApp>, n: usize) {
-    assert!(step_until(h, TIMEOUT, |h| preview_counts(h).1 >= n), "no preview {n}: {:?}", preview_counts(h));
-}
-
 /// The CLI's table of `request` (its JSON document's runs: name, status, K, ‖e‖), the session
 /// without recording, as `endoplan --json --no-record` computes it.
 fn cli_rows(request: &Request) -> Vec<(String, String, usize, f64)> {
@@ -143,7 +138,8 @@ fn a_drag_on_the_pad_moves_the_target_previews_and_plans_on_release() {
     h.step();
     let target = h.state().controller.fields.target.clone();
     assert_ne!(target[..2], Fields::default().target[..2], "the drag moved the target");
-    until_shown(&mut h, 1);
+    let done = |h: &Harness<'_, ExplorerApp>| preview_counts(h).1 >= 1 && h.state().controller.is_idle();
+    assert!(step_until(&mut h, TIMEOUT, done), "no preview: {:?}", preview_counts(&h));
     h.step();
     let checked = h.state().controller.fields.check().expect("valid fields");
     let preview = endoplan_explorer::preview::preview_request(&checked.request, h.state().controller.preview_rtol);

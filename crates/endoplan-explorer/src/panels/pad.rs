@@ -164,12 +164,20 @@ impl Pad {
         let before = c.fields.target.clone();
         match (grab, pointer, heading) {
             (Grab::Point, Some(p), _) => {
+                // A move below the fields' 3 decimals (the press itself) changes nothing.
                 let [x, y] = frame.to_ground(p);
-                c.fields.target[0] = format!("{x:.3}");
-                c.fields.target[1] = format!("{y:.3}");
+                let old = |i: usize| c.fields.target[i].trim().parse::<f64>().ok();
+                let moved = |v: f64, i: usize| old(i).is_none_or(|o| (o - v).abs() >= 5e-4);
+                if moved(x, 0) || moved(y, 1) {
+                    c.fields.target[0] = format!("{x:.3}");
+                    c.fields.target[1] = format!("{y:.3}");
+                }
             }
             (Grab::Heading, Some(p), Some((h, psi))) => {
-                c.fields.target[h] = format!("{:.3}", heading_towards(point, p, psi));
+                let turned = heading_towards(point, p, psi);
+                if (turned - psi).abs() >= 5e-4 {
+                    c.fields.target[h] = format!("{turned:.3}");
+                }
             }
             _ => {}
         }

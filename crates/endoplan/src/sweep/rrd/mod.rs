@@ -10,11 +10,11 @@
 //! a swept third output coordinate (the ball's ψ) or several horizons, each layer is drawn beside the previous one, titled.
 //! Outcome colours are never used for algorithms (run colours: [`run_color`]).
 //!
-//! With a pinned sweep (the explorer's sweep pin, [`send_with_pinned`]) its maps come first in
-//! the row, under `/pinned/ALG`, titled "pinned · …", framed like the new sweep's maps (one
-//! geometry for both problem sets), so that two sweeps (guard off and on) are compared side by
-//! side.
+//! With a pinned sweep (the explorer's sweep pin, [`send_with_pinned`]) its maps (`/pinned/ALG`,
+//! "pinned · …") form a column left of the sweep's own, framed alike (one geometry for both
+//! problem sets): two sweeps (guard off and on) side by side.
 
+mod compare;
 mod summary;
 
 use std::path::Path;
@@ -38,6 +38,7 @@ use crate::output::recording::run_color;
 use crate::output::recording::view_props::{self, BlueprintWithProperties, ViewProperty};
 use crate::sweep::error::SweepError;
 use crate::sweep::results::SweepResults;
+use compare::{geometry, map_views};
 use summary::{label, markdown, name, point};
 
 /// The recording's entity paths, which the layout and the logging share.
@@ -209,23 +210,6 @@ fn map_title(results: &SweepResults, a: usize) -> String {
     format!("{}: targets by outcome (top view, x →, y ↑)", name(results, a))
 }
 
-/// The title of a pinned sweep's algorithm `a`'s map view.
-fn pinned_title(pinned: &SweepResults, a: usize) -> String {
-    format!("pinned · {}: targets by outcome", name(pinned, a))
-}
-
-/// The map views: the pinned sweep's (if any), then the algorithms', with their titles.
-fn map_views(results: &SweepResults, pinned: Option<&SweepResults>) -> Vec<(String, String)> {
-    let mut views: Vec<(String, String)> = Vec::new();
-    if let Some(p) = pinned {
-        let n = p.summary.algorithms.len();
-        views.extend((0..n).map(|a| (pinned_title(p, a), entity::map(&entity::pinned(&key(p, a))))));
-    }
-    let n = results.summary.algorithms.len();
-    views.extend((0..n).map(|a| (map_title(results, a), entity::map(&key(results, a)))));
-    views
-}
-
 /// The layout: the (pinned sweep's and) algorithms' maps side by side, plots and summary below,
 /// side panels collapsed; each map framed on the target region.
 fn blueprint(
@@ -236,10 +220,20 @@ fn blueprint(
 ) -> BlueprintWithProperties {
     let n = results.summary.algorithms.len();
     let views = map_views(results, pinned);
-    let maps: Vec<ContainerLike> = views
-        .iter()
-        .map(|(title, origin)| Spatial3DView::new(title.clone()).with_origin(origin.clone()).into())
-        .collect();
+    let view = |(title, origin): &(String, String)| -> ContainerLike {
+        Spatial3DView::new(title.clone()).with_origin(origin.clone()).into()
+    };
+    // With a pinned sweep: its maps in a column on the left, the sweep's on the right, each
+    // algorithm's pair side by side.
+    let pinned_n = pinned.map_or(0, |p| p.summary.algorithms.len());
+    let (left, right) = views.split_at(pinned_n.min(views.len()));
+    let maps: Vec<ContainerLike> = if pinned.is_some() {
+        let column = |v: &[(String, String)]| -> ContainerLike { Vertical::new(v.iter().map(view)).into() };
+        vec![column(left), column(right)]
+    } else {
+        views.iter().map(view).collect()
+    };
+    let rows = if pinned.is_some() { pinned_n.max(n).max(1) } else { 1 };
     let mut below: Vec<ContainerLike> =
         vec![TimeSeriesView::new("iterations per problem").with_origin(entity::PLOTS).into()];
     for a in 0..n {
@@ -262,8 +256,8 @@ fn blueprint(
     .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed))
     .with_auto_layout(false)
     .with_auto_views(false);
-    // The maps share the row: with a pinned sweep's beside them each view is narrower.
-    let eye = geometry.eye(layers, 1.5 * n.max(1) as f64 / views.len().max(1) as f64);
+    // Beside a pinned sweep the maps are in two columns of `rows`: wider views than one row's.
+    let eye = geometry.eye(layers, 1.5 * rows as f64);
     let properties = views.iter().map(|(title, _)| ViewProperty::new(title.clone(), "EyeControls3D", &eye)).collect();
     BlueprintWithProperties { blueprint, properties }
 }
@@ -392,19 +386,6 @@ fn log_layer_titles(
             .with_radii([rerun::Radius::new_ui_points(0.5)])
             .with_show_labels(true),
     )
-}
-
-/// The maps' geometry and the layers: of the sweep's problems and the pinned sweep's together.
-fn geometry(results: &SweepResults, pinned: Option<&SweepResults>) -> (MapGeometry, usize) {
-    let mut problems = results.problems.clone();
-    problems.extend(pinned.into_iter().flat_map(|p| p.problems.iter().cloned()));
-    let n_layers = [Some(results), pinned]
-        .into_iter()
-        .flatten()
-        .map(|r| layers(&r.problems).into_iter().max().map_or(1, |m| m + 1))
-        .max()
-        .unwrap_or(1);
-    (MapGeometry::of(&problems, n_layers), n_layers)
 }
 
 fn log_all(
