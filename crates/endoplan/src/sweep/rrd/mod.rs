@@ -14,7 +14,7 @@
 //! "pinned · …") form a column left of the sweep's own, framed alike (one geometry for both
 //! problem sets): two sweeps (guard off and on) side by side.
 
-mod compare;
+mod histogram;
 mod summary;
 
 use std::path::Path;
@@ -38,7 +38,7 @@ use crate::output::recording::run_color;
 use crate::output::recording::view_props::{self, BlueprintWithProperties, ViewProperty};
 use crate::sweep::error::SweepError;
 use crate::sweep::results::SweepResults;
-use compare::{geometry, map_views};
+pub use histogram::{histograms, Histogram};
 use summary::{label, markdown, name, point};
 
 /// The recording's entity paths, which the layout and the logging share.
@@ -210,6 +210,23 @@ fn map_title(results: &SweepResults, a: usize) -> String {
     format!("{}: targets by outcome (top view, x →, y ↑)", name(results, a))
 }
 
+/// The title of a pinned sweep's algorithm `a`'s map view.
+fn pinned_title(pinned: &SweepResults, a: usize) -> String {
+    format!("pinned · {}: targets by outcome", name(pinned, a))
+}
+
+/// The map views: the pinned sweep's (if any), then the algorithms', with their titles.
+fn map_views(results: &SweepResults, pinned: Option<&SweepResults>) -> Vec<(String, String)> {
+    let mut views: Vec<(String, String)> = Vec::new();
+    if let Some(p) = pinned {
+        let n = p.summary.algorithms.len();
+        views.extend((0..n).map(|a| (pinned_title(p, a), entity::map(&entity::pinned(&key(p, a))))));
+    }
+    let n = results.summary.algorithms.len();
+    views.extend((0..n).map(|a| (map_title(results, a), entity::map(&key(results, a)))));
+    views
+}
+
 /// The layout: the (pinned sweep's and) algorithms' maps side by side, plots and summary below,
 /// side panels collapsed; each map framed on the target region.
 fn blueprint(
@@ -260,47 +277,6 @@ fn blueprint(
     let eye = geometry.eye(layers, 1.5 * rows as f64);
     let properties = views.iter().map(|(title, _)| ViewProperty::new(title.clone(), "EyeControls3D", &eye)).collect();
     BlueprintWithProperties { blueprint, properties }
-}
-
-/// Histogram of the converged runs' iterations, in at most 20 bins shared by all algorithms.
-pub struct Histogram {
-    /// Left edge of every bin.
-    pub starts: Vec<f64>,
-    /// Width of every bin (iterations).
-    pub width: f64,
-    /// Counts per algorithm and bin.
-    pub counts: Vec<Vec<i64>>,
-}
-
-/// The histogram of the converged runs' iterations (None when no run converged).
-pub fn histograms(results: &SweepResults) -> Option<Histogram> {
-    let n = results.summary.algorithms.len();
-    let iters = |a: usize| -> Vec<usize> {
-        results
-            .problems
-            .iter()
-            .filter_map(|p| p.runs.get(a))
-            .filter(|r| matches!(r.outcome, Outcome::Clean | Outcome::ThroughWatched))
-            .map(|r| r.json.iterations)
-            .collect()
-    };
-    let all: Vec<Vec<usize>> = (0..n).map(iters).collect();
-    let lo = *all.iter().flatten().min()?;
-    let hi = *all.iter().flatten().max()?;
-    let width = (hi - lo + 1).div_ceil(20).max(1);
-    let bins = (hi - lo) / width + 1;
-    let starts = (0..bins).map(|b| (lo + b * width) as f64).collect();
-    let counts = all
-        .iter()
-        .map(|v| {
-            let mut c = vec![0i64; bins];
-            for &k in v {
-                c[(k - lo) / width] += 1;
-            }
-            c
-        })
-        .collect();
-    Some(Histogram { starts, width: width as f64, counts })
 }
 
 /// The static map of algorithm `a` under `/{k}`: paths (thin, darker), targets, start, legend,
@@ -386,6 +362,19 @@ fn log_layer_titles(
             .with_radii([rerun::Radius::new_ui_points(0.5)])
             .with_show_labels(true),
     )
+}
+
+/// The maps' geometry and the layers: of the sweep's problems and the pinned sweep's together.
+fn geometry(results: &SweepResults, pinned: Option<&SweepResults>) -> (MapGeometry, usize) {
+    let mut problems = results.problems.clone();
+    problems.extend(pinned.into_iter().flat_map(|p| p.problems.iter().cloned()));
+    let n_layers = [Some(results), pinned]
+        .into_iter()
+        .flatten()
+        .map(|r| layers(&r.problems).into_iter().max().map_or(1, |m| m + 1))
+        .max()
+        .unwrap_or(1);
+    (MapGeometry::of(&problems, n_layers), n_layers)
 }
 
 fn log_all(
