@@ -6,6 +6,7 @@ use rerun::{
     Arrows3D, Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, RecordingStreamError, TimeColumn, Transform3D,
 };
 
+use super::stream::Stream;
 use crate::output::presentation::drawing::{Part, Pose, Shape};
 
 fn rgb(c: [u8; 3]) -> Color {
@@ -49,12 +50,11 @@ pub fn log_parts(rec: &RecordingStream, key: &str, parts: &[Part]) -> Result<(),
 }
 
 /// Logs the poses of the parts (at the stream's current time) as `/{key}/PART` transforms.
-pub fn log_poses(rec: &RecordingStream, key: &str, parts: &[Part], poses: &[Pose]) -> Result<(), RecordingStreamError> {
+pub fn log_poses(out: &mut Stream, key: &str, parts: &[Part], poses: &[Pose]) {
     for (part, pose) in parts.iter().zip(poses) {
         let rotation = glam::Quat::from_array(pose.rotation);
-        rec.log(format!("/{key}/{}", part.name), &Transform3D::from_translation_rotation(pose.translation, rotation))?;
+        out.log(format!("/{key}/{}", part.name), &Transform3D::from_translation_rotation(pose.translation, rotation));
     }
-    Ok(())
 }
 
 /// Sends the parts' poses at `times` (seconds on `t`) as columns: `poses[i]` holds every part's

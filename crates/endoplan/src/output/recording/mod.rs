@@ -17,13 +17,15 @@
 //! Size: per kept iterate, the curves and the path are decimated to at most
 //! [`MAX_CURVE_POINTS`] points (every ⌈(N+1)/300⌉-th RK4 sample plus the last), about 7 kB;
 //! the final solution on `t` is decimated to at most [`MAX_FRAMES`] frames and sent with
-//! `send_columns`. The per-iteration data is logged row by row (batched into chunks by the SDK),
-//! so a spawned viewer shows the run live; the scalars are sent as columns every
+//! `send_columns`. The rows of the kept iterates are gathered ([`stream`]) and sent, one chunk
+//! per entity, together with the scalars, which go out as columns: every [`METRIC_BATCH`]
+//! iterations and at the run's end, so a spawned viewer shows a long run in steps of
 //! [`METRIC_BATCH`] iterations.
 
 pub mod blueprint;
 pub mod body;
 pub mod entities;
+pub mod gather;
 pub mod metrics;
 pub mod panels;
 pub mod scene;
@@ -193,10 +195,12 @@ where
         self.out.log_static(entities::SUMMARY, &TextDocument::new(text).with_media_type(rerun::MediaType::markdown()));
     }
 
-    /// Everything of one iterate except the scalars: path, body, crossings, curves.
+    /// Everything of one iterate except the scalars: path, body, crossings, curves; gathered,
+    /// and sent with the run's metrics ([`Stream::begin_rows`]).
     fn log_full(&mut self, run: usize, record: &IterationRecord<'_, N, M, R>) {
         let key = self.key(run);
         self.out.rec().set_time_sequence("iteration", record.index as i64);
+        self.out.begin_rows(record.index as i64);
         let traj = record.trajectory;
         self.scene.log_path(&mut self.out, &key, run, traj);
         if let Some(q) = traj.last() {
@@ -204,6 +208,7 @@ where
         }
         self.scene.log_crossings(&mut self.out, &key, record.crossings);
         self.scene.log_curves(&mut self.out, &key, traj, record.controls, record.dt);
+        self.out.end_rows();
         if let Some(s) = self.state.get_mut(run) {
             s.kept += 1;
         }
@@ -220,9 +225,11 @@ where
         }
     }
 
-    /// Sends the buffered metrics of a run as columns.
+    /// Sends the buffered metrics of a run as columns, and the gathered rows of its kept
+    /// iterates as one chunk per entity.
     fn send_metrics(&mut self, run: usize) {
         let key = self.key(run);
+        self.out.flush_rows();
         let Some(s) = self.state.get_mut(run) else { return };
         metrics::send(&mut self.out, &key, s.metrics.take());
     }
@@ -302,6 +309,7 @@ where
             self.out.rec().set_time_sequence("iteration", 0);
             self.scene.log_body(&mut self.out, &key, q0.as_slice());
         }
+        self.out.flush_rows();
         self.log_flow_events(run, result);
         let outcome = outcome_text(result.status, result.reason.as_ref(), result.iterations);
         let json = RunJson::new(result, self.scene.system().watch());

@@ -7,7 +7,11 @@
 //! (the ball's poles: 2kπ North, (2k+1)π South, labelled by the watched set's kinds). Rerun's 2D views point y down, so the stored y
 //! coordinates are flipped panel coordinates, not the raw values.
 
-use rerun::{Color, LineStrips2D, Points2D, RecordingStream};
+use rerun::components::{LineStrip2D, Position2D, Radius, ShowLabels, Text};
+use rerun::{Color, LineStrips2D, Points2D};
+
+use super::gather::Row;
+use super::stream::Stream;
 
 /// Width of a curve panel (t over [0, T]) in 2D view units.
 pub const PANEL_W: f32 = 1.5;
@@ -139,14 +143,8 @@ fn range(panel: &Panel<'_>, idx: &[usize]) -> (f64, f64) {
 }
 
 /// Logs one panel of the current iteration (`dt`: sample spacing, `horizon`: T, `idx`: the
-/// samples to draw); returns the first logging error.
-pub fn log_panel(
-    rec: &RecordingStream,
-    panel: &Panel<'_>,
-    dt: f64,
-    horizon: f64,
-    idx: &[usize],
-) -> Result<(), rerun::RecordingStreamError> {
+/// samples to draw).
+pub fn log_panel(out: &mut Stream, panel: &Panel<'_>, dt: f64, horizon: f64, idx: &[usize]) {
     let cols = panel.cols.max(1);
     let x0 = (panel.slot % cols) as f32 * (PANEL_W + GAP_X);
     let y0 = (panel.slot / cols) as f32 * (PANEL_H + GAP_Y);
@@ -159,10 +157,12 @@ pub fn log_panel(
             .filter(|&&j| v.get(j).is_some_and(|x| x.is_finite()))
             .map(|&j| [to_x(j as f64 * dt), to_y(v[j])])
             .collect();
-        rec.log(
-            format!("{}/{name}", panel.base),
-            &LineStrips2D::new([pts]).with_colors([*color]).with_radii([rerun::Radius::new_ui_points(1.5)]),
-        )?;
+        out.send(
+            Row::new(format!("{}/{name}", panel.base))
+                .with(LineStrips2D::descriptor_strips(), vec![LineStrip2D::from(pts)])
+                .with(LineStrips2D::descriptor_colors(), vec![*color])
+                .with(LineStrips2D::descriptor_radii(), vec![Radius::new_ui_points(1.5)]),
+        );
     }
     let (x1, y1) = (x0 + PANEL_W, y0 + PANEL_H);
     let grey = Color::from_rgb(150, 150, 150);
@@ -191,20 +191,26 @@ pub fn log_panel(
     }
     grid.push(vec![[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]]);
     grid_colors.push(grey);
-    rec.log(
-        format!("{}/frame/{}", panel.base, panel.frame),
-        &LineStrips2D::new(grid).with_colors(grid_colors).with_radii([rerun::Radius::new_ui_points(0.5)]),
-    )?;
+    out.send(
+        Row::new(format!("{}/frame/{}", panel.base, panel.frame))
+            .with(LineStrips2D::descriptor_strips(), grid.into_iter().map(LineStrip2D::from).collect())
+            .with(LineStrips2D::descriptor_colors(), grid_colors)
+            .with(LineStrips2D::descriptor_radii(), vec![Radius::new_ui_points(0.5)]),
+    );
     labels.push((panel.title.clone(), [x0 + 0.5 * PANEL_W, y0 - 0.3], Color::from_rgb(220, 220, 220)));
-    rec.log(
-        format!("{}/frame/{}/labels", panel.base, panel.frame),
-        &Points2D::new(labels.iter().map(|l| l.1))
-            .with_labels(labels.iter().map(|l| l.0.clone()))
-            .with_colors(labels.iter().map(|l| l.2))
-            .with_radii([rerun::Radius::new_ui_points(0.5)])
-            .with_show_labels(true),
-    )?;
-    Ok(())
+    let (texts, positions, colors) = (
+        labels.iter().map(|l| Text::from(l.0.as_str())).collect(),
+        labels.iter().map(|l| Position2D::from(l.1)).collect(),
+        labels.iter().map(|l| l.2).collect(),
+    );
+    out.send(
+        Row::new(format!("{}/frame/{}/labels", panel.base, panel.frame))
+            .with::<Position2D>(Points2D::descriptor_positions(), positions)
+            .with::<Text>(Points2D::descriptor_labels(), texts)
+            .with::<Color>(Points2D::descriptor_colors(), colors)
+            .with(Points2D::descriptor_radii(), vec![Radius::new_ui_points(0.5)])
+            .with(Points2D::descriptor_show_labels(), vec![ShowLabels::from(true)]),
+    );
 }
 
 #[cfg(test)]

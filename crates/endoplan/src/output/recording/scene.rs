@@ -4,12 +4,14 @@
 //! `t` timeline; in 2D the curve panels of the selected iterate ([`panels`]).
 
 use nalgebra::SVector;
+use rerun::components::{LineStrip3D, Position3D, Radius, ShowLabels, Text, Vector3D};
 use rerun::{Arrows3D, AsComponents, Color, LineStrips3D, Points3D};
 
 use endoplan_core::method::planner::{Run, Status};
 use endoplan_core::model::{CrossingKind, Watch};
 use endoplan_core::watch::Crossing;
 
+use super::gather::Row;
 use super::panels::{self, Panel};
 use super::stream::Stream;
 use super::{body, entities};
@@ -176,23 +178,39 @@ where
         let path = entities::of(key, entities::CROSSINGS);
         let z = self.height as f32;
         let first = |c: &Crossing| c.kind == CrossingKind::First;
-        let pos: Vec<[f32; 3]> = crossings.iter().map(|c| [c.x as f32, c.y as f32, z]).collect();
-        let radii: Vec<f32> =
-            crossings.iter().map(|c| if first(c) { FIRST_KIND_RADIUS } else { SECOND_KIND_RADIUS }).collect();
+        let pos = crossings.iter().map(|c| Position3D::new(c.x as f32, c.y as f32, z)).collect();
+        let radii = crossings
+            .iter()
+            .map(|c| Radius::from(if first(c) { FIRST_KIND_RADIUS } else { SECOND_KIND_RADIUS }))
+            .collect();
         let colors: Vec<Color> = crossings.iter().map(|c| crossing_color(c.kind)).collect();
-        out.log(path.clone(), &Points3D::new(pos).with_radii(radii).with_colors(colors.clone()));
+        out.send(
+            Row::new(path.clone())
+                .with::<Position3D>(Points3D::descriptor_positions(), pos)
+                .with::<Radius>(Points3D::descriptor_radii(), radii)
+                .with(Points3D::descriptor_colors(), colors.clone()),
+        );
         let h = 0.12;
-        let origins = crossings.iter().map(|c| [c.x as f32, c.y as f32, if first(c) { z } else { z + h }]);
-        let vectors = crossings.iter().map(|c| [0.0, 0.0, if first(c) { h } else { -h }]);
-        out.log(format!("{path}/arrows"), &Arrows3D::from_vectors(vectors).with_origins(origins).with_colors(colors));
+        let origins =
+            crossings.iter().map(|c| Position3D::new(c.x as f32, c.y as f32, if first(c) { z } else { z + h }));
+        let vectors = crossings.iter().map(|c| Vector3D::from([0.0, 0.0, if first(c) { h } else { -h }]));
+        out.send(
+            Row::new(format!("{path}/arrows"))
+                .with(Arrows3D::descriptor_vectors(), vectors.collect())
+                .with(Arrows3D::descriptor_origins(), origins.collect())
+                .with(Arrows3D::descriptor_colors(), colors),
+        );
         let labels = crossing_labels(crossings, self.system.watch());
-        out.log(
-            format!("{path}/labels"),
-            &Points3D::new(labels.iter().map(|(p, _)| [p[0] as f32, p[1] as f32, z + LABEL_LIFT]))
-                .with_labels(labels.iter().map(|(_, s)| s.clone()))
-                .with_colors([Color::from_rgb(255, 200, 200)])
-                .with_radii([0.004])
-                .with_show_labels(true),
+        out.send(
+            Row::new(format!("{path}/labels"))
+                .with(
+                    Points3D::descriptor_positions(),
+                    labels.iter().map(|(p, _)| Position3D::new(p[0] as f32, p[1] as f32, z + LABEL_LIFT)).collect(),
+                )
+                .with(Points3D::descriptor_labels(), labels.iter().map(|(_, s)| Text::from(s.as_str())).collect())
+                .with(Points3D::descriptor_colors(), vec![Color::from_rgb(255, 200, 200)])
+                .with(Points3D::descriptor_radii(), vec![Radius::from(0.004)])
+                .with(Points3D::descriptor_show_labels(), vec![ShowLabels::from(true)]),
         );
     }
 
@@ -201,15 +219,17 @@ where
     pub fn log_path(&self, out: &mut Stream, key: &str, run: usize, trajectory: &[SVector<f64, N>]) {
         let idx = decimate(trajectory.len(), MAX_CURVE_POINTS);
         let pts: Vec<[f32; 3]> = idx.iter().map(|&j| self.centre_of(&trajectory[j])).collect();
-        let strip =
-            LineStrips3D::new([pts]).with_colors([run_color(run)]).with_radii([rerun::Radius::new_ui_points(2.5)]);
-        out.log(entities::of(key, entities::PATH), &strip);
+        out.send(
+            Row::new(entities::of(key, entities::PATH))
+                .with(LineStrips3D::descriptor_strips(), vec![LineStrip3D::from(pts)])
+                .with(LineStrips3D::descriptor_colors(), vec![run_color(run)])
+                .with(LineStrips3D::descriptor_radii(), vec![Radius::new_ui_points(2.5)]),
+        );
     }
 
     /// The body's parts posed at state `q`, at the current time.
     pub fn log_body(&self, out: &mut Stream, key: &str, q: &[f64]) {
-        let res = body::log_poses(out.rec(), key, &self.parts, &self.system.drawing().poses(q));
-        out.note(res);
+        body::log_poses(out, key, &self.parts, &self.system.drawing().poses(q));
     }
 
     /// The body along the final solution `result` on the duration timeline `t` (at most
@@ -284,8 +304,7 @@ where
             curves: (0..M).map(|i| (panels::U_NAMES[i], colour(i), ctl.iter().map(|u| u[i]).collect())).collect(),
         });
         for p in &list {
-            let res = panels::log_panel(out.rec(), p, dt, self.horizon, &idx);
-            out.note(res);
+            panels::log_panel(out, p, dt, self.horizon, &idx);
         }
     }
 }
