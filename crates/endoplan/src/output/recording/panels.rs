@@ -65,7 +65,8 @@ pub struct Panel<'a> {
     pub marks_pi: bool,
     /// The labels of the even and the odd multiples of π (the ball's "N" and "S").
     pub pi_labels: [&'a str; 2],
-    /// The curves.
+    /// The curves: name, colour, and the values at the samples drawn (`idx` of [`log_panel`];
+    /// NaN where a curve has no sample).
     pub curves: Vec<(&'a str, Color, Vec<f64>)>,
 }
 
@@ -118,15 +119,13 @@ pub fn pi_lines(lo: f64, hi: f64, kinds: [&str; 2]) -> Vec<(f64, String)> {
         .collect()
 }
 
-/// The value range [lo, hi] of a panel over the samples `idx`, padded by 5 %.
-fn range(panel: &Panel<'_>, idx: &[usize]) -> (f64, f64) {
+/// The value range [lo, hi] of a panel's finite values, padded by 5 %.
+fn range(panel: &Panel<'_>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for (_, _, v) in &panel.curves {
-        for &j in idx {
-            if let Some(x) = v.get(j).filter(|x| x.is_finite()) {
-                lo = lo.min(*x);
-                hi = hi.max(*x);
-            }
+        for x in v.iter().filter(|x| x.is_finite()) {
+            lo = lo.min(*x);
+            hi = hi.max(*x);
         }
     }
     if !lo.is_finite() || !hi.is_finite() {
@@ -143,20 +142,17 @@ fn range(panel: &Panel<'_>, idx: &[usize]) -> (f64, f64) {
 }
 
 /// Logs one panel of the current iteration (`dt`: sample spacing, `horizon`: T, `idx`: the
-/// samples to draw).
+/// samples drawn, whose values the panel's curves hold).
 pub fn log_panel(out: &mut Stream, panel: &Panel<'_>, dt: f64, horizon: f64, idx: &[usize]) {
     let cols = panel.cols.max(1);
     let x0 = (panel.slot % cols) as f32 * (PANEL_W + GAP_X);
     let y0 = (panel.slot / cols) as f32 * (PANEL_H + GAP_Y);
-    let (lo, hi) = range(panel, idx);
+    let (lo, hi) = range(panel);
     let to_y = |v: f64| y0 + ((hi - v) / (hi - lo)) as f32 * PANEL_H;
     let to_x = |t: f64| x0 + (t / horizon) as f32 * PANEL_W;
     for (name, color, v) in &panel.curves {
-        let pts: Vec<[f32; 2]> = idx
-            .iter()
-            .filter(|&&j| v.get(j).is_some_and(|x| x.is_finite()))
-            .map(|&j| [to_x(j as f64 * dt), to_y(v[j])])
-            .collect();
+        let pts: Vec<[f32; 2]> =
+            idx.iter().zip(v).filter(|(_, x)| x.is_finite()).map(|(&j, &x)| [to_x(j as f64 * dt), to_y(x)]).collect();
         out.send(
             Row::new(format!("{}/{name}", panel.base))
                 .with(LineStrips2D::descriptor_strips(), vec![LineStrip2D::from(pts)])

@@ -287,7 +287,10 @@ where
                     .coordinates
                     .iter()
                     .enumerate()
-                    .map(|(c, &i)| (panels::Q_NAMES[i], colour(c), traj.iter().map(|q| q[i]).collect()))
+                    .map(|(c, &i)| {
+                        let v = idx.iter().map(|&j| traj.get(j).map_or(f64::NAN, |q| q[i])).collect();
+                        (panels::Q_NAMES[i], colour(c), v)
+                    })
                     .collect(),
             })
             .collect();
@@ -301,7 +304,12 @@ where
             title: names,
             marks_pi: false,
             pi_labels,
-            curves: (0..M).map(|i| (panels::U_NAMES[i], colour(i), ctl.iter().map(|u| u[i]).collect())).collect(),
+            curves: (0..M)
+                .map(|i| {
+                    let v = idx.iter().map(|&j| ctl.get(j).map_or(f64::NAN, |u| u[i])).collect();
+                    (panels::U_NAMES[i], colour(i), v)
+                })
+                .collect(),
         });
         for p in &list {
             panels::log_panel(out, p, dt, self.horizon, &idx);
