@@ -153,6 +153,8 @@ impl SaveFile {
 pub struct Recording {
     stream: Option<RecordingStream>,
     file: Option<SaveFile>,
+    /// Whether a viewer is among the sinks.
+    live: bool,
     /// Lines for stderr about sinks that were dropped (viewer problems when `--save` was given).
     pub warnings: Vec<String>,
     /// Where the data goes, in words (for one line on stderr).
@@ -170,9 +172,14 @@ impl Recording {
     /// whether it was the default file.
     pub fn finish(mut self) -> Result<Option<(PathBuf, bool)>, SinkError> {
         if let Some(stream) = self.stream.take() {
-            // Errors here concern viewer connections that went away; the file sink's own
-            // flush cannot fail short of I/O errors, which the size check below catches.
-            let _ = stream.flush_blocking();
+            // Dropping the last handle flushes the batcher and closes the sinks, waiting for
+            // them (a file sink writes its footer and ends its thread), so files need nothing
+            // more; a viewer's gRPC sink is only waited for by a flush. Errors here concern
+            // viewer connections that went away; the file sink's own flush cannot fail short of
+            // I/O errors, which the size check below catches.
+            if self.live {
+                let _ = stream.flush_blocking();
+            }
             drop(stream);
         }
         let Some(SaveFile { file, default }) = self.file.take() else { return Ok(None) };
@@ -254,12 +261,13 @@ fn spawn() -> Result<GrpcSink, SinkError> {
     connect(&url).map_err(|_| SinkError::Spawn { reason: format!("the viewer did not start listening at {url}") })
 }
 
-/// The chunk batcher's settings. Writing only files (`--save`, `--stdout`): a chunk per 4096
-/// rows (about 200 full iterates of the paper's problem) and no timer, so the chunks — and with
-/// them the compressed file size — do not depend on how fast or busy the machine is, and larger
-/// chunks compress better. With a viewer attached (`--spawn`, `--connect`): also a chunk at
-/// least every 200 ms (the SDK's default), so the viewer shows the run live. The scalar metrics
-/// do not wait for either: the recorder sends them as columns every 500 iterations.
+/// The chunk batcher's settings, for the rows the recorder logs one by one (the text log, the
+/// final solution on `t`, the static entities; the kept iterates and the metrics bypass the
+/// batcher as columns, every 500 iterations). Writing only files (`--save`, `--stdout`): a chunk
+/// per 4096 rows and no timer, so the chunks do not depend on how fast or busy the machine is.
+/// With a viewer attached (`--spawn`, `--connect`, the explorer's sink): also a chunk at least
+/// every 200 ms (the SDK's default), so the viewer shows the run live. (Until 2026-12-21 the
+/// CLI's own sinks did not pass these settings and ran with the SDK's default, the 200 ms timer.)
 pub fn batcher_config(live: bool) -> rerun::log::ChunkBatcherConfig {
     let tick = if live { std::time::Duration::from_millis(200) } else { std::time::Duration::from_secs(24 * 3600) };
     rerun::log::ChunkBatcherConfig { flush_tick: tick, flush_num_rows: 4096, ..rerun::log::ChunkBatcherConfig::DEFAULT }
@@ -293,11 +301,13 @@ pub fn open(
     };
 
     // Viewer sinks: with --save as well, a failure is a warning and the file is still written.
+    let mut viewers = 0usize;
     let mut viewer = |result: Result<GrpcSink, SinkError>, what: String| -> Result<(), SinkError> {
         match result {
             Ok(sink) => {
                 sinks.push(Box::new(sink));
                 destinations.push(what);
+                viewers += 1;
                 Ok(())
             }
             Err(e) if request.save.is_some() => {
@@ -330,12 +340,14 @@ pub fn open(
         destinations.push("stdout".into());
     }
 
+    let live = viewers > 0;
     let stream = RecordingStreamBuilder::new("endoplan")
+        .batcher_config(batcher_config(live))
         .set_sinks(sinks)
         .map_err(|e| SinkError::Sdk { reason: e.to_string() })?;
     crate::output::recording::view_props::send(&stream, "endoplan", &blueprint)
         .map_err(|reason| SinkError::Sdk { reason })?;
     stream.set_log_time_enabled(false);
     stream.set_log_tick_enabled(false);
-    Ok(Recording { stream: Some(stream), file, warnings, destinations })
+    Ok(Recording { stream: Some(stream), file, live, warnings, destinations })
 }
