@@ -9,7 +9,13 @@
 //! makes the gathered rows cheap ([`super::stream`] says why they are gathered at all).
 
 use std::any::Any;
+use std::borrow::Cow;
+use std::marker::PhantomData;
+use std::sync::Arc;
 
+use rerun::external::arrow::array::{ArrayRef, FixedSizeListArray, Float32Array, ListArray};
+use rerun::external::arrow::buffer::{OffsetBuffer, ScalarBuffer};
+use rerun::external::arrow::datatypes::{DataType, FieldRef};
 use rerun::{Component, ComponentDescriptor, SerializedComponentBatch, SerializedComponentColumn};
 
 /// One component's values: of one row (one length), or of the gathered rows (one length each).
@@ -52,10 +58,69 @@ impl<C: Component + Clone + 'static> Part for Values<C> {
     }
 
     fn batch(self: Box<Self>) -> rerun::SerializationResult<SerializedComponentBatch> {
-        Ok(SerializedComponentBatch::new(
-            C::to_arrow(self.values.iter().map(std::borrow::Cow::Borrowed))?,
-            self.descriptor,
-        ))
+        Ok(SerializedComponentBatch::new(C::to_arrow(self.values.into_iter().map(Cow::Owned))?, self.descriptor))
+    }
+
+    fn column(self: Box<Self>) -> rerun::SerializationResult<SerializedComponentColumn> {
+        let lengths = self.lengths.clone();
+        self.batch()?.partitioned(lengths)
+    }
+}
+
+/// Line strips of `D`-dimensional points (`LineStrip2D`, `LineStrip3D`) as flat coordinates:
+/// serialized straight into the component's Arrow layout (a list of fixed-size lists of `D`
+/// f32), which is what the component's own `to_arrow` builds, without a `Vec` per strip on the
+/// way. Each strip's point count and each row's strip count are kept.
+struct Strips<C, const D: usize> {
+    descriptor: ComponentDescriptor,
+    coords: Vec<f32>,
+    points: Vec<usize>,
+    lengths: Vec<usize>,
+    component: PhantomData<C>,
+}
+
+/// The outer and inner fields of `datatype` if it is `List<FixedSizeList<Float32, dim>>` without
+/// nulls, the layout of `LineStrip2D` and `LineStrip3D`.
+fn strips_layout(datatype: &DataType, dim: usize) -> Option<(FieldRef, FieldRef, i32)> {
+    let DataType::List(outer) = datatype else { return None };
+    let DataType::FixedSizeList(inner, n) = outer.data_type() else { return None };
+    let fits = usize::try_from(*n).ok() == Some(dim) && inner.data_type() == &DataType::Float32 && !inner.is_nullable();
+    fits.then(|| (outer.clone(), inner.clone(), *n))
+}
+
+impl<C: Component + Clone + From<Vec<[f32; D]>> + 'static, const D: usize> Part for Strips<C, D> {
+    fn descriptor(&self) -> &ComponentDescriptor {
+        &self.descriptor
+    }
+
+    fn accepts(&self, other: &dyn Part) -> bool {
+        other.descriptor() == &self.descriptor && (other as &dyn Any).is::<Self>()
+    }
+
+    fn append(&mut self, other: &mut dyn Part) {
+        if other.descriptor() != &self.descriptor {
+            return;
+        }
+        if let Some(o) = (other as &mut dyn Any).downcast_mut::<Self>() {
+            self.coords.append(&mut o.coords);
+            self.points.append(&mut o.points);
+            self.lengths.append(&mut o.lengths);
+        }
+    }
+
+    fn batch(self: Box<Self>) -> rerun::SerializationResult<SerializedComponentBatch> {
+        let Self { descriptor, coords, points, .. } = *self;
+        if let Some((outer, inner, n)) = strips_layout(&C::arrow_datatype(), D) {
+            let values = Float32Array::new(ScalarBuffer::from(coords), None);
+            let fixed = FixedSizeListArray::try_new(inner, n, Arc::new(values), None)?;
+            let offsets = OffsetBuffer::<i32>::from_lengths(points.iter().copied());
+            let array: ArrayRef = Arc::new(ListArray::try_new(outer, offsets, Arc::new(fixed), None)?);
+            return Ok(SerializedComponentBatch::new(array, descriptor));
+        }
+        // Another layout than the one expected: the component's own serialization.
+        let mut rest = coords.chunks_exact(D).map(|p| std::array::from_fn::<f32, D, _>(|i| p[i]));
+        let strips: Vec<C> = points.iter().map(|&n| C::from(rest.by_ref().take(n).collect())).collect();
+        Ok(SerializedComponentBatch::new(C::to_arrow(strips.into_iter().map(Cow::Owned))?, descriptor))
     }
 
     fn column(self: Box<Self>) -> rerun::SerializationResult<SerializedComponentColumn> {
@@ -80,6 +145,19 @@ impl Row {
     pub fn with<C: Component + Clone + 'static>(mut self, descriptor: ComponentDescriptor, values: Vec<C>) -> Self {
         let lengths = vec![values.len()];
         self.parts.push(Box::new(Values { descriptor, values, lengths }));
+        self
+    }
+
+    /// Adds the line-strip component `descriptor` (`LineStrip2D` with `D` = 2, `LineStrip3D` with
+    /// 3) with `strips`, as the archetype's `new(strips)` would.
+    pub fn with_strips<C, const D: usize>(mut self, descriptor: ComponentDescriptor, strips: &[Vec<[f32; D]>]) -> Self
+    where
+        C: Component + Clone + From<Vec<[f32; D]>> + 'static,
+    {
+        let coords = strips.iter().flat_map(|s| s.iter().flatten().copied()).collect();
+        let points = strips.iter().map(Vec::len).collect();
+        let lengths = vec![strips.len()];
+        self.parts.push(Box::new(Strips::<C, D> { descriptor, coords, points, lengths, component: PhantomData }));
         self
     }
 
@@ -139,6 +217,7 @@ impl Gathered {
 mod tests {
     use super::*;
     use rerun::components::{Color, Radius};
+    use rerun::external::arrow::array::Array;
     use rerun::LineStrips2D;
 
     fn row(n: usize) -> Row {
@@ -159,6 +238,54 @@ mod tests {
         let lens: Vec<usize> = (0..colors.len()).map(|i| colors.value(i).len()).collect();
         assert_eq!(lens, [2, 0, 3]);
         assert_eq!(columns[1].list_array.len(), 3);
+    }
+
+    /// The flat strips serialize to what the SDK's archetype builds from the same strips (the
+    /// component's own `to_arrow`): the same descriptor and the same Arrow data, in 2D and 3D,
+    /// an empty strip and a row without strips included; gathered, each row's list is its own.
+    #[test]
+    fn flat_strips_are_the_archetypes_strips() {
+        use rerun::components::{LineStrip2D, LineStrip3D};
+        use rerun::{AsComponents, LineStrips3D};
+        let two: Vec<Vec<[f32; 2]>> = vec![vec![[0.5, -1.0], [2.0, 3.25]], vec![], vec![[7.0, 8.0]]];
+        let three: Vec<Vec<[f32; 3]>> = vec![vec![[1.0, 2.0, 3.0], [4.0, 5.0, 6.5]]];
+        let cases = [
+            (
+                Row::new("/a").with_strips::<LineStrip2D, 2>(LineStrips2D::descriptor_strips(), &two).batches(),
+                LineStrips2D::new(two.clone()).as_serialized_batches(),
+            ),
+            (
+                Row::new("/a").with_strips::<LineStrip3D, 3>(LineStrips3D::descriptor_strips(), &three).batches(),
+                LineStrips3D::new(three.clone()).as_serialized_batches(),
+            ),
+            (
+                Row::new("/a").with_strips::<LineStrip2D, 2>(LineStrips2D::descriptor_strips(), &[]).batches(),
+                LineStrips2D::new(Vec::<Vec<[f32; 2]>>::new()).as_serialized_batches(),
+            ),
+        ];
+        for (ours, sdk) in cases {
+            let (ours, sdk) = (ours.unwrap(), sdk);
+            assert_eq!(ours.len(), 1);
+            assert_eq!(sdk.len(), 1);
+            assert_eq!(ours[0].descriptor, sdk[0].descriptor);
+            assert_eq!(ours[0].array.data_type(), sdk[0].array.data_type());
+            assert_eq!(ours[0].array.to_data(), sdk[0].array.to_data());
+        }
+        let strips =
+            |s: &[Vec<[f32; 2]>]| Row::new("/a").with_strips::<LineStrip2D, 2>(LineStrips2D::descriptor_strips(), s);
+        let mut g = Gathered::new(strips(&two), 0);
+        assert!(g.push(strips(&[]), 1).is_ok());
+        assert!(g.push(strips(&two[2..]), 2).is_ok());
+        let (_, columns) = g.columns().unwrap();
+        let list = &columns[0].list_array;
+        let rows = [
+            LineStrips2D::new(two.clone()),
+            LineStrips2D::new(Vec::<Vec<[f32; 2]>>::new()),
+            LineStrips2D::new(two[2..].to_vec()),
+        ];
+        for (i, sdk) in rows.iter().enumerate() {
+            assert_eq!(list.value(i).to_data(), sdk.as_serialized_batches()[0].array.to_data(), "row {i}");
+        }
     }
 
     /// A row with other components (or another entity) is refused and given back whole.

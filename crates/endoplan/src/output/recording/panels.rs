@@ -155,7 +155,7 @@ pub fn log_panel(out: &mut Stream, panel: &Panel<'_>, dt: f64, horizon: f64, idx
             idx.iter().zip(v).filter(|(_, x)| x.is_finite()).map(|(&j, &x)| [to_x(j as f64 * dt), to_y(x)]).collect();
         out.send(
             Row::new(format!("{}/{name}", panel.base))
-                .with(LineStrips2D::descriptor_strips(), vec![LineStrip2D::from(pts)])
+                .with_strips::<LineStrip2D, 2>(LineStrips2D::descriptor_strips(), &[pts])
                 .with(LineStrips2D::descriptor_colors(), vec![*color])
                 .with(LineStrips2D::descriptor_radii(), vec![Radius::new_ui_points(1.5)]),
         );
@@ -189,7 +189,7 @@ pub fn log_panel(out: &mut Stream, panel: &Panel<'_>, dt: f64, horizon: f64, idx
     grid_colors.push(grey);
     out.send(
         Row::new(format!("{}/frame/{}", panel.base, panel.frame))
-            .with(LineStrips2D::descriptor_strips(), grid.into_iter().map(LineStrip2D::from).collect())
+            .with_strips::<LineStrip2D, 2>(LineStrips2D::descriptor_strips(), &grid)
             .with(LineStrips2D::descriptor_colors(), grid_colors)
             .with(LineStrips2D::descriptor_radii(), vec![Radius::new_ui_points(0.5)]),
     );

@@ -221,7 +221,7 @@ where
         let pts: Vec<[f32; 3]> = idx.iter().map(|&j| self.centre_of(&trajectory[j])).collect();
         out.send(
             Row::new(entities::of(key, entities::PATH))
-                .with(LineStrips3D::descriptor_strips(), vec![LineStrip3D::from(pts)])
+                .with_strips::<LineStrip3D, 3>(LineStrips3D::descriptor_strips(), &[pts])
                 .with(LineStrips3D::descriptor_colors(), vec![run_color(run)])
                 .with(LineStrips3D::descriptor_radii(), vec![Radius::new_ui_points(2.5)]),
         );
