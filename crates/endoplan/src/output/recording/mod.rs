@@ -154,6 +154,7 @@ where
             state: config.runs.iter().map(|_| RunState::default()).collect(),
         };
         me.log_static(config);
+        me.out.send_pending();
         me
     }
 
@@ -324,6 +325,7 @@ where
         self.log_final_on_t(run, result, state.metrics.last(), &outcome);
         self.runs.push((json, outcome));
         self.log_summary();
+        self.out.send_pending();
     }
 }
 

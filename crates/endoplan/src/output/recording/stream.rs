@@ -142,6 +142,16 @@ impl Stream {
         }
     }
 
+    /// Sends what is gathered, and has the SDK's batcher send the rows it holds (static
+    /// entities, text log, the final solution on `t`) now rather than when the stream closes:
+    /// the sink encodes and writes them while the planner goes on, at points that do not depend
+    /// on the machine's speed (the start, each run's end).
+    pub fn send_pending(&mut self) {
+        self.flush_rows();
+        let res = self.rec.flush_async();
+        self.note(res);
+    }
+
     /// Logs `what` at `path` for all times.
     pub fn log_static<A: ?Sized + AsComponents>(&mut self, path: impl Into<EntityPath>, what: &A) {
         let res = self.rec.log_static(path, what);
