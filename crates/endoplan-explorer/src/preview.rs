@@ -319,6 +319,8 @@ where
     }
     let table = summary_markdown(&ProblemJson::new(config), &runs);
     out.log_static(entities::SUMMARY, &TextDocument::new(table).with_media_type(rerun::MediaType::markdown()));
+    // Now, not at the live batcher's next tick (up to 200 ms): a preview is shown as it is done.
+    out.send_pending();
     match out.into_error() {
         Some(e) => Err(format!("the preview's recording: {e}")),
         None => Ok(rows),

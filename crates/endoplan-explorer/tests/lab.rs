@@ -41,7 +41,7 @@ fn maybe_shot(h: &mut Harness<'static, ExplorerApp>, var: &str) {
 }
 
 /// The entity paths of the recording the viewer shows.
-fn shown_paths(h: &Harness<'static, ExplorerApp>) -> Vec<String> {
+fn shown_paths(h: &Harness<'_, ExplorerApp>) -> Vec<String> {
     let db = h.state().viewer().recording_db().expect("a shown recording");
     db.sorted_entity_paths().map(ToString::to_string).collect()
 }
@@ -148,6 +148,12 @@ fn a_drag_on_the_pad_moves_the_target_previews_and_plans_on_release() {
     assert_eq!(shown, cli_rows(&preview), "the preview's table against the CLI's at the adaptive step");
     let preview_store = h.state().controller.preview_store_id().expect("the preview recording");
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().viewer().active_recording_id() == Some(&preview_store)));
+    // The preview's rows reach the viewer through its channel after the switch: wait for them.
+    let logged = |h: &Harness<'_, ExplorerApp>| {
+        let paths = shown_paths(h);
+        paths.contains(&"/pinv/path".to_string()) && paths.contains(&"/summary".to_string())
+    };
+    step_until(&mut h, TIMEOUT, logged);
     let paths = shown_paths(&h);
     assert!(paths.contains(&"/pinv/path".to_string()) && paths.contains(&"/summary".to_string()), "{paths:?}");
     assert!(paths.iter().all(|p| !p.contains("/metrics/")), "a preview logs no iterations: {paths:?}");
