@@ -477,6 +477,7 @@ fn first_error(errors: FieldErrors) -> String {
 }
 
 #[cfg(test)]
+#[path = "controller/tests/pin.rs"]
 mod pin_tests;
 #[cfg(test)]
 mod tests;
