@@ -8,26 +8,12 @@ use std::time::Duration;
 use egui_kittest::kittest::{NodeT as _, Queryable as _};
 use egui_kittest::Harness;
 use endoplan_core::config::Request;
-use endoplan_explorer::headless::{harness, step_until};
+use endoplan_explorer::headless::step_until;
 use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui;
-use rerun::external::re_viewer::MainThreadToken;
 
-const SIZE: egui::Vec2 = egui::vec2(1600.0, 1000.0);
-const TIMEOUT: Duration = Duration::from_secs(600);
-
-fn new_harness(options: ExplorerOptions) -> Harness<'static, ExplorerApp> {
-    let mut h = harness(SIZE, MainThreadToken::i_promise_i_am_only_using_this_for_a_test(), options)
-        .expect("a wgpu adapter (install mesa-vulkan-drivers for software Vulkan)");
-    h.step();
-    h
-}
-
-/// Steps until every plan has ended and the viewer has taken its messages.
-fn settle(h: &mut Harness<'static, ExplorerApp>, what: &str) {
-    assert!(step_until(h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "{what} did not finish");
-    h.step();
-}
+mod common;
+use common::{handle_at, new_harness, preview_counts, settle, shown_paths, TIMEOUT};
 
 /// Renders a few frames (the viewer settles) and saves the last to `$var`, if set.
 fn maybe_shot(h: &mut Harness<'static, ExplorerApp>, var: &str) {
@@ -38,12 +24,6 @@ fn maybe_shot(h: &mut Harness<'static, ExplorerApp>, var: &str) {
     }
     h.render().expect("render").save(&path).expect("save the picture");
     eprintln!("saved {path}");
-}
-
-/// The entity paths of the recording the viewer shows.
-fn shown_paths(h: &Harness<'_, ExplorerApp>) -> Vec<String> {
-    let db = h.state().viewer().recording_db().expect("a shown recording");
-    db.sorted_entity_paths().map(ToString::to_string).collect()
 }
 
 /// Pin, then plan: the new recording holds the pinned plan's paths and series beside its own;
@@ -83,19 +63,6 @@ fn pin_then_plan_shows_both_plans_paths_and_unpin_clears_it() {
     h.step();
     settle(&mut h, "the third plan");
     assert!(shown_paths(&h).iter().all(|p| !p.starts_with("/reference")), "unpinned: no reference");
-}
-
-/// The centre of the pad's handle labelled `label`.
-fn handle_at(h: &Harness<'static, ExplorerApp>, label: &str) -> egui::Pos2 {
-    h.get_by_label(label).rect().center()
-}
-
-/// The drag's preview counts: (started, shown, cancelled).
-fn preview_counts(h: &Harness<'_, ExplorerApp>) -> (usize, usize, usize) {
-    h.state().controller.preview_shared().map_or((0, 0, 0), |s| {
-        let s = s.lock();
-        (s.started, s.finished, s.cancelled)
-    })
 }
 
 /// The CLI's table of `request` (its JSON document's runs: name, status, K, ‖e‖), the session

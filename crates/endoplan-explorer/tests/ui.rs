@@ -1,45 +1,22 @@
 //! UI tests of the explorer in an `egui_kittest` harness on wgpu (software Vulkan works). Run
 //! them one at a time: `cargo test -p endoplan-explorer --profile explorer -- --test-threads=1`.
-//!
-//! Over 500 lines on purpose: each test drives the same window through the harness helpers at
-//! its top (`new_harness`, `type_into`, `table`, `until_running`), which a split would have to share.
+//! The harness and the helpers shared with the other UI test files are in `tests/common`.
 
 use std::time::Duration;
 
 use egui_kittest::kittest::{NodeT as _, Queryable as _};
 use egui_kittest::Harness;
 use endoplan_core::config::{Request, RunList};
-use endoplan_core::model::SpeedHooks;
-use endoplan_core::session::{self, NoRecording};
-use endoplan_core::systems::{with_system, Visit};
+use endoplan_core::systems::with_system;
 use endoplan_explorer::app::{Pick, Tab};
-use endoplan_explorer::headless::{harness, step_until};
+use endoplan_explorer::headless::step_until;
 use endoplan_explorer::panels::shortcuts::NUDGE;
 use endoplan_explorer::panels::single::TABLE_HEADER;
 use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui::{self, accesskit::Role, Key, Modifiers};
-use rerun::external::re_viewer::MainThreadToken;
 
-const SIZE: egui::Vec2 = egui::vec2(1600.0, 1000.0);
-const TIMEOUT: Duration = Duration::from_secs(600);
-
-fn new_harness(options: ExplorerOptions) -> Harness<'static, ExplorerApp> {
-    let mut h = harness(SIZE, MainThreadToken::i_promise_i_am_only_using_this_for_a_test(), options)
-        .expect("a wgpu adapter (install mesa-vulkan-drivers for software Vulkan)");
-    h.step();
-    h
-}
-
-/// Replaces the text of the field labelled `label` by typing.
-fn type_into(h: &mut Harness<'static, ExplorerApp>, label: &str, text: &str) {
-    h.get_by_label(label).click();
-    h.step();
-    h.key_press_modifiers(Modifiers::COMMAND, Key::A);
-    h.step();
-    h.get_by_label(label).type_text(text);
-    h.step();
-    h.step();
-}
+mod common;
+use common::{new_harness, type_into, CliJson, TIMEOUT};
 
 /// The results table as shown: the labels after its header, six per row (a label's text is
 /// its AccessKit value).
@@ -54,43 +31,6 @@ fn table(h: &Harness<'static, ExplorerApp>) -> Vec<Vec<String>> {
     };
     let runs = h.state().rows().len();
     labels[start + 6..].chunks(6).take(runs).map(<[String]>::to_vec).collect()
-}
-
-/// The CLI's JSON document of `request` (the `--json` path: the session without recording,
-/// `Outcome::document`, serialized), as the table's six columns.
-struct CliJson(Request);
-
-impl Visit for CliJson {
-    type Output = Vec<Vec<String>>;
-    fn visit<S, const N: usize, const M: usize, const R: usize>(self, sys: S) -> Self::Output
-    where
-        S: SpeedHooks<N, M, R> + Clone + Send + Sync + 'static,
-    {
-        let config = self.0.validate_for(sys).expect("valid");
-        let doc = serde_json::to_value(session::run(&config, &mut NoRecording).document(&config)).expect("JSON");
-        let runs = doc["runs"].as_array().expect("runs").clone();
-        let text = |v: &serde_json::Value| v.as_str().unwrap_or_default().replace('_', " ");
-        // `--check-resolution`: the verdict as the table's badge after the status.
-        let badge = |v: &serde_json::Value| match v.as_bool() {
-            Some(true) => " · resolved",
-            Some(false) => " · UNRESOLVED",
-            None => "",
-        };
-        let float =
-            |v: &serde_json::Value, f: &dyn Fn(f64) -> String, none: &str| v.as_f64().map_or(none.to_string(), f);
-        runs.iter()
-            .map(|r| {
-                vec![
-                    text(&r["name"]),
-                    format!("{}{}", text(&r["status"]), badge(&r["resolved"])),
-                    r["iterations"].to_string(),
-                    float(&r["final_error"], &|e| format!("{e:.3e}"), "NaN"),
-                    r["crossings"].as_array().map_or(0, Vec::len).to_string(),
-                    float(&r["min_margin"], &|m| format!("{m:.1e}"), "–"),
-                ]
-            })
-            .collect()
-    }
 }
 
 #[test]
