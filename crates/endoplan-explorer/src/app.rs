@@ -25,6 +25,9 @@ pub use crate::panels::Tab;
 use crate::panels::{Action, Panel, View};
 use crate::worker::{Plan, Row};
 
+/// The clicks [`ExplorerApp::picked`] keeps, at least (at most twice as many).
+pub const PICKS_KEPT: usize = 100;
+
 /// How the explorer starts.
 #[derive(Debug, Clone)]
 pub struct ExplorerOptions {
@@ -62,12 +65,14 @@ pub struct ExplorerApp {
     viewer: re_viewer::App,
     _runtime: tokio::runtime::Runtime,
     commands: CommandSender,
+    /// The channel the plans' recordings reach the viewer on (its blueprints noted).
+    tx: crate::sink::Sender,
     ctx: egui::Context,
     options: ExplorerOptions,
     /// The fields, the plans, live mode and the history.
     pub controller: Controller,
     picks: Rc<RefCell<Vec<Pick>>>,
-    /// Every click reported so far.
+    /// The clicks reported, the newest [`PICKS_KEPT`] at least.
     pub picked: Vec<Pick>,
     /// Frame times of the UI thread.
     pub stats: FrameStats,
@@ -114,11 +119,13 @@ impl ExplorerApp {
         let (tx, rx) = crate::sink::channel();
         viewer.add_log_receiver(rx);
         let o = &options;
-        let controller = Controller::new(tx, cc.egui_ctx.clone(), o.fields.clone(), o.live, o.pick_plane, o.max_plans);
+        let controller =
+            Controller::new(tx.clone(), cc.egui_ctx.clone(), o.fields.clone(), o.live, o.pick_plane, o.max_plans);
         Ok(Self {
             viewer,
             _runtime: runtime,
             commands,
+            tx,
             ctx: cc.egui_ctx.clone(),
             options,
             controller,
@@ -135,6 +142,12 @@ impl ExplorerApp {
     /// The embedded viewer.
     pub fn viewer(&self) -> &re_viewer::App {
         &self.viewer
+    }
+
+    /// The default blueprints sent to the viewer that it still holds (one per application once
+    /// the replaced ones are closed).
+    pub fn blueprints(&self) -> usize {
+        self.tx.blueprints()
     }
 
     /// Whether a plan is running.
@@ -256,14 +269,19 @@ impl ExplorerApp {
     }
 
     /// Per frame: picks from the viewer, then the controller's poll; the recordings it drops
-    /// from the history are closed in the viewer.
+    /// from the history are closed in the viewer, and so are the blueprints newer plans'
+    /// replaced, once the viewer has taken every message sent ([`crate::sink`]).
     fn poll(&mut self) {
         let picks: Vec<Pick> = self.picks.borrow_mut().drain(..).collect();
         for pick in picks {
             self.handle_pick(&pick);
-            self.picked.push(pick);
+            crate::bounded::push(&mut self.picked, pick, PICKS_KEPT);
         }
-        for old in self.controller.poll(Instant::now()) {
+        let mut closed = self.controller.poll(Instant::now());
+        if self.viewer.msg_receive_set().queue_len() == 0 {
+            closed.extend(self.tx.take_superseded());
+        }
+        for old in closed {
             self.commands
                 .send_system(SystemCommand::CloseRecordingOrTable(RecordingOrTable::Recording { store_id: old }));
         }
@@ -318,7 +336,7 @@ impl eframe::App for ExplorerApp {
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         let t0 = Instant::now();
         if let Some(last) = self.last_frame.replace(t0) {
-            self.stats.intervals.push((t0 - last).as_secs_f64() * 1e3);
+            self.stats.interval((t0 - last).as_secs_f64() * 1e3);
         }
         let planning = self.is_planning();
         self.poll();
@@ -331,7 +349,7 @@ impl eframe::App for ExplorerApp {
         for action in actions {
             self.execute(action);
         }
-        self.stats.own.push(t0.elapsed().as_secs_f64() * 1e3);
+        self.stats.own(t0.elapsed().as_secs_f64() * 1e3);
         self.viewer.ui(ui, frame);
         self.stats.record(self.logic_time + t0.elapsed(), planning);
         if self.options.frame_log {

@@ -16,23 +16,28 @@ use endoplan_core::config::{Defaults, Request};
 use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::parking_lot::Mutex;
-use rerun::external::re_viewer::external::re_log_channel::LogSender;
 
 use crate::fields::command::{command_line, python_call};
 use crate::fields::{Checked, FieldErrors, Fields};
 use crate::preview::{preview_request, Preview, PreviewShared, PREVIEW_RTOL};
 use crate::reference::Reference;
+use crate::sink::Sender;
 use crate::sweep_tab::{PinnedSweep, Sweep, SweepFields};
 use crate::worker::{Plan, PlanSpec, Row};
 
 pub mod history;
 pub mod presets;
 
-use history::{History, Kept};
+use history::{History, Kept, Recent};
 use presets::Preset;
 
 /// Live mode waits this long after the last change before it re-plans.
 pub const DEBOUNCE: Duration = Duration::from_millis(150);
+
+/// The notes [`Controller::notes`] keeps, at least (at most twice as many; the panel shows 4).
+pub const NOTES_KEPT: usize = 100;
+/// The live latencies [`Controller::live_latencies`] keeps, at least (at most twice as many).
+pub const LATENCIES_KEPT: usize = 100;
 
 /// A click in a view, as the viewer reported it.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +50,7 @@ pub struct Pick {
 
 /// The plans, the fields being edited, live mode, the history and the sweep.
 pub struct Controller {
-    tx: LogSender,
+    tx: Sender,
     ctx: egui::Context,
     /// Log a pickable ground plane with every plan.
     pick_plane: bool,
@@ -55,13 +60,15 @@ pub struct Controller {
     pub plan: Option<Plan>,
     retiring: Vec<Plan>,
     history: History,
-    /// Notes shown in the panel (dropped plans, cancel latencies, files written).
+    /// Notes shown in the panel (dropped plans, cancel latencies, files written), the newest
+    /// [`NOTES_KEPT`] at least (trimmed every frame).
     pub notes: Vec<String>,
     /// Re-plan when a click sets the target.
     pub replan_on_pick: bool,
     /// Live mode: re-plan when the fields change.
     pub live: bool,
-    /// Live mode: time from a change of the fields to its plan's end, one per finished plan.
+    /// Live mode: time from a change of the fields to its plan's end, one per finished plan (the
+    /// newest [`LATENCIES_KEPT`] at least).
     pub live_latencies: Vec<Duration>,
     /// The preset last applied (its expected outcome is shown beside the live result).
     pub preset: Option<Preset>,
@@ -69,6 +76,8 @@ pub struct Controller {
     pub sweep_fields: SweepFields,
     /// The sweep tab's last sweep.
     pub sweep: Option<Sweep>,
+    /// The sweeps' recordings kept in the viewer (at most `max_plans`; the oldest are closed).
+    sweeps: Recent,
     /// The pinned plan, shown beside every later plan of its system.
     pinned: Option<Arc<Reference>>,
     /// The pinned sweep, whose maps are shown beside every later sweep's.
@@ -91,14 +100,7 @@ pub struct Controller {
 
 impl Controller {
     /// A controller whose plans stream into `tx` (and wake `ctx` when they change).
-    pub fn new(
-        tx: LogSender,
-        ctx: egui::Context,
-        fields: Fields,
-        live: bool,
-        pick_plane: bool,
-        max_plans: usize,
-    ) -> Self {
+    pub fn new(tx: Sender, ctx: egui::Context, fields: Fields, live: bool, pick_plane: bool, max_plans: usize) -> Self {
         Self {
             tx,
             ctx,
@@ -114,6 +116,7 @@ impl Controller {
             preset: None,
             sweep_fields: SweepFields::default(),
             sweep: None,
+            sweeps: Recent::new(max_plans),
             pinned: None,
             pinned_sweep: None,
             preview: None,
@@ -382,8 +385,8 @@ impl Controller {
         true
     }
 
-    /// Per frame at `now`: live re-plans, ended plans, the history's bound. Returns the
-    /// recordings dropped from the history, for the viewer to close.
+    /// Per frame at `now`: live re-plans, ended plans, the history's bound (and the sweeps').
+    /// Returns the recordings dropped, for the viewer to close.
     pub fn poll(&mut self, now: Instant) -> Vec<StoreId> {
         self.poll_live(now);
         self.reap_retiring();
@@ -392,6 +395,10 @@ impl Controller {
         }
         let mut closed = self.reap_previews();
         closed.extend(self.keep_plan());
+        if let Some(id) = self.sweep_store_id() {
+            closed.extend(self.sweeps.keep(id));
+        }
+        crate::bounded::trim(&mut self.notes, NOTES_KEPT);
         closed
     }
 
@@ -451,7 +458,7 @@ impl Controller {
         if let (Some(at), Some(p)) = (self.plan_changed_at, self.plan.as_ref()) {
             let end = p.shared.lock().finished_at;
             if let Some(end) = end {
-                self.live_latencies.push(end.saturating_duration_since(at));
+                crate::bounded::push(&mut self.live_latencies, end.saturating_duration_since(at), LATENCIES_KEPT);
                 self.plan_changed_at = None;
             }
         }

@@ -26,10 +26,10 @@ use endoplan_core::session::{self, Recorder};
 use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::parking_lot::Mutex;
-use rerun::external::re_viewer::external::re_log_channel::LogSender;
 use rerun::{Color, Points3D, RecordingStream, TextDocument};
 
 use crate::reference::Reference;
+use crate::sink::Sender;
 use crate::worker::{open_stream, Row};
 
 /// The preview's RTOL of the adaptive θ-step: `--theta-step adaptive:1e-2` (Heun–Euler, the
@@ -58,13 +58,17 @@ pub struct PreviewShared {
     pub finished: usize,
     /// Previews cancelled by a newer position (or superseded before logging).
     pub cancelled: usize,
-    /// Planning time of each finished preview (the session alone).
+    /// Planning time of each finished preview (the session alone), the newest [`TIMES_KEPT`].
     pub plan_times: Vec<Duration>,
-    /// Start-to-shown time of each finished preview (planning and logging).
+    /// Start-to-shown time of each finished preview (planning and logging), the newest
+    /// [`TIMES_KEPT`].
     pub total_times: Vec<Duration>,
     /// Why the last preview could not run.
     pub error: Option<String>,
 }
+
+/// The preview times [`PreviewShared`] keeps, at least: the newest (at most twice as many).
+pub const TIMES_KEPT: usize = 1000;
 
 /// How long a preview may keep a newer position waiting, at least.
 pub const PATIENCE_MIN: Duration = Duration::from_millis(100);
@@ -76,7 +80,7 @@ type Pending = (Request, String, Option<Arc<Reference>>);
 
 /// The previews of one drag: one recording, one preview running at a time.
 pub struct Preview {
-    tx: LogSender,
+    tx: Sender,
     ctx: egui::Context,
     /// The drag's recording, opened by its first finished preview.
     stream: Arc<Mutex<Option<RecordingStream>>>,
@@ -95,7 +99,7 @@ pub struct Preview {
 
 impl Preview {
     /// A drag's previews, logging into `tx` (and waking `ctx`).
-    pub fn new(tx: LogSender, ctx: egui::Context) -> Self {
+    pub fn new(tx: Sender, ctx: egui::Context) -> Self {
         let stream = Arc::new(Mutex::new(None));
         let (generation, shared) = (Arc::default(), Arc::default());
         Self { tx, ctx, stream, generation, cancel: None, started_at: None, pending: None, threads: Vec::new(), shared }
@@ -210,7 +214,7 @@ impl Preview {
 
 struct Job {
     name: String,
-    tx: LogSender,
+    tx: Sender,
     ctx: egui::Context,
     stream: Arc<Mutex<Option<RecordingStream>>>,
     latest: Arc<AtomicU64>,
@@ -274,8 +278,8 @@ impl Visit for JobFor {
         let mut s = job.shared.lock();
         s.rows = rows;
         s.finished += 1;
-        s.plan_times.push(planned);
-        s.total_times.push(started.elapsed());
+        crate::bounded::push(&mut s.plan_times, planned, TIMES_KEPT);
+        crate::bounded::push(&mut s.total_times, started.elapsed(), TIMES_KEPT);
         drop(s);
         job.ctx.request_repaint();
         Ok(())

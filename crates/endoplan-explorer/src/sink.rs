@@ -1,39 +1,87 @@
 //! The in-process bridge from a `RecordingStream` to the embedded viewer: a [`LogSink`] that
 //! puts every message on a `re_log_channel` whose receiver the viewer's `App` reads
 //! (`App::add_log_receiver`), like the SDK's own `GrpcServerSink` does for its server.
+//!
+//! Every plan sends its blueprint as its application's default; the viewer keeps each one it
+//! was sent while any recording of that application is open (`StoreHub::set_default_blueprint_for_app`
+//! replaces the default without closing the old one), so a long session of one run set would
+//! pile up one blueprint per plan. [`Sender`] notes the blueprints sent, and
+//! [`Sender::take_superseded`] hands the window those a newer one has replaced, to close.
 
+use std::sync::Arc;
 use std::time::Duration;
 
+use rerun::external::re_log_types::StoreId;
+use rerun::external::re_viewer::external::parking_lot::Mutex;
 use rerun::external::re_viewer::external::re_log_channel::{self, FlushError, LogReceiver, LogSender, LogSource};
 use rerun::log::{ChunkBatcherConfig, LogMsg};
 use rerun::sink::{LogSink, SinkFlushError};
 
+/// The explorer's end of the channel into the viewer (one channel carries every plan's
+/// recording), with the default blueprints sent on it, oldest first.
+#[derive(Clone)]
+pub struct Sender {
+    tx: LogSender,
+    blueprints: Arc<Mutex<Vec<StoreId>>>,
+}
+
+impl Sender {
+    /// The default blueprints that a newer one of the same application has replaced, in the
+    /// order sent, forgotten here; the newest of each application is kept. Close them only once
+    /// the viewer has taken every message sent so far (the replacing blueprint included).
+    pub fn take_superseded(&self) -> Vec<StoreId> {
+        let mut sent = self.blueprints.lock();
+        let newest = |i: usize, id: &StoreId| sent[i + 1..].iter().all(|b| b.application_id() != id.application_id());
+        let (kept, superseded): (Vec<(usize, &StoreId)>, Vec<(usize, &StoreId)>) =
+            sent.iter().enumerate().partition(|(i, id)| newest(*i, id));
+        let superseded: Vec<StoreId> = superseded.into_iter().map(|(_, id)| id.clone()).collect();
+        let kept: Vec<StoreId> = kept.into_iter().map(|(_, id)| id.clone()).collect();
+        *sent = kept;
+        superseded
+    }
+
+    /// How many default blueprints it knows of (at most one per application after
+    /// [`Self::take_superseded`]).
+    pub fn blueprints(&self) -> usize {
+        self.blueprints.lock().len()
+    }
+}
+
 /// Sends a recording's messages to the viewer that holds the channel's receiver.
 pub struct ViewerSink {
-    tx: LogSender,
+    tx: Sender,
 }
 
 impl ViewerSink {
-    /// A sink on the channel of `tx` (one channel carries every plan's recording).
-    pub fn new(tx: LogSender) -> Self {
+    /// A sink on the channel of `tx`.
+    pub fn new(tx: Sender) -> Self {
         Self { tx }
     }
 }
 
 /// A new channel: the sender for the plans' sinks, the receiver for `App::add_log_receiver`.
-pub fn channel() -> (LogSender, LogReceiver) {
-    re_log_channel::log_channel(LogSource::Sdk)
+pub fn channel() -> (Sender, LogReceiver) {
+    let (tx, rx) = re_log_channel::log_channel(LogSource::Sdk);
+    (Sender { tx, blueprints: Arc::default() }, rx)
 }
 
 impl LogSink for ViewerSink {
     fn send(&self, msg: LogMsg) {
-        if self.tx.send(msg.into()).is_err() {
+        // Noted after it is on the channel: a blueprint is only closed once the viewer has
+        // taken the one that replaced it.
+        let default = match &msg {
+            LogMsg::BlueprintActivationCommand(cmd) if cmd.make_default => Some(cmd.blueprint_id.clone()),
+            _ => None,
+        };
+        if self.tx.tx.send(msg.into()).is_err() {
             rerun::external::re_log::warn_once!("the explorer's viewer is gone; dropping log messages");
+        } else if let Some(id) = default {
+            self.tx.blueprints.lock().push(id);
         }
     }
 
     fn flush_blocking(&self, timeout: Duration) -> Result<(), SinkFlushError> {
-        self.tx.flush_blocking(timeout).map_err(|e| match e {
+        self.tx.tx.flush_blocking(timeout).map_err(|e| match e {
             FlushError::Closed => SinkFlushError::failed("the viewer closed the channel"),
             FlushError::Timeout => SinkFlushError::Timeout,
         })
@@ -42,5 +90,24 @@ impl LogSink for ViewerSink {
     fn default_batcher_config(&self) -> ChunkBatcherConfig {
         // The CLI's live setting (a chunk at least every 200 ms or 4096 rows).
         endoplan::output::sinks::batcher_config(true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rerun::external::re_log_types::{ApplicationId, StoreKind};
+
+    #[test]
+    fn only_the_newest_blueprint_of_each_application_is_kept() {
+        let (tx, _rx) = channel();
+        let app = |name: &str| ApplicationId::try_new(name.to_string()).expect("an application id");
+        let sent: Vec<StoreId> =
+            ["a", "b", "a", "a", "b", "c"].iter().map(|n| StoreId::random(StoreKind::Blueprint, app(n))).collect();
+        tx.blueprints.lock().extend(sent.iter().cloned());
+        assert_eq!(tx.take_superseded(), vec![sent[0].clone(), sent[1].clone(), sent[2].clone()]);
+        assert_eq!(*tx.blueprints.lock(), vec![sent[3].clone(), sent[4].clone(), sent[5].clone()]);
+        assert!(tx.take_superseded().is_empty(), "nothing newer since");
+        assert_eq!(tx.blueprints(), 3);
     }
 }

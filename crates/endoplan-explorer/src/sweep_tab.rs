@@ -17,10 +17,9 @@ use endoplan_core::sweep::ProblemSet;
 use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::parking_lot::Mutex;
-use rerun::external::re_viewer::external::re_log_channel::LogSender;
 use rerun::RecordingStreamBuilder;
 
-use crate::sink::ViewerSink;
+use crate::sink::{Sender, ViewerSink};
 
 /// Most problems of the explorer's sweep (it is for a quick look; `endoplan sweep` does more).
 pub const MAX_PROBLEMS: usize = 400;
@@ -128,7 +127,7 @@ impl Sweep {
     pub fn start(
         request: SweepRequest,
         name: String,
-        (tx, ctx): (LogSender, egui::Context),
+        (tx, ctx): (Sender, egui::Context),
         pinned: Option<Arc<PinnedSweep>>,
     ) -> Self {
         let cancel = Arc::new(AtomicBool::new(false));
@@ -175,7 +174,7 @@ impl Sweep {
 /// Solves the sweep and sends its recording (named `name`) into the viewer through `tx`.
 fn solve_and_send(
     request: &SweepRequest,
-    (name, tx): (&str, LogSender),
+    (name, tx): (&str, Sender),
     pinned: Option<&PinnedSweep>,
     cancel: &AtomicBool,
     shared: &Mutex<SweepShared>,

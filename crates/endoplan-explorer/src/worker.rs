@@ -19,12 +19,11 @@ use endoplan_core::session::{self, Recorder};
 use rerun::external::re_log_types::{ApplicationId, StoreId};
 use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::parking_lot::Mutex;
-use rerun::external::re_viewer::external::re_log_channel::LogSender;
 use rerun::{Color, Mesh3D, RecordingStream, RecordingStreamBuilder};
 
 use crate::export::{Export, IterationPoint, Trace};
 use crate::reference::Reference;
-use crate::sink::ViewerSink;
+use crate::sink::{Sender, ViewerSink};
 
 /// What a plan is: the validated request, what its recording keeps, its name.
 #[derive(Debug, Clone)]
@@ -112,7 +111,7 @@ pub struct Plan {
 impl Plan {
     /// Starts `request` on a worker thread, recording into `tx` as a recording named `name`;
     /// `ctx` is asked to repaint after every iteration.
-    pub fn start(spec: PlanSpec, tx: LogSender, ctx: egui::Context) -> Self {
+    pub fn start(spec: PlanSpec, tx: Sender, ctx: egui::Context) -> Self {
         let PlanSpec { request, record_every, name, pick_plane, reference } = spec;
         let cancel = Arc::new(AtomicBool::new(false));
         let shared = Arc::new(Mutex::new(Shared::default()));
@@ -196,7 +195,7 @@ impl Plan {
 
 struct Job {
     name: String,
-    tx: LogSender,
+    tx: Sender,
     cancel: Arc<AtomicBool>,
     shared: Arc<Mutex<Shared>>,
     ctx: egui::Context,
@@ -277,7 +276,7 @@ where
 /// pinned `reference`, if any).
 pub(crate) fn open_stream<S, const N: usize, const M: usize, const R: usize>(
     name: &str,
-    tx: LogSender,
+    tx: Sender,
     config: &Config<S, N, M, R>,
     reference: Option<&Reference>,
 ) -> Result<RecordingStream, String>

@@ -1,5 +1,6 @@
 //! The history of kept plans: each plan's recording with the fields that made it, oldest first,
-//! bounded by `max_plans` (the viewer closes the recordings dropped from it).
+//! bounded by `max_plans` (the viewer closes the recordings dropped from it), and the sweeps' recordings
+//! under the same bound ([`Recent`]).
 
 use std::collections::VecDeque;
 
@@ -69,5 +70,57 @@ impl History {
         }
         let excess = self.kept.len().saturating_sub(self.max);
         self.kept.drain(..excess).collect()
+    }
+}
+
+/// The newest recordings of one kind (the sweep tab's sweeps), at most `max`: the older ones
+/// are handed back, for the viewer to close.
+#[derive(Debug, Clone)]
+pub struct Recent {
+    ids: VecDeque<StoreId>,
+    max: usize,
+}
+
+impl Recent {
+    /// None yet, at most `max` (at least one).
+    pub fn new(max: usize) -> Self {
+        Self { ids: VecDeque::new(), max: max.max(1) }
+    }
+
+    /// Keeps `id` (once) and drops the oldest beyond the bound; the dropped, oldest first.
+    pub fn keep(&mut self, id: StoreId) -> Vec<StoreId> {
+        if !self.ids.contains(&id) {
+            self.ids.push_back(id);
+        }
+        let excess = self.ids.len().saturating_sub(self.max);
+        self.ids.drain(..excess).collect()
+    }
+
+    /// How many are kept.
+    pub fn len(&self) -> usize {
+        self.ids.len()
+    }
+
+    /// Whether none is kept.
+    pub fn is_empty(&self) -> bool {
+        self.ids.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rerun::external::re_log_types::StoreKind;
+
+    #[test]
+    fn recent_keeps_the_newest_max_and_hands_back_the_rest_oldest_first() {
+        let app = rerun::external::re_log_types::ApplicationId::try_new("endoplan-sweep").expect("an id");
+        let ids: Vec<StoreId> = (0..5).map(|_| StoreId::random(StoreKind::Recording, app.clone())).collect();
+        let mut recent = Recent::new(2);
+        let dropped: Vec<StoreId> = ids.iter().flat_map(|id| recent.keep(id.clone())).collect();
+        assert_eq!(dropped, ids[..3].to_vec());
+        assert!(recent.keep(ids[4].clone()).is_empty(), "a kept id is not added twice");
+        assert_eq!(recent.len(), 2);
+        assert_eq!(recent.keep(ids[0].clone()), vec![ids[3].clone()], "an id seen before counts as new once dropped");
     }
 }
