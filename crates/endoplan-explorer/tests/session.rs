@@ -38,6 +38,8 @@ struct Census {
     /// pages handed back to the system).
     rss_kib: Option<u64>,
     rss_trimmed_kib: Option<u64>,
+    /// Of the resident memory: anonymous, file-backed and shared (RssAnon, RssFile, RssShmem), KiB.
+    rss_parts: [Option<u64>; 3],
     /// Bytes live by the accounting allocator's count.
     counted: Option<usize>,
     /// The session's recordings (plans and previews) the viewer still holds.
@@ -61,12 +63,15 @@ impl std::fmt::Display for Census {
         let mib = |b: Option<f64>| b.map_or("?".into(), |b| format!("{:.1} MiB", b / 1048576.0));
         write!(
             f,
-            "after {} plans ({:.0} s): VmRSS {} ({} trimmed), counted {}; recordings in the viewer {}, blueprints {}, history {}, notes {}, \
+            "after {} plans ({:.0} s): VmRSS {} ({} trimmed; anon {}, file {}, shmem {}), counted {}; recordings in the viewer {}, blueprints {}, history {}, notes {}, \
              live latencies {}, frame stats {}, picks {}, egui data {}, textures {}",
             self.plans,
             self.elapsed.as_secs_f64(),
             mib(self.rss_kib.map(|k| k as f64 * 1024.0)),
             mib(self.rss_trimmed_kib.map(|k| k as f64 * 1024.0)),
+            mib(self.rss_parts[0].map(|k| k as f64 * 1024.0)),
+            mib(self.rss_parts[1].map(|k| k as f64 * 1024.0)),
+            mib(self.rss_parts[2].map(|k| k as f64 * 1024.0)),
             mib(self.counted.map(|c| c as f64)),
             self.open.len(),
             self.blueprints,
@@ -81,11 +86,16 @@ impl std::fmt::Display for Census {
     }
 }
 
+/// The field `key` (KiB) of /proc/self/status.
+fn status_kib(key: &str) -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with(key))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
 /// VmRSS of this process, KiB.
 fn vm_rss_kib() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
+    status_kib("VmRSS:")
 }
 
 /// Hands the heap's free pages back to the system (glibc's `malloc_trim`), so that the VmRSS
@@ -109,13 +119,15 @@ struct Session {
     plans: usize,
     made: Vec<StoreId>,
     started: Instant,
+    render: bool,
 }
 
 impl Session {
     fn new(request: &Request, max_plans: usize) -> Self {
         let fields = Fields::from_request(request, Defaults::RECORD_EVERY);
         let h = new_harness(ExplorerOptions { fields, max_plans, ..ExplorerOptions::default() });
-        Self { h, plans: 0, made: Vec::new(), started: Instant::now() }
+        let render = std::env::var("EXPLORER_SESSION_RENDER").map_or(true, |v| v != "0");
+        Self { h, plans: 0, made: Vec::new(), started: Instant::now(), render }
     }
 
     fn click(&mut self, label: &str) {
@@ -148,8 +160,11 @@ impl Session {
         assert_ne!(Some(&id), before.as_ref(), "plan {k} made no new recording");
         self.made.push(id);
         self.plans += 1;
-        // One rendered frame per plan: the GPU's side (software Vulkan) is in the process too.
-        self.h.render().expect("render");
+        // One rendered frame per plan: the GPU's side (software Vulkan) is in the process too
+        // (`EXPLORER_SESSION_RENDER=0`: none, to tell the renderer's share apart).
+        if self.render {
+            self.h.render().expect("render");
+        }
     }
 
     fn plan_button(&mut self, k: usize) {
@@ -209,11 +224,31 @@ impl Session {
         self.plan_button(k);
     }
 
+    /// `n` sweeps of a 2 × 2 grid through the sweep tab's button; their recordings.
+    fn sweeps(&mut self, n: usize) -> Vec<StoreId> {
+        self.click("sweep");
+        self.h.state_mut().controller.sweep_fields.grid = "0.8:1.2:2,0.8:1.2:2".into();
+        let mut ids = Vec::new();
+        for _ in 0..n {
+            self.click("Run sweep");
+            let done = |h: &Harness<'_, ExplorerApp>| {
+                h.state().controller.sweep.as_ref().is_some_and(|s| s.is_finished()) && h.state().is_idle_and_ingested()
+            };
+            assert!(step_until(&mut self.h, TIMEOUT, done), "the sweep did not finish");
+            self.h.step();
+            ids.push(self.h.state().sweep_store_id().expect("the sweep's recording"));
+        }
+        self.click("single plan");
+        self.made.extend(ids.iter().cloned());
+        ids
+    }
+
     /// The census now: the memory first, then the probe of the viewer's recordings.
     fn census(&mut self) -> Census {
         let (rss_kib, counted) = (vm_rss_kib(), accounting_allocator::global_allocs().map(|c| c.size));
         trim_heap();
         let rss_trimmed_kib = vm_rss_kib();
+        let rss_parts = ["RssAnon:", "RssFile:", "RssShmem:"].map(status_kib);
         let open = self.open_in_viewer();
         let app = self.h.state();
         let c = &app.controller;
@@ -222,6 +257,7 @@ impl Session {
             plans: self.plans,
             rss_kib,
             rss_trimmed_kib,
+            rss_parts,
             counted,
             open,
             blueprints: app.blueprints(),
@@ -267,6 +303,8 @@ fn assert_bounded(census: &Census, session: &Session, max_plans: usize) {
     let mut expected = kept.clone();
     expected.sort_by_key(ToString::to_string);
     assert_eq!(open, expected, "the viewer holds exactly the history's recordings: {census}");
+    // One run set, one application: its newest blueprint only.
+    assert_eq!(census.blueprints, 1, "the replaced blueprints are closed: {census}");
 }
 
 #[test]
@@ -287,6 +325,11 @@ fn a_long_session_keeps_the_viewer_and_the_controller_bounded() {
             censuses.push(census);
         }
     }
+    // The sweeps' recordings: the newest `max_plans` stay.
+    let sweeps = session.sweeps(max_plans + 1);
+    let open = session.open_in_viewer();
+    assert!(!open.contains(&sweeps[0]), "the oldest sweep is still in the viewer");
+    assert!(sweeps[1..].iter().all(|s| open.contains(s)), "the newest sweeps are in the viewer");
     let mib = |k: Option<u64>| k.map_or("?".into(), |k| format!("{:.0}", k as f64 / 1024.0));
     eprintln!("| plans | VmRSS (MiB) | after malloc_trim | counted (MiB) | recordings | egui data |");
     for c in &censuses {
@@ -295,6 +338,14 @@ fn a_long_session_keeps_the_viewer_and_the_controller_bounded() {
         eprintln!("| {} | {rss} | {trimmed} | {counted} | {} | {} |", c.plans, c.open.len(), c.egui_data);
     }
     if full.is_some() {
+        // The renderer alone: as many rendered frames again, no new plan.
+        let (rss0, frames) = (vm_rss_kib().unwrap_or(0), session.plans);
+        for _ in 0..frames {
+            session.h.step();
+            session.h.render().expect("render");
+        }
+        let grown = vm_rss_kib().unwrap_or(0) as f64 - rss0 as f64;
+        eprintln!("{frames} rendered frames without a new plan: VmRSS {:+.1} MiB", grown / 1024.0);
         // What egui's own memory of widget state holds (it has no bound): the count it frees.
         let before = accounting_allocator::global_allocs().map_or(0, |c| c.size);
         session.h.ctx.memory_mut(|m| m.data.clear());
