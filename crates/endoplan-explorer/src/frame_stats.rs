@@ -1,10 +1,10 @@
 //! Frame times of the explorer's UI thread (`logic` + `ui`, the viewer's included), kept apart
 //! for frames while a plan runs and frames without one; each series keeps its newest
-//! [`FRAMES_KEPT`] frames (at most twice that, [`crate::bounded`]).
+//! [`FRAMES_KEPT`] frames (at most twice that, [`bounded`]).
 
 use std::time::Duration;
 
-use crate::bounded;
+pub mod bounded;
 
 /// The frames each series keeps, at least: its newest (about 3 min at 60 frames per second).
 pub const FRAMES_KEPT: usize = 10_000;
