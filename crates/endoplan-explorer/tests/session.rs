@@ -2,13 +2,16 @@
 //! drag on the target pad with its previews, Pin as reference / Unpin, a history click — with
 //! what each store of the controller and the embedded viewer holds counted along the way.
 //!
-//! By default (CI) 8 plans at `--max-plans 3` and `max-iter` 3, asserting the structural bounds:
-//! the recordings the viewer still holds, of those the session made, are exactly the history's
-//! (at most `--max-plans`; every drag's preview closed), and nothing the controller or the
-//! viewer keeps per plan or per frame grows past its bound. With `EXPLORER_SESSION_N=200` it
-//! makes 200 plans of the paper's problem at the default `--max-plans` 20 and prints the
-//! process's resident memory (VmRSS) and the allocator's count after 20, 100 and 200 plans
-//! (docs/explorer.md, "Measured": a long session). Not timed, no threshold on memory.
+//! By default (CI) 8 plans at `--max-plans 3` and `max-iter` 3, then 4 sweeps, asserting the
+//! structural bounds: the recordings the viewer still holds, of those the session made, are
+//! exactly the history's (at most `--max-plans`; every drag's preview closed), one default
+//! blueprint is left for the run set, and the oldest sweep beyond `--max-plans` is closed. With
+//! `EXPLORER_SESSION_N=200` it makes 200 plans of the paper's problem at the default
+//! `--max-plans` 20 and prints the process's resident memory (VmRSS) and the allocator's count
+//! after 20, 100 and 200 plans, with what the controller's lists and egui's memory hold, then
+//! renders as many frames again without a plan (the harness's share of VmRSS); with
+//! `EXPLORER_SESSION_RENDER=0` no frame is rendered (docs/explorer.md, "A long session"). Not
+//! timed, no threshold on memory.
 
 use std::time::{Duration, Instant};
 
