@@ -382,7 +382,8 @@ impl ExplorerApp {
                 ui.selectable_value(&mut self.tab, t, t.title());
             }
         });
-        let view = View { stats: &self.stats, last_pick: self.picked.last() };
+        let shown = self.viewer.active_recording_id().cloned();
+        let view = View { stats: &self.stats, last_pick: self.picked.last(), shown: shown.as_ref() };
         let i = Tab::ALL.iter().position(|t| *t == self.tab).unwrap_or(0);
         if let Some(panel) = self.panels.get_mut(i) {
             panel.ui(ui, &mut self.controller, &view, actions);

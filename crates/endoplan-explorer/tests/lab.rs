@@ -13,18 +13,7 @@ use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui;
 
 mod common;
-use common::{handle_at, new_harness, preview_counts, settle, shown_paths, TIMEOUT};
-
-/// Renders a few frames (the viewer settles) and saves the last to `$var`, if set.
-fn maybe_shot(h: &mut Harness<'static, ExplorerApp>, var: &str) {
-    let Ok(path) = std::env::var(var) else { return };
-    for _ in 0..6 {
-        h.step();
-        h.render().expect("render");
-    }
-    h.render().expect("render").save(&path).expect("save the picture");
-    eprintln!("saved {path}");
-}
+use common::{handle_at, maybe_shot, new_harness, preview_counts, settle, shown_paths, TIMEOUT};
 
 /// Pin, then plan: the new recording holds the pinned plan's paths and series beside its own;
 /// Unpin clears it.

@@ -16,7 +16,7 @@ use endoplan_explorer::{ExplorerApp, ExplorerOptions, Fields};
 use rerun::external::re_viewer::external::egui::{self, accesskit::Role, Key, Modifiers};
 
 mod common;
-use common::{new_harness, type_into, CliJson, TIMEOUT};
+use common::{maybe_shot, new_harness, type_into, CliJson, TIMEOUT};
 
 /// The results table as shown: the labels after its header, six per row (a label's text is
 /// its AccessKit value).
@@ -299,14 +299,10 @@ fn the_sweep_tab_runs_a_grid_and_a_click_on_a_target_opens_it_as_a_plan() {
     let name = h.state().controller.plan.as_ref().map(|p| p.name.clone()).unwrap_or_default();
     assert!(name.starts_with("ball · target (1.00, 1.00, -0.79)"), "{name}");
     assert!(step_until(&mut h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "the plan did not finish");
-    if let Ok(p) = std::env::var("EXPLORER_SWEEP_SHOT") {
+    if std::env::var("EXPLORER_SWEEP_SHOT").is_ok() {
         h.state_mut().tab = Tab::Sweep;
         h.state().show_plan(&sweep_store(&h));
-        for _ in 0..6 {
-            h.step();
-            h.render().expect("render");
-        }
-        h.render().expect("render").save(p).expect("save");
+        maybe_shot(&mut h, "EXPLORER_SWEEP_SHOT");
     }
 }
 
@@ -394,6 +390,11 @@ fn an_opened_plan_plans_to_the_clis_table_and_a_history_click_restores_it() {
     h.step();
     h.step();
     assert_eq!(h.state().controller.fields, opened, "the history click restores the first plan's fields");
+    let first_id = h.state().controller.history().get(0).map(|k| k.store_id.clone());
+    assert_eq!(h.state().viewer().active_recording_id(), first_id.as_ref(), "the viewer shows the first plan");
+    let selected = h.get_by_label(&first).accesskit_node().toggled();
+    assert_eq!(selected, Some(egui::accesskit::Toggled::True), "the history marks the shown plan");
+    maybe_shot(&mut h, "EXPLORER_HISTORY_SHOT");
 
     type_into(&mut h, "export to", &dir.join("shown").display().to_string());
     h.get_by_label("Export").click();

@@ -56,6 +56,8 @@ pub struct View<'a> {
     pub stats: &'a FrameStats,
     /// The last click the viewer reported.
     pub last_pick: Option<&'a Pick>,
+    /// The recording the viewer shows.
+    pub shown: Option<&'a StoreId>,
 }
 
 /// One tab of the control panel.

@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use rerun::external::re_log_types::StoreId;
 use rerun::external::re_viewer::external::egui;
 
 use crate::controller::Controller;
@@ -27,7 +28,7 @@ impl Default for RoundTrip {
 
 impl Panel for RoundTrip {
     /// Plan file, command, export, then the history and the notes.
-    fn ui(&mut self, ui: &mut egui::Ui, c: &mut Controller, _view: &View<'_>, actions: &mut Vec<Action>) {
+    fn ui(&mut self, ui: &mut egui::Ui, c: &mut Controller, view: &View<'_>, actions: &mut Vec<Action>) {
         ui.label(format!("the single plan's fields: {}, runs {}", c.fields.system, c.fields.run_list()));
         egui::CollapsingHeader::new("plan file, command, export").default_open(true).show(ui, |ui| {
             ui.horizontal(|ui| plain_field(ui, "plan file", &mut self.plan_path, 230.0));
@@ -63,21 +64,21 @@ impl Panel for RoundTrip {
                 actions.push(Action::Export(PathBuf::from(self.export_stem.trim())));
             }
         });
-        history_ui(ui, c, actions);
+        history_ui(ui, c, view.shown, actions);
         ui.separator();
         notes_ui(ui, c);
     }
 }
 
 /// The kept plans, newest first; a click puts its fields back and shows its recording.
-fn history_ui(ui: &mut egui::Ui, c: &Controller, actions: &mut Vec<Action>) {
+/// The kept plans, newest first; the one the viewer shows is selected.
+fn history_ui(ui: &mut egui::Ui, c: &Controller, viewed: Option<&StoreId>, actions: &mut Vec<Action>) {
     let history = c.history();
     let title = format!("history ({} of at most {})", history.len(), history.max());
     egui::CollapsingHeader::new(title).id_salt("history").default_open(true).show(ui, |ui| {
-        let current = c.store_id();
         for (i, kept) in history.iter().enumerate().rev() {
             let text = egui::RichText::new(&kept.name).small();
-            let shown = current.as_ref() == Some(&kept.store_id);
+            let shown = viewed == Some(&kept.store_id);
             if ui.selectable_label(shown, text).on_hover_text("restore these settings").clicked() {
                 actions.push(Action::Restore(i));
             }

@@ -28,6 +28,17 @@ pub fn new_harness(options: ExplorerOptions) -> Harness<'static, ExplorerApp> {
     h
 }
 
+/// Renders a few frames (the viewer settles) and saves the last to `$var`, if set.
+pub fn maybe_shot(h: &mut Harness<'static, ExplorerApp>, var: &str) {
+    let Ok(path) = std::env::var(var) else { return };
+    for _ in 0..6 {
+        h.step();
+        h.render().expect("render");
+    }
+    h.render().expect("render").save(&path).expect("save the picture");
+    eprintln!("saved {path}");
+}
+
 /// Steps until every plan has ended and the viewer has taken its messages.
 pub fn settle(h: &mut Harness<'static, ExplorerApp>, what: &str) {
     assert!(step_until(h, TIMEOUT, |h| h.state().is_idle_and_ingested()), "{what} did not finish");
