@@ -26,11 +26,13 @@ impl FourierBasis {
     }
 
     /// Functions per control, 2h + 1.
+    #[inline]
     pub fn per_control(&self) -> usize {
         2 * self.harmonics + 1
     }
 
     /// Number of parameters s = m(2h + 1).
+    #[inline]
     pub fn len(&self) -> usize {
         self.controls * self.per_control()
     }
@@ -41,6 +43,7 @@ impl FourierBasis {
     }
 
     /// ω = 2π/T.
+    #[inline]
     pub fn omega(&self) -> f64 {
         2.0 * std::f64::consts::PI / self.horizon
     }

@@ -121,6 +121,7 @@ where
                 tally: &mut tally,
                 initial_error: f64::NAN,
                 locator: None,
+                spare: Vec::new(),
             };
             iterate(&mut flow, &mut stepper, lambda0, &mut observer, &mut observer_time)
         }
@@ -187,7 +188,7 @@ where
                 if !stepper.locates_events() {
                     report_events(flow, (&x, &accepted.next), theta0, k);
                 }
-                x = accepted.next;
+                flow.retire(std::mem::replace(&mut x, accepted.next));
                 brought = accepted.direction;
                 end_here = accepted.end;
                 flow.tally.updates += 1;

@@ -20,7 +20,7 @@ use crate::model::{SpeedHooks, WatchedSet};
 use crate::numerics::norm::scaled_norm;
 use crate::numerics::spd::{smallest_singular_value, SpdFactor};
 use crate::watch::crossing::{self, Crossing, PathSample};
-use crate::watch::samples::samples_with_rates;
+use crate::watch::samples::{samples_with_rates, samples_with_rates_into};
 
 /// [`samples_with_rates`] for the integrator's last forward pass, with the margin and its
 /// gradient taken from the G it has at every node.
@@ -32,6 +32,17 @@ where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
     samples_with_rates(sys, it.dt(), &it.trajectory, &it.rates, |w, j, q| w.margin_given_g(q, it.node_g(j)))
+}
+
+/// Whether the integrator's last forward pass crosses the watched set, i.e. whether
+/// [`crossing::find_crossings`] finds a crossing on its samples ([`samples_of`]), from the node
+/// margins alone ([`crossing::any_crossing`]; false for a system without a watched set).
+pub(crate) fn path_crosses<S, const N: usize, const M: usize, const R: usize>(sys: &S, it: &Integrator<N, M, R>) -> bool
+where
+    S: SpeedHooks<N, M, R> + ?Sized,
+{
+    let Some(w) = sys.watched() else { return false };
+    crossing::any_crossing(it.trajectory.iter().enumerate().map(|(j, q)| w.margin_given_g(q, it.node_g(j)).0))
 }
 
 /// Ground path length: the polygon through the ground positions of the samples.
@@ -64,22 +75,69 @@ pub(crate) struct Iterate<const N: usize, const M: usize, const R: usize> {
     pub(crate) stage_margins: Vec<f64>,
 }
 
+/// The buffers of an iterate's path (its nodes, controls, samples and stage margins, about
+/// 150 KB at N = 1000), kept from a retired iterate for the next one: a run gathers an iterate
+/// for every candidate it evaluates, and reusing their capacity spares the allocator the
+/// allocation and the kernel the pages that glibc hands back on free and faults in again.
+#[derive(Default)]
+pub(crate) struct PathBuffers<const N: usize, const M: usize> {
+    trajectory: Vec<SVector<f64, N>>,
+    controls: Vec<SVector<f64, M>>,
+    samples: Vec<PathSample>,
+    stage_margins: Vec<f64>,
+}
+
 impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
     /// The iterate of the integrator's last forward pass at `lambda`.
     pub(crate) fn of<S>(sys: &S, it: &Integrator<N, M, R>, lambda: &DVector<f64>, target: &SVector<f64, R>) -> Self
     where
         S: SpeedHooks<N, M, R> + ?Sized,
     {
-        let samples = samples_of(sys, it);
+        Self::of_in(sys, it, lambda, target, PathBuffers::default())
+    }
+
+    /// [`Self::of`], in `buffers` (the same values: only their capacity is reused).
+    pub(crate) fn of_in<S>(
+        sys: &S,
+        it: &Integrator<N, M, R>,
+        lambda: &DVector<f64>,
+        target: &SVector<f64, R>,
+        buffers: PathBuffers<N, M>,
+    ) -> Self
+    where
+        S: SpeedHooks<N, M, R> + ?Sized,
+    {
+        let PathBuffers { mut trajectory, mut controls, mut samples, mut stage_margins } = buffers;
+        trajectory.clear();
+        trajectory.extend_from_slice(&it.trajectory);
+        controls.clear();
+        controls.extend_from_slice(&it.controls);
+        let margin = |w: &S::Watched, j, q: &SVector<f64, N>| w.margin_given_g(q, it.node_g(j));
+        let samples = samples_with_rates_into(sys, it.dt(), &it.trajectory, &it.rates, margin, &mut samples)
+            .then_some(samples);
+        match samples {
+            Some(_) => it.stage_margins_into(sys, &mut stage_margins),
+            None => stage_margins.clear(),
+        }
         Self {
             lambda: lambda.clone(),
             error: it.output - target,
-            trajectory: it.trajectory.clone(),
-            controls: it.controls.clone(),
+            trajectory,
+            controls,
             crossings: samples.as_deref().map(crossing::find_crossings).unwrap_or_default(),
             min_margin: samples.as_deref().map(crossing::min_abs_margin),
-            stage_margins: if samples.is_some() { it.stage_margins(sys) } else { Vec::new() },
+            stage_margins,
             samples,
+        }
+    }
+
+    /// Its path's buffers, for the next iterate ([`Self::of_in`]).
+    pub(crate) fn into_buffers(self) -> PathBuffers<N, M> {
+        PathBuffers {
+            trajectory: self.trajectory,
+            controls: self.controls,
+            samples: self.samples.unwrap_or_default(),
+            stage_margins: self.stage_margins,
         }
     }
 }

@@ -85,6 +85,25 @@ pub fn find_crossings(samples: &[PathSample]) -> Vec<Crossing> {
     out
 }
 
+/// Whether [`find_crossings`] finds a crossing on samples whose margins are `margins`, from the
+/// margins alone: the first is 0, or an interval ends on 0 from a non-zero margin, or its ends'
+/// margins have strictly opposite signs (m_{j−1}·m_j < 0). A guarded step rejects a candidate
+/// whose path crosses before anything else of the path is gathered.
+pub fn any_crossing(margins: impl IntoIterator<Item = f64>) -> bool {
+    let mut margins = margins.into_iter();
+    let Some(mut prev) = margins.next() else { return false };
+    if prev == 0.0 {
+        return true;
+    }
+    for m in margins {
+        if (m == 0.0 && prev != 0.0) || prev * m < 0.0 {
+            return true;
+        }
+        prev = m;
+    }
+    false
+}
+
 /// The smallest |m| over the samples, which shows near misses of the watched set.
 pub fn min_abs_margin(samples: &[PathSample]) -> f64 {
     samples.iter().map(|p| p.value[0].abs()).fold(f64::INFINITY, f64::min)
@@ -156,6 +175,29 @@ mod tests {
             .collect();
         assert!(find_crossings(&path).is_empty());
         assert!((min_abs_margin(&path) - (PI / 2.0 - 1.4).sin()).abs() < 1e-5);
+    }
+
+    #[test]
+    fn any_crossing_is_whether_find_crossings_finds_one() {
+        // Every sequence of up to 5 margins from a set with both zeros, tiny values and NaN.
+        let values = [-1.0, -1e-300, -0.0, 0.0, 2e-310, 0.5, f64::NAN];
+        let n = values.len();
+        for len in 0..=5u32 {
+            for code in 0..n.pow(len) {
+                let margins: Vec<f64> = (0..len).map(|i| values[code / n.pow(i) % n]).collect();
+                let path: Vec<PathSample> = margins
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &m)| PathSample {
+                        t: j as f64,
+                        value: [m, 0.0, 0.0],
+                        rate: [0.0; 3],
+                        kind: CrossingKind::First,
+                    })
+                    .collect();
+                assert_eq!(any_crossing(margins.iter().copied()), !find_crossings(&path).is_empty(), "{margins:?}");
+            }
+        }
     }
 
     #[test]

@@ -36,25 +36,37 @@ pub(crate) fn samples_with_rates<S, const N: usize, const M: usize, const R: usi
 where
     S: ControlSystem<N, M, R> + ?Sized,
 {
-    let watched = sys.watched()?;
-    Some(
-        trajectory
-            .iter()
-            .zip(rates)
-            .enumerate()
-            .map(|(j, (q, dq))| {
-                let [x, y] = sys.ground_position(q);
-                let eps = 1e-6 / dq.amax().max(1.0);
-                let (p, m) = (sys.ground_position(&(q + dq * eps)), sys.ground_position(&(q - dq * eps)));
-                let rate = |i: usize| (p[i] - m[i]) / (2.0 * eps);
-                let (value, gradient) = margin(watched, j, q);
-                PathSample {
-                    t: j as f64 * dt,
-                    value: [value, x, y],
-                    rate: [gradient.dot(dq), rate(0), rate(1)],
-                    kind: watched.crossing_kind(q),
-                }
-            })
-            .collect(),
-    )
+    let mut out = Vec::new();
+    samples_with_rates_into(sys, dt, trajectory, rates, margin, &mut out).then_some(out)
+}
+
+/// [`samples_with_rates`] written into `out` (cleared first, its capacity reused): false, and
+/// `out` empty, for a system without a watched set.
+pub(crate) fn samples_with_rates_into<S, const N: usize, const M: usize, const R: usize>(
+    sys: &S,
+    dt: f64,
+    trajectory: &[SVector<f64, N>],
+    rates: &[SVector<f64, N>],
+    margin: impl Fn(&S::Watched, usize, &SVector<f64, N>) -> (f64, SVector<f64, N>),
+    out: &mut Vec<PathSample>,
+) -> bool
+where
+    S: ControlSystem<N, M, R> + ?Sized,
+{
+    out.clear();
+    let Some(watched) = sys.watched() else { return false };
+    out.extend(trajectory.iter().zip(rates).enumerate().map(|(j, (q, dq))| {
+        let [x, y] = sys.ground_position(q);
+        let eps = 1e-6 / dq.amax().max(1.0);
+        let (p, m) = (sys.ground_position(&(q + dq * eps)), sys.ground_position(&(q - dq * eps)));
+        let rate = |i: usize| (p[i] - m[i]) / (2.0 * eps);
+        let (value, gradient) = margin(watched, j, q);
+        PathSample {
+            t: j as f64 * dt,
+            value: [value, x, y],
+            rate: [gradient.dot(dq), rate(0), rate(1)],
+            kind: watched.crossing_kind(q),
+        }
+    }));
+    true
 }

@@ -216,11 +216,13 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         }
     }
 
+    #[inline]
     fn phi_node(&self, j: usize) -> &[f64] {
         let p = self.basis.per_control();
         &self.phi_nodes[j * p..(j + 1) * p]
     }
 
+    #[inline]
     fn phi_midpoint(&self, j: usize) -> &[f64] {
         let p = self.basis.per_control();
         &self.phi_mid[j * p..(j + 1) * p]
@@ -253,11 +255,15 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         self.rates.clear();
         self.mid_controls.clear();
         let mut q = *q0;
-        let mut u0 = basis.control_from_phi::<M>(lambda, self.phi_node(0));
-        for j in 0..self.steps {
-            let um = basis.control_from_phi::<M>(lambda, self.phi_midpoint(j));
-            let u1 = basis.control_from_phi::<M>(lambda, self.phi_node(j + 1));
-            let (qs, gs) = (&mut self.stages[j], &mut self.stage_g[j]);
+        let p = basis.per_control();
+        let mut u0 = basis.control_from_phi::<M>(lambda, &self.phi_nodes[..p]);
+        // Step j reads φ at its midpoint and at node j + 1 and writes its stages: walked in
+        // step, without indexing (no bounds or overflow checks in the loop).
+        let phis = self.phi_mid.chunks_exact(p).zip(self.phi_nodes[p..].chunks_exact(p));
+        let stage_buffers = self.stages.iter_mut().zip(self.stage_g.iter_mut());
+        for (j, ((phi_m, phi_1), (qs, gs))) in phis.zip(stage_buffers).take(self.steps).enumerate() {
+            let um = basis.control_from_phi::<M>(lambda, phi_m);
+            let u1 = basis.control_from_phi::<M>(lambda, phi_1);
             sys.rk4_stages(&q, h, &[u0, um, u1], qs, gs);
             let k1 = gs[0] * u0;
             let (k2, k3, k4) = (gs[1] * um, gs[2] * um, gs[3] * u1);

@@ -16,18 +16,25 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
     /// at index 4j + i, the end point at 4N (empty for a system without a watched set). These are
     /// the samples where the backward pass takes F⁻¹ and log m².
     pub fn stage_margins<S: SpeedHooks<N, M, R> + ?Sized>(&self, sys: &S) -> Vec<f64> {
-        let Some(w) = sys.watched() else { return Vec::new() };
+        let mut out = Vec::new();
+        self.stage_margins_into(sys, &mut out);
+        out
+    }
+
+    /// [`Self::stage_margins`] written into `out` (cleared first, its capacity reused).
+    pub fn stage_margins_into<S: SpeedHooks<N, M, R> + ?Sized>(&self, sys: &S, out: &mut Vec<f64>) {
+        out.clear();
+        let Some(w) = sys.watched() else { return };
         if self.trajectory.len() != self.steps + 1 {
-            return Vec::new();
+            return;
         }
-        let mut out = Vec::with_capacity(4 * self.steps + 1);
+        out.reserve(4 * self.steps + 1);
         for (qs, gs) in self.stages.iter().zip(&self.stage_g).take(self.steps) {
             for i in 0..4 {
                 out.push(w.margin_given_g(&qs[i], &gs[i]).0);
             }
         }
         out.push(w.margin_given_g(&self.trajectory[self.steps], &self.g_end).0);
-        out
     }
 
     /// ∂m(q(t_j))/∂λ over the last forward pass (None for a system without a watched set or a
@@ -39,10 +46,11 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         let p = self.basis.per_control();
         let mut lam: SMatrix<f64, 1, N> = w.margin_given_g(q, self.node_g(j)).1.transpose();
         let mut grad: DVector<f64> = DVector::zeros(self.basis.len());
+        // grad[c·p + l] += gb_c φ_l, walking control c's block of p entries (no indexing).
         let mut spread = |gb: SMatrix<f64, 1, M>, phi: &[f64]| {
-            for c in 0..M {
-                for (l, f) in phi.iter().enumerate() {
-                    grad[c * p + l] += gb[(0, c)] * f;
+            for (gc, block) in gb.iter().zip(grad.as_mut_slice().chunks_exact_mut(p)) {
+                for (x, f) in block.iter_mut().zip(phi) {
+                    *x += gc * f;
                 }
             }
         };

@@ -319,10 +319,7 @@ where
         }
         let error = flow.it.output - problem.target;
         if i + 1 == stages {
-            let next = Iterate::of(sys, flow.it, &point, &problem.target);
-            if guard && !next.crossings.is_empty() {
-                return Attempt::Crossing;
-            }
+            let Some(next) = flow.candidate(&point, guard) else { return Attempt::Crossing };
             candidate = Some(next);
         }
         flow.tally.theta.count_evaluation(false, true);
@@ -352,6 +349,7 @@ where
     if err <= 1.0 {
         Attempt::Accepted(Box::new(next), step, err)
     } else {
+        flow.retire(next);
         Attempt::Error(err)
     }
 }

@@ -94,12 +94,11 @@ where
             }
             return Err(applied(StopReason::of_evaluation(k + 1, e)));
         }
-        let next = Iterate::of(sys, flow.it, &candidate, &problem.target);
-        if guard && !next.crossings.is_empty() {
+        let Some(next) = flow.candidate(&candidate, guard) else {
             flow.tally.rejected_steps += 1;
             flow.tally.theta.crossing_rejections += 1;
             continue;
-        }
+        };
         flow.tally.theta.count_evaluation(false, true);
         // Δθ of this update: the share of the full step's correction it took (the push keeps γ).
         flow.tally.theta.accept(gc / settings.gamma);

@@ -3,13 +3,14 @@
 //! — setup, stop test, observer, the guard's push fade, finish — is
 //! [`crate::method::planner::solve`].
 
-use nalgebra::SVector;
+use nalgebra::{DVector, SVector};
 
 use crate::method::algorithm::RunSpec;
 use crate::method::guard;
 use crate::method::integration::Integrator;
 use crate::method::run::{Problem, Settings, StopReason};
-use crate::method::step::{step_direction, Iterate, Step, Tally};
+use crate::method::step::{path_crosses, step_direction, Iterate, PathBuffers, Step, Tally};
+use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
 use crate::numerics::spd::SpdFactor;
 
@@ -99,6 +100,32 @@ pub(crate) struct Flow<'a, S: ?Sized, const N: usize, const M: usize, const R: u
     /// The integrator that evaluates paths inside a step to locate its events (so that `it`
     /// keeps λ_{n+1}'s evaluation); allocated on first use.
     pub(crate) locator: Option<Integrator<N, M, R>>,
+    /// Path buffers of retired iterates, for the next candidates ([`Flow::candidate`]).
+    pub(crate) spare: Vec<PathBuffers<N, M>>,
+}
+
+/// Retired iterates' buffers a flow keeps: a step holds λ_n and at most one candidate at a time.
+const SPARE_BUFFERS: usize = 2;
+
+impl<S: SpeedHooks<N, M, R> + ?Sized, const N: usize, const M: usize, const R: usize> Flow<'_, S, N, M, R> {
+    /// The candidate λ_{n+1} = `lambda` of a step, whose forward pass `self.it` holds, as an
+    /// iterate (in a retired iterate's buffers): None when `guard` and its path crosses the
+    /// watched set, which the guarded steps reject; that is checked on the node margins first,
+    /// before anything else of the path is gathered ([`path_crosses`]).
+    pub(crate) fn candidate(&mut self, lambda: &DVector<f64>, guard: bool) -> Option<Iterate<N, M, R>> {
+        if guard && path_crosses(self.sys, self.it) {
+            return None;
+        }
+        let buffers = self.spare.pop().unwrap_or_default();
+        Some(Iterate::of_in(self.sys, self.it, lambda, &self.problem.target, buffers))
+    }
+
+    /// Keeps the buffers of an iterate the flow no longer needs, for the next candidate.
+    pub(crate) fn retire(&mut self, x: Iterate<N, M, R>) {
+        if self.spare.len() < SPARE_BUFFERS {
+            self.spare.push(x.into_buffers());
+        }
+    }
 }
 
 impl<S: ?Sized, const N: usize, const M: usize, const R: usize> Flow<'_, S, N, M, R> {

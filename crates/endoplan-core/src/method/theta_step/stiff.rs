@@ -298,13 +298,7 @@ where
     flow.it.forward(sys, &problem.q0, point).map_err(|e| Attempt::Undefined(StopReason::of_evaluation(k + 1, e)))?;
     let error = flow.it.output - problem.target;
     let next = match candidate {
-        Some(guard) => {
-            let next = Iterate::of(sys, flow.it, point, &problem.target);
-            if guard && !next.crossings.is_empty() {
-                return Err(Attempt::Crossing);
-            }
-            Some(next)
-        }
+        Some(guard) => Some(flow.candidate(point, guard).ok_or(Attempt::Crossing)?),
         None => None,
     };
     flow.tally.theta.count_evaluation(false, true);

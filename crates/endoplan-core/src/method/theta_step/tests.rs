@@ -40,6 +40,7 @@ fn one_step<T: ThetaStepper>(
         tally: &mut tally,
         initial_error: 1.0,
         locator: None,
+        spare: Vec::new(),
     };
     let d = flow.direction(&x.error, 0, stepper.push_fade_onset()).unwrap();
     stepper.begin(&x, Some(&d));

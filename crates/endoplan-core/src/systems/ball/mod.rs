@@ -9,6 +9,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::model::{ControlSystem, CrossingKind, SpeedHooks, SystemInfo, Watch, WatchedSet};
+use crate::numerics::round::round_to_i64;
 use crate::numerics::trig::{fast_sin_cos, sin_cos_near};
 
 /// State dimension of the ball.
@@ -103,6 +104,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         self.g_trig(q[3].sin_cos(), q[4].sin_cos())
     }
 
+    #[inline]
     fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
         SVector::<f64, R>::new(q[0], q[1], q[4])
     }
@@ -111,6 +113,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         self.a_trig(q[3].sin_cos(), q[4].sin_cos(), u)
     }
 
+    #[inline]
     fn c(&self, _q: &SVector<f64, N>) -> SMatrix<f64, R, N> {
         let mut c = SMatrix::<f64, R, N>::zeros();
         c[(0, 0)] = 1.0;
@@ -129,6 +132,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         format!("sin q4 = 0 to working precision (q4 = {:.6})", q[3])
     }
 
+    #[inline]
     fn ground_position(&self, q: &SVector<f64, N>) -> [f64; 2] {
         [q[0], q[1]]
     }
@@ -174,8 +178,9 @@ impl WatchedSet<N, M> for RollingBall {
     }
 
     /// North (0) when q4 is nearest an even multiple of π, South (1) otherwise.
+    #[inline]
     fn crossing_kind(&self, q: &SVector<f64, N>) -> CrossingKind {
-        if ((q[3] / std::f64::consts::PI).round() as i64).rem_euclid(2) == 0 {
+        if round_to_i64(q[3] / std::f64::consts::PI).rem_euclid(2) == 0 {
             CrossingKind::First
         } else {
             CrossingKind::Second
