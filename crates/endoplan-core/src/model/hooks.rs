@@ -79,6 +79,14 @@ pub trait SpeedHooks<const N: usize, const M: usize, const R: usize>: ControlSys
         xt * g
     }
 
+    /// A bound b ≥ |G(q)_ij| for every q and every entry, if the system's G is bounded (None,
+    /// the default: not known). With it a forward pass from a finite q0 with controls bounded
+    /// by Σ|λ| cannot leave the finite numbers before |q0| + T·b·Σ|λ| does (see
+    /// [`crate::method::integration::Integrator::finite_by_bound`]).
+    fn rate_bound(&self) -> Option<f64> {
+        None
+    }
+
     /// F(q) when G(q) is already known (the adjoint pass has G at every stage); systems
     /// override it to take what F needs from G instead of recomputing it. Default: [`ControlSystem::inertia`].
     fn inertia_given_g(&self, q: &SVector<f64, N>, _g: &SMatrix<f64, N, M>) -> SMatrix<f64, M, M> {

@@ -96,12 +96,19 @@ pub fn any_crossing(margins: impl IntoIterator<Item = f64>) -> bool {
         return true;
     }
     for m in margins {
-        if (m == 0.0 && prev != 0.0) || prev * m < 0.0 {
+        if crosses_between(prev, m) {
             return true;
         }
         prev = m;
     }
     false
+}
+
+/// Whether [`find_crossings`] finds a crossing in the interval between two samples with margins
+/// `prev` and `m`: it ends on 0 from a non-zero margin, or m_{j−1}·m_j < 0.
+#[inline]
+pub fn crosses_between(prev: f64, m: f64) -> bool {
+    (m == 0.0 && prev != 0.0) || prev * m < 0.0
 }
 
 /// The smallest |m| over the samples, which shows near misses of the watched set.

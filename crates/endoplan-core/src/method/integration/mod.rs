@@ -31,7 +31,9 @@ use thiserror::Error;
 
 use crate::method::basis::FourierBasis;
 use crate::model::{ControlSystem, SpeedHooks};
+use crate::model::WatchedSet;
 use crate::numerics::spd::equilibrated_condition_bound;
+use crate::watch::crossing::crosses_between;
 
 /// Why an evaluation of the end-point map failed.
 #[derive(Debug, Clone, Error, PartialEq)]
@@ -248,12 +250,60 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         q0: &SVector<f64, N>,
         lambda: &DVector<f64>,
     ) -> Result<(), IntegrationError> {
+        self.forward_watching::<S, false>(sys, q0, lambda).map(|_| ())
+    }
+
+    /// The forward pass up to the first node where the path crosses the watched set, as
+    /// [`crate::watch::crossing::find_crossings`] finds crossings on the node samples (the
+    /// margin from each node's G): Ok(true) when it crossed, the pass stopped there (the
+    /// trajectory and the rest incomplete); else Ok(false) and the whole pass of
+    /// [`Self::forward`], the same numbers. A guarded step rejects a crossing candidate whatever
+    /// the rest of its path is, unless that rest fails to be finite, which
+    /// [`Self::finite_by_bound`] rules out before this is taken.
+    pub fn forward_to_crossing<S: SpeedHooks<N, M, R> + ?Sized>(
+        &mut self,
+        sys: &S,
+        q0: &SVector<f64, N>,
+        lambda: &DVector<f64>,
+    ) -> Result<bool, IntegrationError> {
+        self.forward_watching::<S, true>(sys, q0, lambda)
+    }
+
+    /// Whether a forward pass from `q0` at `lambda` cannot fail (give a non-finite state or
+    /// output), by the system's bound b ≥ |G_ij| ([`SpeedHooks::rate_bound`]): the controls obey
+    /// Σ_i |u_i(t)| ≤ Σ|λ| (|φ_l| ≤ 1 for the Fourier basis), so every RK4 stage derivative has
+    /// |k| ≤ b·Σ|λ| and every state |q| ≤ |q0| + T·b·Σ|λ| (the stage and step weights are at most
+    /// one and sum to one); below 1e300 (a margin of 1e8 for the rounding of φ's recurrence and
+    /// the sums) nothing overflows, and G and k of finite states are finite.
+    pub fn finite_by_bound<S: SpeedHooks<N, M, R> + ?Sized>(
+        &self,
+        sys: &S,
+        q0: &SVector<f64, N>,
+        lambda: &DVector<f64>,
+    ) -> bool {
+        let Some(b) = sys.rate_bound() else { return false };
+        let controls: f64 = lambda.iter().map(|l| l.abs()).sum();
+        let reach = q0.amax() + 2.0 * self.basis.horizon.abs() * b * controls;
+        all_finite(q0.as_slice()) && reach <= 1e300
+    }
+
+    /// [`Self::forward`], stopping at the first crossing of the watched set when `STOP` (see
+    /// [`Self::forward_to_crossing`]): Ok(true) when it stopped there.
+    #[inline(always)]
+    fn forward_watching<S: SpeedHooks<N, M, R> + ?Sized, const STOP: bool>(
+        &mut self,
+        sys: &S,
+        q0: &SVector<f64, N>,
+        lambda: &DVector<f64>,
+    ) -> Result<bool, IntegrationError> {
         let h = self.dt();
         let basis = self.basis;
         self.trajectory.clear();
         self.controls.clear();
         self.rates.clear();
         self.mid_controls.clear();
+        let watched = if STOP { sys.watched() } else { None };
+        let mut margin = f64::NAN; // m at the last node (none yet: NaN crosses nothing)
         let mut q = *q0;
         let p = basis.per_control();
         let mut u0 = basis.control_from_phi::<M>(lambda, &self.phi_nodes[..p]);
@@ -265,6 +315,13 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             let um = basis.control_from_phi::<M>(lambda, phi_m);
             let u1 = basis.control_from_phi::<M>(lambda, phi_1);
             sys.rk4_stages(&q, h, &[u0, um, u1], qs, gs);
+            if let Some(w) = watched {
+                let m = w.margin_given_g(&q, &gs[0]).0;
+                if (j == 0 && m == 0.0) || crosses_between(margin, m) {
+                    return Ok(true);
+                }
+                margin = m;
+            }
             let k1 = gs[0] * u0;
             let (k2, k3, k4) = (gs[1] * um, gs[2] * um, gs[3] * u1);
             self.trajectory.push(q);
@@ -285,7 +342,13 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         if !self.output.iter().all(|v| v.is_finite()) {
             return Err(IntegrationError::NonFinite { t: self.basis.horizon });
         }
-        Ok(())
+        if let Some(w) = watched {
+            let m = w.margin_given_g(&q, &self.g_end).0;
+            if (self.steps == 0 && m == 0.0) || crosses_between(margin, m) {
+                return Ok(true);
+            }
+        }
+        Ok(false)
     }
 }
 

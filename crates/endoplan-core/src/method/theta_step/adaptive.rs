@@ -314,13 +314,15 @@ where
             return Attempt::Undefined(StopReason::Diverged { k: k + 1, detail: "the step Δλ is not finite".into() });
         }
         flow.tally.theta.count_evaluation(true, false);
-        if let Err(e) = flow.it.forward(sys, &problem.q0, &point) {
-            return Attempt::Undefined(StopReason::of_evaluation(k + 1, e));
+        let last = i + 1 == stages;
+        match flow.forward_candidate(&point, guard && last) {
+            Err(e) => return Attempt::Undefined(StopReason::of_evaluation(k + 1, e)),
+            Ok(false) => return Attempt::Crossing,
+            Ok(true) => {}
         }
         let error = flow.it.output - problem.target;
-        if i + 1 == stages {
-            let Some(next) = flow.candidate(&point, guard) else { return Attempt::Crossing };
-            candidate = Some(next);
+        if last {
+            candidate = Some(flow.candidate(&point));
         }
         flow.tally.theta.count_evaluation(false, true);
         if let Err(e) = flow.it.backward(sys, spec.extras()) {

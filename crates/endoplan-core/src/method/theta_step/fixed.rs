@@ -65,7 +65,7 @@ fn advance<S, const N: usize, const M: usize, const R: usize>(
 where
     S: SpeedHooks<N, M, R> + ?Sized,
 {
-    let (sys, problem, settings) = (flow.sys, flow.problem, flow.settings);
+    let (sys, settings) = (flow.sys, flow.settings);
     let applied = |reason: StopReason| Failure { reason, applied: true };
     let guard = flow.spec.pole_guard && x.crossings.is_empty();
     let attempts = if guard { 2 * MAX_HALVINGS + 1 } else { 1 };
@@ -85,20 +85,22 @@ where
             return Err(Failure::before(StopReason::Diverged { k, detail }));
         }
         flow.tally.theta.count_evaluation(true, false);
-        if let Err(e) = flow.it.forward(sys, &problem.q0, &candidate) {
-            if attempt + 1 < attempts {
+        match flow.forward_candidate(&candidate, guard) {
+            Err(_) if attempt + 1 < attempts => {
                 // A candidate that blows up is no crossing-free step either: try a shorter one.
                 flow.tally.rejected_steps += 1;
                 flow.tally.theta.undefined_rejections += 1;
                 continue;
             }
-            return Err(applied(StopReason::of_evaluation(k + 1, e)));
+            Err(e) => return Err(applied(StopReason::of_evaluation(k + 1, e))),
+            Ok(false) => {
+                flow.tally.rejected_steps += 1;
+                flow.tally.theta.crossing_rejections += 1;
+                continue;
+            }
+            Ok(true) => {}
         }
-        let Some(next) = flow.candidate(&candidate, guard) else {
-            flow.tally.rejected_steps += 1;
-            flow.tally.theta.crossing_rejections += 1;
-            continue;
-        };
+        let next = flow.candidate(&candidate);
         flow.tally.theta.count_evaluation(false, true);
         // Δθ of this update: the share of the full step's correction it took (the push keeps γ).
         flow.tally.theta.accept(gc / settings.gamma);

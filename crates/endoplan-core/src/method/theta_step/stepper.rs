@@ -7,7 +7,7 @@ use nalgebra::{DVector, SVector};
 
 use crate::method::algorithm::RunSpec;
 use crate::method::guard;
-use crate::method::integration::Integrator;
+use crate::method::integration::{IntegrationError, Integrator};
 use crate::method::run::{Problem, Settings, StopReason};
 use crate::method::step::{path_crosses, step_direction, Iterate, PathBuffers, Step, Tally};
 use crate::model::SpeedHooks;
@@ -108,16 +108,29 @@ pub(crate) struct Flow<'a, S: ?Sized, const N: usize, const M: usize, const R: u
 const SPARE_BUFFERS: usize = 2;
 
 impl<S: SpeedHooks<N, M, R> + ?Sized, const N: usize, const M: usize, const R: usize> Flow<'_, S, N, M, R> {
-    /// The candidate λ_{n+1} = `lambda` of a step, whose forward pass `self.it` holds, as an
-    /// iterate (in a retired iterate's buffers): None when `guard` and its path crosses the
-    /// watched set, which the guarded steps reject; that is checked on the node margins first,
-    /// before anything else of the path is gathered ([`path_crosses`]).
-    pub(crate) fn candidate(&mut self, lambda: &DVector<f64>, guard: bool) -> Option<Iterate<N, M, R>> {
-        if guard && path_crosses(self.sys, self.it) {
-            return None;
+    /// The forward pass at `lambda` into `self.it`: Ok(true) with the whole pass, or Ok(false)
+    /// when `guard` and the path crosses the watched set, which the guarded steps reject. Where
+    /// the pass cannot fail ([`Integrator::finite_by_bound`]) a crossing stops it at the first
+    /// crossing node ([`Integrator::forward_to_crossing`]); else the whole pass comes first (its
+    /// failure is the step's reason) and the crossing is checked on its node margins
+    /// ([`path_crosses`]).
+    pub(crate) fn forward_candidate(&mut self, lambda: &DVector<f64>, guard: bool) -> Result<bool, IntegrationError> {
+        let (sys, q0) = (self.sys, &self.problem.q0);
+        if !guard {
+            return self.it.forward(sys, q0, lambda).map(|()| true);
         }
+        if sys.watched().is_some() && self.it.finite_by_bound(sys, q0, lambda) {
+            return self.it.forward_to_crossing(sys, q0, lambda).map(|crossed| !crossed);
+        }
+        self.it.forward(sys, q0, lambda)?;
+        Ok(!path_crosses(sys, self.it))
+    }
+
+    /// The candidate λ_{n+1} = `lambda` of a step, whose whole forward pass `self.it` holds, as
+    /// an iterate (in a retired iterate's buffers).
+    pub(crate) fn candidate(&mut self, lambda: &DVector<f64>) -> Iterate<N, M, R> {
         let buffers = self.spare.pop().unwrap_or_default();
-        Some(Iterate::of_in(self.sys, self.it, lambda, &self.problem.target, buffers))
+        Iterate::of_in(self.sys, self.it, lambda, &self.problem.target, buffers)
     }
 
     /// Keeps the buffers of an iterate the flow no longer needs, for the next candidate.

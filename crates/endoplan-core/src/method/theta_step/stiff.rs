@@ -295,12 +295,14 @@ where
         return Err(Attempt::Undefined(reason));
     }
     flow.tally.theta.count_evaluation(true, false);
-    flow.it.forward(sys, &problem.q0, point).map_err(|e| Attempt::Undefined(StopReason::of_evaluation(k + 1, e)))?;
+    let crossing_free = flow
+        .forward_candidate(point, candidate == Some(true))
+        .map_err(|e| Attempt::Undefined(StopReason::of_evaluation(k + 1, e)))?;
+    if !crossing_free {
+        return Err(Attempt::Crossing);
+    }
     let error = flow.it.output - problem.target;
-    let next = match candidate {
-        Some(guard) => Some(flow.candidate(point, guard).ok_or(Attempt::Crossing)?),
-        None => None,
-    };
+    let next = candidate.map(|_| flow.candidate(point));
     flow.tally.theta.count_evaluation(false, true);
     flow.it.backward(sys, spec.extras()).map_err(|e| Attempt::Undefined(StopReason::of_evaluation(k + 1, e)))?;
     let step = flow.direction(&error, k + 1, onset).map_err(Attempt::Undefined)?;

@@ -223,6 +223,11 @@ impl SpeedHooks<N, M, R> for RollingBall {
         g[3] = self.g_trig(sin_cos_near(t4, q[3], stages[3][3]), sin_cos_near(t5, q[4], stages[3][4]));
     }
 
+    /// G's entries are R·(products of sines and cosines), 0, 1 and −cos q4: max(|R|, 1).
+    fn rate_bound(&self) -> Option<f64> {
+        self.radius.is_finite().then(|| self.radius.abs().max(1.0))
+    }
+
     /// G holds R sin q4 sin q5, −R sin q4 cos q5, R cos q5, R sin q5 and −cos q4: the sines and
     /// cosines A needs, without calling sin_cos again. Only rows 3 and 4 of Aᵀ are non-zero:
     /// (Aᵀx)_3 = a_03 x_0 + a_13 x_1 + a_43 x_4 and (Aᵀx)_4 = a_04 x_0 + a_14 x_1.
