@@ -113,8 +113,8 @@ impl<const N: usize, const M: usize, const R: usize> Iterate<N, M, R> {
         controls.clear();
         controls.extend_from_slice(&it.controls);
         let margin = |w: &S::Watched, j, q: &SVector<f64, N>| w.margin_given_g(q, it.node_g(j));
-        let samples = samples_with_rates_into(sys, it.dt(), &it.trajectory, &it.rates, margin, &mut samples)
-            .then_some(samples);
+        let samples =
+            samples_with_rates_into(sys, it.dt(), &it.trajectory, &it.rates, margin, &mut samples).then_some(samples);
         match samples {
             Some(_) => it.stage_margins_into(sys, &mut stage_margins),
             None => stage_margins.clear(),

@@ -30,8 +30,7 @@ use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use thiserror::Error;
 
 use crate::method::basis::FourierBasis;
-use crate::model::{ControlSystem, SpeedHooks};
-use crate::model::WatchedSet;
+use crate::model::{ControlSystem, SpeedHooks, WatchedSet};
 use crate::numerics::spd::equilibrated_condition_bound;
 use crate::watch::crossing::crosses_between;
 
