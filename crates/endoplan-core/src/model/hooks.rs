@@ -79,10 +79,12 @@ pub trait SpeedHooks<const N: usize, const M: usize, const R: usize>: ControlSys
         xt * g
     }
 
-    /// A bound b ≥ |G(q)_ij| for every q and every entry, if the system's G is bounded (None,
-    /// the default: not known). With it a forward pass from a finite q0 with controls bounded
-    /// by Σ|λ| cannot leave the finite numbers before |q0| + T·b·Σ|λ| does (see
-    /// [`crate::method::integration::Integrator::finite_by_bound`]).
+    /// A bound b ≥ |G(q)_ij| for every q and every entry, if the system's G is bounded and G(q)
+    /// and k(q) are finite at every finite q (None, the default: not known). With it a forward
+    /// pass from a finite q0 with controls bounded by Σ|λ| cannot leave the finite numbers
+    /// before b·Σ|λ| or |q0| + T·b·Σ|λ| does (see
+    /// [`crate::method::integration::Integrator::finite_by_bound`]), so that a guarded step may
+    /// stop a candidate's pass at its first crossing.
     fn rate_bound(&self) -> Option<f64> {
         None
     }

@@ -272,8 +272,9 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
     /// output), by the system's bound b ≥ |G_ij| ([`SpeedHooks::rate_bound`]): the controls obey
     /// Σ_i |u_i(t)| ≤ Σ|λ| (|φ_l| ≤ 1 for the Fourier basis), so every RK4 stage derivative has
     /// |k| ≤ b·Σ|λ| and every state |q| ≤ |q0| + T·b·Σ|λ| (the stage and step weights are at most
-    /// one and sum to one); below 1e300 (a margin of 1e8 for the rounding of φ's recurrence and
-    /// the sums) nothing overflows, and G and k of finite states are finite.
+    /// one and sum to one); with both below 1e300 (a margin of 1e8 for the rounding of φ's
+    /// recurrence, the sums and the weights 2 and 6 of RK4) nothing overflows, and G and k of
+    /// finite states are finite (the hook's requirement).
     pub fn finite_by_bound<S: SpeedHooks<N, M, R> + ?Sized>(
         &self,
         sys: &S,
@@ -281,9 +282,9 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         lambda: &DVector<f64>,
     ) -> bool {
         let Some(b) = sys.rate_bound() else { return false };
-        let controls: f64 = lambda.iter().map(|l| l.abs()).sum();
-        let reach = q0.amax() + 2.0 * self.basis.horizon.abs() * b * controls;
-        all_finite(q0.as_slice()) && reach <= 1e300
+        let rate = 2.0 * b * lambda.iter().map(|l| l.abs()).sum::<f64>();
+        let reach = q0.amax() + self.basis.horizon.abs() * rate;
+        all_finite(q0.as_slice()) && rate <= 1e300 && reach <= 1e300
     }
 
     /// [`Self::forward`], stopping at the first crossing of the watched set when `STOP` (see

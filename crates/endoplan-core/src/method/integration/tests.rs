@@ -251,3 +251,42 @@ fn the_node_margin_gradient_matches_central_differences() {
         }
     }
 }
+
+#[test]
+fn the_forward_pass_to_a_crossing_stops_where_the_node_samples_first_cross() {
+    // Against the whole pass and the node margins' first crossing (`find_crossings`' rule), for
+    // λ that cross the poles and λ that do not.
+    let ball = RollingBall::default();
+    let basis = FourierBasis::new(2, 2, 2.0);
+    let (mut whole, mut stop) = (Integrator::<5, 2, 3>::new(basis, 200), Integrator::<5, 2, 3>::new(basis, 200));
+    let mut seed = 11;
+    let mut seen = [0, 0];
+    for i in 0..40 {
+        let scale = 0.2 + 0.25 * i as f64;
+        let lambda = DVector::from_fn(basis.len(), |_, _| scale * lcg(&mut seed));
+        whole.forward(&ball, &paper_q0(), &lambda).unwrap();
+        let w = ball.watched().unwrap();
+        let m: Vec<f64> =
+            whole.trajectory.iter().enumerate().map(|(j, q)| w.margin_given_g(q, whole.node_g(j)).0).collect();
+        let first = (0..m.len()).find(|&j| if j == 0 { m[0] == 0.0 } else { crosses_between(m[j - 1], m[j]) });
+        assert!(stop.finite_by_bound(&ball, &paper_q0(), &lambda));
+        let crossed = stop.forward_to_crossing(&ball, &paper_q0(), &lambda).unwrap();
+        assert_eq!(crossed, first.is_some(), "λ {i}");
+        match first {
+            Some(j) => assert_eq!(stop.trajectory.len(), j, "stopped before node {j}"),
+            None => {
+                assert_eq!(
+                    (&stop.trajectory, &stop.rates, &stop.controls),
+                    (&whole.trajectory, &whole.rates, &whole.controls)
+                );
+                assert_eq!(stop.output, whole.output);
+            }
+        }
+        seen[usize::from(crossed)] += 1;
+    }
+    assert!(seen[0] > 0 && seen[1] > 0, "crossing and crossing-free paths both tried: {seen:?}");
+    // The bound refuses what could overflow: a huge λ, a non-finite q0.
+    let huge = DVector::from_element(basis.len(), 1e299);
+    assert!(!stop.finite_by_bound(&ball, &paper_q0(), &huge));
+    assert!(!stop.finite_by_bound(&ball, &SVector::from_element(f64::NAN), &DVector::zeros(basis.len())));
+}
