@@ -9,6 +9,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::model::{ControlSystem, CrossingKind, SpeedHooks, SystemInfo, Watch, WatchedSet};
+use crate::numerics::round::round_to_i64;
 use crate::numerics::trig::{fast_sin_cos, sin_cos_near};
 
 /// State dimension of the ball.
@@ -103,6 +104,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         self.g_trig(q[3].sin_cos(), q[4].sin_cos())
     }
 
+    #[inline]
     fn k(&self, q: &SVector<f64, N>) -> SVector<f64, R> {
         SVector::<f64, R>::new(q[0], q[1], q[4])
     }
@@ -111,6 +113,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         self.a_trig(q[3].sin_cos(), q[4].sin_cos(), u)
     }
 
+    #[inline]
     fn c(&self, _q: &SVector<f64, N>) -> SMatrix<f64, R, N> {
         let mut c = SMatrix::<f64, R, N>::zeros();
         c[(0, 0)] = 1.0;
@@ -129,6 +132,7 @@ impl ControlSystem<N, M, R> for RollingBall {
         format!("sin q4 = 0 to working precision (q4 = {:.6})", q[3])
     }
 
+    #[inline]
     fn ground_position(&self, q: &SVector<f64, N>) -> [f64; 2] {
         [q[0], q[1]]
     }
@@ -174,8 +178,9 @@ impl WatchedSet<N, M> for RollingBall {
     }
 
     /// North (0) when q4 is nearest an even multiple of π, South (1) otherwise.
+    #[inline]
     fn crossing_kind(&self, q: &SVector<f64, N>) -> CrossingKind {
-        if ((q[3] / std::f64::consts::PI).round() as i64).rem_euclid(2) == 0 {
+        if round_to_i64(q[3] / std::f64::consts::PI).rem_euclid(2) == 0 {
             CrossingKind::First
         } else {
             CrossingKind::Second
@@ -216,6 +221,11 @@ impl SpeedHooks<N, M, R> for RollingBall {
         g[2] = self.g_trig(sin_cos_near(t4, q[3], stages[2][3]), sin_cos_near(t5, q[4], stages[2][4]));
         stages[3] = q + h * (g[2] * u[1]);
         g[3] = self.g_trig(sin_cos_near(t4, q[3], stages[3][3]), sin_cos_near(t5, q[4], stages[3][4]));
+    }
+
+    /// G's entries are R·(products of sines and cosines), 0, 1 and −cos q4: max(|R|, 1).
+    fn rate_bound(&self) -> Option<f64> {
+        self.radius.is_finite().then(|| self.radius.abs().max(1.0))
     }
 
     /// G holds R sin q4 sin q5, −R sin q4 cos q5, R cos q5, R sin q5 and −cos q4: the sines and
