@@ -437,16 +437,17 @@ fn record_every_keeps_lambda0_every_kth_iterate_and_the_last() {
 }
 
 #[test]
-fn record_every_10_makes_a_2000_iteration_file_four_times_smaller() {
+fn record_every_10_makes_a_2000_iteration_file_three_times_smaller() {
     let dir = tempfile::tempdir().unwrap();
     let run = ["--algorithm", "pinv", "--gamma", "0.01", "--tol", "1e-13", "--max-iter", "2000"];
     let (full, json) = record(dir.path(), "k1.rrd", &[&run[..], &["--record-every", "1"]].concat());
     assert_eq!(run_json(&json, "pinv")["iterations"], 2000, "the run goes to the cap");
     let (thin, _) = record(dir.path(), "k10.rrd", &[&run[..], &["--record-every", "10"]].concat());
     let (a, b) = (std::fs::metadata(&full).unwrap().len(), std::fs::metadata(&thin).unwrap().len());
-    // Measured: 5.6–5.7× on a quiet machine, 4.4–4.8× with ten recordings at once on 2 cores
-    // (the thinned file grows under load; docs/recording.md). 4× still fails if thinning breaks.
-    assert!(a >= 4 * b, "--record-every 1: {a} bytes, 10: {b} bytes");
+    // Measured: 3.6× (4 934 977 / 1 384 139 bytes) since the paths and curves are simplified
+    // (docs/recording.md; 5.4× before, when a full iterate was larger against the metrics of
+    // every iteration). 3× still fails if thinning breaks (then about 1×).
+    assert!(a >= 3 * b, "--record-every 1: {a} bytes, 10: {b} bytes");
     assert_eq!(entity_iterations(&read_chunks(&thin), "/pinv/path").len(), 201);
 }
 

@@ -154,7 +154,10 @@ impl Row {
     where
         C: Component + Clone + From<Vec<[f32; D]>> + 'static,
     {
-        let coords = strips.iter().flat_map(|s| s.iter().flatten().copied()).collect();
+        let mut coords = Vec::with_capacity(D * strips.iter().map(Vec::len).sum::<usize>());
+        for s in strips {
+            coords.extend_from_slice(s.as_flattened());
+        }
         let points = strips.iter().map(Vec::len).collect();
         let lengths = vec![strips.len()];
         self.parts.push(Box::new(Strips::<C, D> { descriptor, coords, points, lengths, component: PhantomData }));

@@ -29,6 +29,7 @@ pub mod gather;
 pub mod metrics;
 pub mod panels;
 pub mod scene;
+pub mod simplify;
 pub mod stream;
 pub mod summary;
 pub mod view_props;

@@ -11,6 +11,7 @@ use rerun::components::{LineStrip2D, Position2D, Radius, ShowLabels, Text};
 use rerun::{Color, LineStrips2D, Points2D};
 
 use super::gather::Row;
+use super::simplify::{simplify_curve, CURVE_TOLERANCE};
 use super::stream::Stream;
 
 /// Width of a curve panel (t over [0, T]) in 2D view units.
@@ -142,7 +143,7 @@ fn range(panel: &Panel<'_>) -> (f64, f64) {
 }
 
 /// Logs one panel of the current iteration (`dt`: sample spacing, `horizon`: T, `idx`: the
-/// samples drawn, whose values the panel's curves hold).
+/// samples drawn, whose values the panel's curves hold); each curve is simplified at [`CURVE_TOLERANCE`].
 pub fn log_panel(out: &mut Stream, panel: &Panel<'_>, dt: f64, horizon: f64, idx: &[usize]) {
     let cols = panel.cols.max(1);
     let x0 = (panel.slot % cols) as f32 * (PANEL_W + GAP_X);
@@ -151,8 +152,9 @@ pub fn log_panel(out: &mut Stream, panel: &Panel<'_>, dt: f64, horizon: f64, idx
     let to_y = |v: f64| y0 + ((hi - v) / (hi - lo)) as f32 * PANEL_H;
     let to_x = |t: f64| x0 + (t / horizon) as f32 * PANEL_W;
     for (name, color, v) in &panel.curves {
-        let pts: Vec<[f32; 2]> =
-            idx.iter().zip(v).filter(|(_, x)| x.is_finite()).map(|(&j, &x)| [to_x(j as f64 * dt), to_y(x)]).collect();
+        let mut pts: Vec<[f32; 2]> = Vec::with_capacity(idx.len());
+        pts.extend(idx.iter().zip(v).filter(|(_, x)| x.is_finite()).map(|(&j, &x)| [to_x(j as f64 * dt), to_y(x)]));
+        let pts = simplify_curve(pts, CURVE_TOLERANCE);
         out.send(
             Row::new(format!("{}/{name}", panel.base))
                 .with_strips::<LineStrip2D, 2>(LineStrips2D::descriptor_strips(), &[pts])

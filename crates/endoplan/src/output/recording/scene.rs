@@ -13,6 +13,7 @@ use endoplan_core::watch::Crossing;
 
 use super::gather::Row;
 use super::panels::{self, Panel};
+use super::simplify::{simplify_path, PATH_TOLERANCE};
 use super::stream::Stream;
 use super::{body, entities};
 use crate::output::presentation::drawing::Part;
@@ -215,10 +216,10 @@ where
     }
 
     /// The path of one iterate of run number `run` (its colour), decimated to
-    /// [`MAX_CURVE_POINTS`].
+    /// [`MAX_CURVE_POINTS`] and simplified at [`PATH_TOLERANCE`].
     pub fn log_path(&self, out: &mut Stream, key: &str, run: usize, trajectory: &[SVector<f64, N>]) {
         let idx = decimate(trajectory.len(), MAX_CURVE_POINTS);
-        let pts: Vec<[f32; 3]> = idx.iter().map(|&j| self.centre_of(&trajectory[j])).collect();
+        let pts = simplify_path(idx.iter().map(|&j| self.centre_of(&trajectory[j])).collect(), PATH_TOLERANCE);
         out.send(
             Row::new(entities::of(key, entities::PATH))
                 .with_strips::<LineStrip3D, 3>(LineStrips3D::descriptor_strips(), &[pts])
