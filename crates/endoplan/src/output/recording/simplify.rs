@@ -39,9 +39,9 @@ fn thin<const P: usize, const D: usize>(
     let (mut ua, mut va) = (u(0), v(&points[0]));
     let mut i = 1;
     while i < n {
-        let (du, vi) = (u(i) - ua, v(&points[i]));
+        let (per_du, vi) = (1.0 / (u(i) - ua), v(&points[i]));
         let fits = (0..D).all(|c| {
-            let s = (vi[c] - va[c]) / du;
+            let s = (vi[c] - va[c]) * per_du;
             lo[c] <= s && s <= hi[c]
         });
         if !fits {
@@ -54,8 +54,8 @@ fn thin<const P: usize, const D: usize>(
         }
         for c in 0..D {
             let d = vi[c] - va[c];
-            lo[c] = lo[c].max((d - tol) / du);
-            hi[c] = hi[c].min((d + tol) / du);
+            lo[c] = lo[c].max((d - tol) * per_du);
+            hi[c] = hi[c].min((d + tol) * per_du);
         }
         i += 1;
     }
