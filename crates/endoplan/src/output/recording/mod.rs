@@ -15,7 +15,8 @@
 //! stop marker.
 //!
 //! Size: per kept iterate, the curves and the path are decimated to at most
-//! [`MAX_CURVE_POINTS`] points (every ⌈(N+1)/300⌉-th RK4 sample plus the last), about 7 kB;
+//! [`MAX_CURVE_POINTS`] points (every ⌈(N+1)/300⌉-th RK4 sample plus the last), then thinned to
+//! the points the viewer can tell apart ([`simplify`]), about 2 kB for smooth curves;
 //! the final solution on `t` is decimated to at most [`MAX_FRAMES`] frames and sent with
 //! `send_columns`. The rows of the kept iterates are gathered ([`stream`]) and sent, one chunk
 //! per entity, together with the scalars, which go out as columns: every [`METRIC_BATCH`]
