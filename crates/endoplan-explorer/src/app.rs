@@ -275,7 +275,7 @@ impl ExplorerApp {
         let picks: Vec<Pick> = self.picks.borrow_mut().drain(..).collect();
         for pick in picks {
             self.handle_pick(&pick);
-            crate::frame_stats::bounded::push(&mut self.picked, pick, PICKS_KEPT);
+            crate::bounded::push(&mut self.picked, pick, PICKS_KEPT);
         }
         let mut closed = self.controller.poll(Instant::now());
         if self.viewer.msg_receive_set().queue_len() == 0 {

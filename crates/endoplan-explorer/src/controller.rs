@@ -398,7 +398,7 @@ impl Controller {
         if let Some(id) = self.sweep_store_id() {
             closed.extend(self.sweeps.keep(id));
         }
-        crate::frame_stats::bounded::trim(&mut self.notes, NOTES_KEPT);
+        crate::bounded::trim(&mut self.notes, NOTES_KEPT);
         closed
     }
 
@@ -458,11 +458,7 @@ impl Controller {
         if let (Some(at), Some(p)) = (self.plan_changed_at, self.plan.as_ref()) {
             let end = p.shared.lock().finished_at;
             if let Some(end) = end {
-                crate::frame_stats::bounded::push(
-                    &mut self.live_latencies,
-                    end.saturating_duration_since(at),
-                    LATENCIES_KEPT,
-                );
+                crate::bounded::push(&mut self.live_latencies, end.saturating_duration_since(at), LATENCIES_KEPT);
                 self.plan_changed_at = None;
             }
         }

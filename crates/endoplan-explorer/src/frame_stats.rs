@@ -1,10 +1,8 @@
 //! Frame times of the explorer's UI thread (`logic` + `ui`, the viewer's included), kept apart
 //! for frames while a plan runs and frames without one; each series keeps its newest
-//! [`FRAMES_KEPT`] frames (at most twice that, [`bounded`]).
+//! [`FRAMES_KEPT`] frames (at most twice that, [`crate::bounded`]).
 
 use std::time::Duration;
-
-pub mod bounded;
 
 /// The frames each series keeps, at least: its newest (about 3 min at 60 frames per second).
 pub const FRAMES_KEPT: usize = 10_000;
@@ -40,17 +38,17 @@ impl FrameStats {
     pub fn record(&mut self, took: Duration, planning: bool) {
         let ms = took.as_secs_f64() * 1e3;
         let series = if planning { &mut self.planning } else { &mut self.idle };
-        bounded::push(series, ms, FRAMES_KEPT);
+        crate::bounded::push(series, ms, FRAMES_KEPT);
     }
 
     /// Adds one frame-to-frame interval (ms).
     pub fn interval(&mut self, ms: f64) {
-        bounded::push(&mut self.intervals, ms, FRAMES_KEPT);
+        crate::bounded::push(&mut self.intervals, ms, FRAMES_KEPT);
     }
 
     /// Adds the explorer's own part of one frame (ms).
     pub fn own(&mut self, ms: f64) {
-        bounded::push(&mut self.own, ms, FRAMES_KEPT);
+        crate::bounded::push(&mut self.own, ms, FRAMES_KEPT);
     }
 
     /// The summary of the frames while planning and of the idle ones.

@@ -10,11 +10,12 @@
 //! plan files, the sweep, clicks → target), [`panels`] (one file per tab behind the `Panel`
 //! trait: they draw from the controller and return actions), [`app`] (the window: the viewer,
 //! the tabs, carrying out the panels' actions, the frame timing), [`headless`] (the same app in
-//! a kittest harness: `--screenshot-to`, the UI tests); [`frame_stats::bounded`] keeps the per-frame
+//! a kittest harness: `--screenshot-to`, the UI tests); [`bounded`] keeps the per-frame
 //! and per-plan lists to their newest entries.
 #![warn(missing_docs)]
 
 pub mod app;
+pub mod bounded;
 pub mod controller;
 pub mod export;
 pub mod fields;

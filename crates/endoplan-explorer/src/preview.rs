@@ -278,8 +278,8 @@ impl Visit for JobFor {
         let mut s = job.shared.lock();
         s.rows = rows;
         s.finished += 1;
-        crate::frame_stats::bounded::push(&mut s.plan_times, planned, TIMES_KEPT);
-        crate::frame_stats::bounded::push(&mut s.total_times, started.elapsed(), TIMES_KEPT);
+        crate::bounded::push(&mut s.plan_times, planned, TIMES_KEPT);
+        crate::bounded::push(&mut s.total_times, started.elapsed(), TIMES_KEPT);
         drop(s);
         job.ctx.request_repaint();
         Ok(())

@@ -31,11 +31,17 @@ impl Sender {
     /// the viewer has taken every message sent so far (the replacing blueprint included).
     pub fn take_superseded(&self) -> Vec<StoreId> {
         let mut sent = self.blueprints.lock();
-        let newest = |i: usize, id: &StoreId| sent[i + 1..].iter().all(|b| b.application_id() != id.application_id());
-        let (kept, superseded): (Vec<(usize, &StoreId)>, Vec<(usize, &StoreId)>) =
-            sent.iter().enumerate().partition(|(i, id)| newest(*i, id));
-        let superseded: Vec<StoreId> = superseded.into_iter().map(|(_, id)| id.clone()).collect();
-        let kept: Vec<StoreId> = kept.into_iter().map(|(_, id)| id.clone()).collect();
+        // Newest first: the first of each application seen is kept.
+        let (mut kept, mut superseded) = (Vec::new(), Vec::new());
+        for id in sent.drain(..).rev() {
+            if kept.iter().any(|k: &StoreId| k.application_id() == id.application_id()) {
+                superseded.push(id);
+            } else {
+                kept.push(id);
+            }
+        }
+        kept.reverse();
+        superseded.reverse();
         *sent = kept;
         superseded
     }

@@ -58,11 +58,12 @@ pub fn find_crossings(samples: &[PathSample]) -> Vec<Crossing> {
     for w in samples.windows(2) {
         let (a, b) = (&w[0], &w[1]);
         let (sa, sb) = (a.value[0], b.value[0]);
+        if !crosses_between(sa, sb) {
+            continue;
+        }
         if sb == 0.0 {
-            if sa != 0.0 {
-                out.push(at(b));
-            }
-        } else if sa * sb < 0.0 {
+            out.push(at(b));
+        } else {
             // Bisection on the Hermite interpolant of m; the bracket holds by the sign change at
             // the ends.
             let f = |s: f64| hermite(a, b, s, 0);
@@ -90,11 +91,7 @@ pub fn find_crossings(samples: &[PathSample]) -> Vec<Crossing> {
 /// margins have strictly opposite signs (m_{j−1}·m_j < 0). A guarded step rejects a candidate
 /// whose path crosses before anything else of the path is gathered.
 pub fn any_crossing(margins: impl IntoIterator<Item = f64>) -> bool {
-    let mut margins = margins.into_iter();
-    let Some(mut prev) = margins.next() else { return false };
-    if prev == 0.0 {
-        return true;
-    }
+    let mut prev = f64::NAN; // before the first sample (see crosses_between)
     for m in margins {
         if crosses_between(prev, m) {
             return true;
@@ -105,7 +102,8 @@ pub fn any_crossing(margins: impl IntoIterator<Item = f64>) -> bool {
 }
 
 /// Whether [`find_crossings`] finds a crossing in the interval between two samples with margins
-/// `prev` and `m`: it ends on 0 from a non-zero margin, or m_{j−1}·m_j < 0.
+/// `prev` and `m`: it ends on 0 from a non-zero margin, or m_{j−1}·m_j < 0. With `prev` = NaN
+/// (no sample before) it is whether the first sample lies on the set (m = 0).
 #[inline]
 pub fn crosses_between(prev: f64, m: f64) -> bool {
     (m == 0.0 && prev != 0.0) || prev * m < 0.0

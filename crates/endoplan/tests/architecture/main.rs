@@ -44,13 +44,13 @@ const CORE_LAYERS: &[Layer] = &[
 ];
 /// The application's layers, bottom first (the core is below all of them).
 const APP_LAYERS: &[Layer] = &[&["output"], &["sweep"], &["cli"]];
-/// The explorer's layers, bottom first: the viewer's log channel and frame timing; the panel's
+/// The explorer's layers, bottom first: the viewer's log channel, frame timing and bounded lists; the panel's
 /// logic without UI, a finished plan's export and a pinned plan; a plan, a drag's preview or a
 /// sweep on a thread; the controller without UI (plans, previews, live mode, history, plan
 /// files, pins, the sweep); the panels, one per tab, which draw from the controller and return
 /// actions; the window, which carries them out; the headless harness.
 const EXPLORER_LAYERS: &[Layer] = &[
-    &["sink", "frame_stats"],
+    &["sink", "frame_stats", "bounded"],
     &["fields", "export", "reference"],
     &["worker", "preview", "sweep_tab"],
     &["controller"],

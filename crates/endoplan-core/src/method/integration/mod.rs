@@ -303,7 +303,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         self.rates.clear();
         self.mid_controls.clear();
         let watched = if STOP { sys.watched() } else { None };
-        let mut margin = f64::NAN; // m at the last node (none yet: NaN crosses nothing)
+        let mut margin = f64::NAN; // m at the last node (none yet: crosses_between then asks m = 0)
         let mut q = *q0;
         let p = basis.per_control();
         let mut u0 = basis.control_from_phi::<M>(lambda, &self.phi_nodes[..p]);
@@ -317,7 +317,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
             sys.rk4_stages(&q, h, &[u0, um, u1], qs, gs);
             if let Some(w) = watched {
                 let m = w.margin_given_g(&q, &gs[0]).0;
-                if (j == 0 && m == 0.0) || crosses_between(margin, m) {
+                if crosses_between(margin, m) {
                     return Ok(true);
                 }
                 margin = m;
@@ -344,7 +344,7 @@ impl<const N: usize, const M: usize, const R: usize> Integrator<N, M, R> {
         }
         if let Some(w) = watched {
             let m = w.margin_given_g(&q, &self.g_end).0;
-            if (self.steps == 0 && m == 0.0) || crosses_between(margin, m) {
+            if crosses_between(margin, m) {
                 return Ok(true);
             }
         }

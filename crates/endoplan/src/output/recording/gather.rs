@@ -38,6 +38,14 @@ trait Part: Any {
     fn column(self: Box<Self>) -> rerun::SerializationResult<SerializedComponentColumn>;
 }
 
+/// `other` as a `P` when it holds the component of `descriptor` in that type ([`Part::accepts`]).
+fn same_part<'a, P: Part + 'static>(descriptor: &ComponentDescriptor, other: &'a mut dyn Part) -> Option<&'a mut P> {
+    if other.descriptor() != descriptor {
+        return None;
+    }
+    (other as &mut dyn Any).downcast_mut::<P>()
+}
+
 impl<C: Component + Clone + 'static> Part for Values<C> {
     fn descriptor(&self) -> &ComponentDescriptor {
         &self.descriptor
@@ -48,10 +56,7 @@ impl<C: Component + Clone + 'static> Part for Values<C> {
     }
 
     fn append(&mut self, other: &mut dyn Part) {
-        if other.descriptor() != &self.descriptor {
-            return;
-        }
-        if let Some(o) = (other as &mut dyn Any).downcast_mut::<Self>() {
+        if let Some(o) = same_part::<Self>(&self.descriptor, other) {
             self.values.append(&mut o.values);
             self.lengths.append(&mut o.lengths);
         }
@@ -98,10 +103,7 @@ impl<C: Component + Clone + From<Vec<[f32; D]>> + 'static, const D: usize> Part 
     }
 
     fn append(&mut self, other: &mut dyn Part) {
-        if other.descriptor() != &self.descriptor {
-            return;
-        }
-        if let Some(o) = (other as &mut dyn Any).downcast_mut::<Self>() {
+        if let Some(o) = same_part::<Self>(&self.descriptor, other) {
             self.coords.append(&mut o.coords);
             self.points.append(&mut o.points);
             self.lengths.append(&mut o.lengths);
