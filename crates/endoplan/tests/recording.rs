@@ -453,11 +453,20 @@ fn record_every_10_makes_a_2000_iteration_file_three_times_smaller() {
 
 #[test]
 fn record_every_out_of_range_is_one_line_naming_the_flag() {
-    for bad in ["0", "100001", "-3", "often"] {
+    // A number outside [1, 100000] is out of range; a word or a negative number is not a number
+    // of that kind at all, and saying "out of range" of it would mislead.
+    let cases = [
+        ("0", "is out of range"),
+        ("100001", "is out of range"),
+        ("-3", "is not auto or a whole number"),
+        ("often", "is not auto or a whole number"),
+    ];
+    for (bad, problem) in cases {
         let out = endoplan().args(["--record-every", bad, "--no-record"]).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "--record-every {bad}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("--record-every") && err.contains("[1, 100000]"), "{err}");
+        assert!(err.contains(&format!("'{bad}' {problem}")), "--record-every {bad}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
         assert!(out.stdout.is_empty());
     }

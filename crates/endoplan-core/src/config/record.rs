@@ -15,7 +15,7 @@ pub enum RecordEvery {
     /// λ_0, every K-th iterate and the last.
     Every(usize),
     /// Every iterate below 200, every 10th below 2000, every 100th beyond, and the last: at most
-    /// 560 iterates per run up to 20 000 iterations, 1360 up to the largest cap of 100 000.
+    /// 561 of the iterates λ_0..λ_K for K ≤ 20 000 iterations, 1361 up to the largest cap of 100 000.
     Auto,
 }
 
@@ -38,12 +38,11 @@ impl FromStr for RecordEvery {
         if t.eq_ignore_ascii_case("auto") {
             return Ok(RecordEvery::Auto);
         }
+        let expected = format!("auto or an integer in [1, {RECORD_EVERY_MAX}]");
         match t.parse::<usize>() {
             Ok(k) if (1..=RECORD_EVERY_MAX).contains(&k) => Ok(RecordEvery::Every(k)),
-            _ => Err(ParseError {
-                problem: format!("'{t}' is out of range"),
-                expected: format!("auto or an integer in [1, {RECORD_EVERY_MAX}]"),
-            }),
+            Ok(_) => Err(ParseError { problem: format!("'{t}' is out of range"), expected }),
+            Err(_) => Err(ParseError { problem: format!("'{t}' is not auto or a whole number"), expected }),
         }
     }
 }
