@@ -1,6 +1,7 @@
 //! The command line against the core's parameter declaration: every declared parameter is a
 //! flag of the commands that take it, with the declared range, default and choices in its help,
-//! and refused out of its range; `docs/cli.md`'s flag tables are the declaration's.
+//! and refused out of its range; `docs/cli.md`'s flag tables are the declaration's; the README's
+//! library example is `examples/paper.rs`, which `cargo test` builds.
 
 use std::path::Path;
 
@@ -105,4 +106,19 @@ fn the_docs_flag_tables_are_the_declarations() {
         "docs/cli.md's {stale:?} flag table differs from the declaration (crates/endoplan-core/src/config/params/table.rs); \
          regenerate it with: ENDOPLAN_BLESS=1 cargo test -p endoplan --test params"
     );
+}
+
+/// The README's library example ("Use it as a library") is `crates/endoplan-core/examples/paper.rs`
+/// without its doc comment; `cargo test` builds that example, so the front door's code cannot
+/// drift from the core's API unnoticed (it once named enum variants that no longer existed).
+#[test]
+fn the_readmes_library_example_is_the_built_paper_example() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let example = std::fs::read_to_string(root.join("crates/endoplan-core/examples/paper.rs")).unwrap();
+    let open = "```rust\n";
+    let start = readme.find(open).expect("a rust block in the README") + open.len();
+    let end = start + readme[start..].find("```").expect("the end of the README's rust block");
+    let body: String = example.lines().filter(|l| !l.starts_with("//!")).map(|l| format!("{l}\n")).collect();
+    assert_eq!(&readme[start..end], body.trim_start_matches('\n'), "README.md's rust block against examples/paper.rs");
 }
