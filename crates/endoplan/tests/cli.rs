@@ -371,3 +371,49 @@ fn bad_plan_files_get_one_line_naming_the_key() {
     assert_eq!(missing.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("--plan nope.toml: cannot read it"));
 }
+
+/// A flag that changes nothing in its command line gets a one-line note on stderr (and the run
+/// goes on): κ without a guarded run, `--pinv`/`--dc` without the run word they choose for,
+/// `--record-every` with nothing recorded. The note's claim is checked: the numbers are those of
+/// the same command without the flag; where the flag acts, no note and other numbers.
+#[test]
+fn flags_that_change_nothing_say_so_and_change_nothing() {
+    let lambda = |args: &[&str]| {
+        let out = endoplan().args(["--json", "--max-iter", "5"]).args(args).output().expect("binary runs");
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        let doc: Value = serde_json::from_slice(&out.stdout).expect("one JSON document");
+        let lambdas: Vec<Value> = doc["runs"].as_array().expect("runs").iter().map(|r| r["lambda"].clone()).collect();
+        (lambdas, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let cases: [(&[&str], &[&str], &str); 4] = [
+        (&["--algorithm", "pinv,dc"], &["--pole-kappa", "5"], "note: --pole-kappa 5 has no effect: no run is guarded"),
+        (
+            &["--algorithm", "dc"],
+            &["--pinv", "euclidean"],
+            "note: --pinv euclidean has no effect: no run of --algorithm is 'pinv'",
+        ),
+        (&["--algorithm", "pinv,dc-restricted"], &["--dc", "restricted"], "note: --dc restricted has no effect"),
+        (
+            &["--algorithm", "pinv"],
+            &["--record-every", "3"],
+            "note: --record-every 3 has no effect: nothing is recorded",
+        ),
+    ];
+    for (base, flag, note) in cases {
+        let (plain, quiet) = lambda(base);
+        assert!(quiet.is_empty(), "{base:?}: {quiet}");
+        let (with, said) = lambda(&[base, flag].concat());
+        assert!(said.starts_with(note) && said.trim().lines().count() == 1, "{flag:?}: {said}");
+        assert_eq!(with, plain, "{flag:?} is said to change nothing");
+    }
+    // Where they act: no note, and other numbers.
+    for (base, flag) in [
+        (&["--algorithm", "pinv+guard"][..], &["--pole-kappa", "5"][..]),
+        (&["--algorithm", "pinv"], &["--pinv", "euclidean"]),
+    ] {
+        let (plain, _) = lambda(base);
+        let (with, said) = lambda(&[base, flag].concat());
+        assert!(said.is_empty(), "{flag:?}: {said}");
+        assert_ne!(with, plain, "{flag:?} acts on {base:?}");
+    }
+}

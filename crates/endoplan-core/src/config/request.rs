@@ -166,6 +166,22 @@ impl Request {
 }
 
 impl Request {
+    /// The parameters whose values change nothing in this request: κ when no run is guarded,
+    /// `pinv` and `dc` (the variants) when no run word is that family's own name. A front end
+    /// may say so of the ones a user set.
+    pub fn inert(&self) -> Vec<ParamId> {
+        let mut inert = Vec::new();
+        if !self.algorithm.any_guarded(self.pole_guard) {
+            inert.push(ParamId::PoleKappa);
+        }
+        for (id, family) in [(ParamId::Pinv, "pinv"), (ParamId::Dc, "dc")] {
+            if !self.algorithm.names_family(family) {
+                inert.push(id);
+            }
+        }
+        inert
+    }
+
     /// The value of parameter `id` (`None` for a parameter a single plan does not hold: the
     /// sweep's).
     pub fn get(&self, id: ParamId) -> Option<Value> {

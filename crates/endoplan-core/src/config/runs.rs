@@ -65,6 +65,17 @@ impl RunList {
         }
         Ok(runs)
     }
+
+    /// Whether a run is guarded: a word with `+guard`, or every word when `guard_all`.
+    pub fn any_guarded(&self, guard_all: bool) -> bool {
+        guard_all || self.0.iter().any(|w| w.guard)
+    }
+
+    /// Whether a word is `family`'s own name (`pinv`, `dc`), whose inverse `--pinv` or `--dc`
+    /// chooses ([`Algorithm::resolve`]).
+    pub fn names_family(&self, family: &str) -> bool {
+        self.0.iter().any(|w| w.name.as_str() == family && w.name.key() == family)
+    }
 }
 
 impl From<&[RunWord]> for RunList {

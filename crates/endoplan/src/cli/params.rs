@@ -7,6 +7,7 @@
 use std::ffi::OsStr;
 
 use clap::builder::{PossibleValue, TypedValueParser};
+use clap::parser::ValueSource;
 use clap::{ArgAction, ArgMatches, Args, FromArgMatches};
 use endoplan_core::config::params::{params, Kind, Param};
 use endoplan_core::config::{ParamId, Request, Scope, Value};
@@ -63,6 +64,25 @@ pub fn given(m: &ArgMatches, scope: Scope) -> Vec<(ParamId, Value)> {
         .filter_map(|p| match p.kind {
             Kind::Switch => m.get_flag(p.name).then_some((p.id, Value::Bool(true))),
             _ => m.get_one::<Value>(p.name).map(|v| (p.id, v.clone())),
+        })
+        .collect()
+}
+
+/// One note for each parameter set on the command line (`m`) that changes nothing in `request`
+/// ([`Request::inert`]): "note: --pole-kappa 5 has no effect: no run is guarded (…)".
+pub fn inert_notes(m: &ArgMatches, request: &Request) -> Vec<String> {
+    request
+        .inert()
+        .into_iter()
+        .filter(|id| m.value_source(id.param().name) == Some(ValueSource::CommandLine))
+        .map(|id| {
+            let p = id.param();
+            let why = match id {
+                ParamId::PoleKappa => "no run is guarded (--pole-guard on, or RUN+guard in --algorithm)".to_string(),
+                _ => format!("no run of --algorithm is '{}', whose inverse it chooses", p.flag),
+            };
+            let value = request.get(id).map(|v| format!(" {v}")).unwrap_or_default();
+            format!("note: --{}{value} has no effect: {why}", p.flag)
         })
         .collect()
 }

@@ -12,6 +12,7 @@ use thiserror::Error;
 
 use crate::cli::args::{Cli, Command, MergeArgs, SinkArgs, SweepArgs, SystemsArgs};
 use crate::cli::exit::{Exit, Failure};
+use crate::cli::params;
 use crate::cli::plan_file::{self, PlanFileError};
 use crate::cli::single::{SingleRun, SingleRunError};
 use crate::output::sinks;
@@ -192,6 +193,26 @@ fn resolve_plans(cli: &mut Cli, m: &ArgMatches) -> Result<(), PlanFileError> {
     Ok(())
 }
 
+/// The notes on flags given on the command line that change nothing here: the inert planning
+/// parameters ([`params::inert_notes`]) and `--record-every` when nothing is recorded.
+fn inert_flags(cli: &Cli, m: &ArgMatches) -> Vec<String> {
+    match (&cli.command, m.subcommand()) {
+        (Some(Command::Sweep(args)), Some(("sweep", sm))) => params::inert_notes(sm, &args.problems.set.base),
+        (None, _) => {
+            let mut notes = params::inert_notes(m, &cli.plan.request);
+            let recorded = !cli.no_record && (!cli.json || cli.sinks.any());
+            if !recorded && m.value_source("record_every") == Some(clap::parser::ValueSource::CommandLine) {
+                notes.push(format!(
+                    "note: --record-every {} has no effect: nothing is recorded (--no-record, or --json without a sink flag)",
+                    cli.record_every
+                ));
+            }
+            notes
+        }
+        _ => Vec::new(),
+    }
+}
+
 /// The flag Ctrl-C raises: the first press stops after the current iteration, a second one
 /// exits at once.
 fn interrupt_flag() -> &'static AtomicBool {
@@ -255,7 +276,13 @@ pub fn main() -> ExitCode {
         return e.exit().into();
     }
     match run(&cli) {
-        Ok(exit) => exit.into(),
+        Ok(exit) => {
+            // After the run: a value the run refused gets its error alone.
+            for note in inert_flags(&cli, &matches) {
+                eprintln!("{note}");
+            }
+            exit.into()
+        }
         Err(e) => {
             eprintln!("error: {e}");
             e.exit().into()
