@@ -149,6 +149,37 @@ fn the_capped_heun_euler_step_is_newtons_step() {
     assert!(run.error_norm < 1e-13 && before > 1e-8, "‖e‖ {before:e} → {:e} in one full step", run.error_norm);
 }
 
+#[test]
+fn on_a_linear_map_the_default_pair_enters_newtons_tail_by_the_destination_test() {
+    // J is constant, so the flow's path is straight and its end point is Newton's:
+    // λ_∞ = λ_n − J#e_n from every λ_n. The destination test's D = ½‖J#(λ_N)e_n − J#(λ_n)e_n‖
+    // is 0, so after the first accepted step of Bogacki–Shampine the next step is the full one,
+    // which lands on the end point of the resolved flow; without the test (Bogacki–Shampine
+    // alone) the controller takes many steps to grow to the cap.
+    let spec = || RunSpec::from(Algorithm::Pinv);
+    let run = |theta_step, tol| {
+        let settings = Settings { tol, max_iter: 100_000, theta_step, ..Settings::default() };
+        decay(&Integrators, &toy_problem(), &settings, spec(), &toy_lambda0()).1
+    };
+    let default = run(ThetaStep::adaptive(Defaults::THETA_RTOL), 1e-12);
+    let resolved = run(ThetaStep::adaptive(1e-10), 1e-12);
+    let bs3 = run(ThetaStep::Adaptive { rtol: Defaults::THETA_RTOL, pair: Pair::BogackiShampine }, 1e-12);
+    assert_eq!(
+        (default.status, resolved.status, bs3.status),
+        (Status::Converged, Status::Converged, Status::Converged)
+    );
+    let steps = &default.theta.delta_theta;
+    assert!(steps.len() <= 3 && (0.02 * steps[1] - 1.0).abs() < 1e-12, "Δθ {steps:?}");
+    assert!(
+        bs3.theta.accepted > 4 * default.theta.accepted,
+        "{} against {}",
+        bs3.theta.accepted,
+        default.theta.accepted
+    );
+    let gap = (&default.lambda - &resolved.lambda).norm();
+    assert!(gap < 1e-9 * resolved.lambda.norm(), "end points {gap:e} apart");
+}
+
 /// The paper's problem at N = 200.
 fn paper(steps: usize) -> (Problem<5, 3>, DVector<f64>) {
     let problem = Problem {

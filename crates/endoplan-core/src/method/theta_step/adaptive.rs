@@ -13,9 +13,9 @@ use crate::method::events::{self, step::Watching};
 use crate::method::run::{Settings, StopReason};
 use crate::method::step::{ends_on_watched_set, Iterate, Step};
 use crate::method::theta_step::fixed::MAX_HALVINGS;
-use crate::method::theta_step::rosw;
 use crate::method::theta_step::stepper::{Accepted, Attempt, Failure, Flow, ThetaStepper};
 use crate::method::theta_step::stiff::{self, Detector, StiffMode};
+use crate::method::theta_step::{newton, rosw};
 use crate::method::theta_step::{Pair, Tableau, MAX_STEP, MIN_STEP};
 use crate::model::SpeedHooks;
 use crate::numerics::norm::scaled_norm;
@@ -62,8 +62,9 @@ impl Controller {
     }
 }
 
-/// The adaptive stepper: the pair (Heun–Euler once a pair with Newton's tail has reached it), RTOL, the step-size controller (set at λ0), and whether the
-/// guarded flow's stiff layer has taken the steps over ([`stiff`]).
+/// The adaptive stepper: the pair (Heun–Euler once a pair with Newton's tail has reached it), RTOL, the step-size controller (set at λ0), whether the
+/// guarded flow's stiff layer has taken the steps over ([`stiff`]), and whether the next step
+/// first tries the full step of Newton's tail ([`newton`]).
 pub(crate) struct AdaptiveStep {
     rtol: f64,
     pair: Pair,
@@ -71,12 +72,21 @@ pub(crate) struct AdaptiveStep {
     ctl: Option<Controller>,
     detector: Detector,
     stiff: bool,
+    newton_due: bool,
 }
 
 impl AdaptiveStep {
     /// The stepping `--theta-step adaptive` at `rtol` with `pair`.
     pub(crate) fn new(rtol: f64, pair: Pair) -> Self {
-        Self { rtol, pair, tableau: pair.tableau(), ctl: None, detector: Detector::default(), stiff: false }
+        Self {
+            rtol,
+            pair,
+            tableau: pair.tableau(),
+            ctl: None,
+            detector: Detector::default(),
+            stiff: false,
+            newton_due: false,
+        }
     }
 
     /// The stiff mode for the step from `x` if the linearly implicit step has taken over and
@@ -126,6 +136,41 @@ impl AdaptiveStep {
     }
 }
 
+impl AdaptiveStep {
+    /// Newton's tail ([`Pair::BogackiShampineNewton`]): Heun–Euler from here on, at the full step.
+    fn enter_newton_tail(&mut self) {
+        self.pair = Pair::HeunEuler;
+        self.tableau = self.pair.tableau();
+        if let Some(ctl) = self.ctl.as_mut() {
+            ctl.exponent = self.tableau.exponent;
+            ctl.h = ctl.h.max(MAX_STEP);
+        }
+    }
+
+    /// The trial full step of Newton's tail from λ_n = `x` ([`newton::trial`]): accepted (Δθ =
+    /// 1/γ) and the tail entered if it passes the destination test; else counted as a rejection
+    /// (of the error test's kind), and the pair's step is tried.
+    fn newton_trial<S, const N: usize, const M: usize, const R: usize>(
+        &mut self,
+        flow: &mut Flow<'_, S, N, M, R>,
+        x: &Iterate<N, M, R>,
+        d: &Step,
+        k: usize,
+    ) -> Option<Accepted<N, M, R>>
+    where
+        S: SpeedHooks<N, M, R> + ?Sized,
+    {
+        let Some((next, step)) = newton::trial(flow, (x, d), (self.rtol, PUSH_FADE_ONSET), k) else {
+            flow.tally.rejected_steps += 1;
+            flow.tally.theta.error_rejections += 1;
+            return None;
+        };
+        self.enter_newton_tail();
+        flow.tally.theta.accept(MAX_STEP / flow.settings.gamma);
+        Some(Accepted { next, direction: Some(step), end: None })
+    }
+}
+
 impl ThetaStepper for AdaptiveStep {
     fn push_fade_onset(&self) -> f64 {
         PUSH_FADE_ONSET
@@ -163,18 +208,26 @@ impl ThetaStepper for AdaptiveStep {
             self.ctl = Some(initial_controller(rtol, &self.tableau, x, Some(d)));
         }
         let mode = self.stiff_mode(flow, x);
-        let Some(ctl) = self.ctl.as_mut() else { unreachable!("set above") };
         let bound = max_delta_theta * flow.settings.gamma;
+        if std::mem::take(&mut self.newton_due) && mode.is_none() && bound >= MAX_STEP {
+            if let Some(accepted) = self.newton_trial(flow, x, d, k) {
+                return Ok(accepted);
+            }
+        }
+        let Some(ctl) = self.ctl.as_mut() else { unreachable!("set above") };
         if bound < ctl.h {
             ctl.h = bound;
         }
         let stepping = Stepping { rtol, pair, tableau: &self.tableau, mode: mode.as_ref() };
         let accepted = advance(flow, &stepping, x, d, ctl, k).map_err(Failure::before)?;
+        let explicit = mode.is_none() && accepted.end.is_none();
+        if self.pair.newton_tail() && explicit && ctl.h < MAX_STEP && newton::eligible(flow) {
+            let h = flow.tally.theta.delta_theta.last().map_or(0.0, |dt| dt * flow.settings.gamma);
+            let at = (h, rtol, PUSH_FADE_ONSET);
+            self.newton_due = newton::predicted_to_pass(flow, (x, d), &accepted.next, at, k);
+        }
         if self.pair.newton_tail() && mode.is_none() && ctl.h >= MAX_STEP {
-            // Newton's tail (Pair::BogackiShampineNewton): Heun–Euler from here on.
-            self.pair = Pair::HeunEuler;
-            self.tableau = self.pair.tableau();
-            ctl.exponent = self.tableau.exponent;
+            self.enter_newton_tail();
         }
         if mode.is_some() {
             flow.tally.theta.stiff_steps += 1;

@@ -25,6 +25,7 @@
 
 pub mod adaptive;
 pub mod fixed;
+pub(crate) mod newton;
 pub(crate) mod rosw;
 pub mod stepper;
 pub(crate) mod stiff;
