@@ -140,10 +140,12 @@ pub enum Pair {
     /// Bogacki–Shampine 3(2), advancing with the third order: three per step (`adaptive-bs3`,
     /// and `adaptive:RTOL` for RTOL < [`BS3_BELOW`]).
     BogackiShampine,
-    /// Bogacki–Shampine 3(2) until the controller first proposes the full step Δη = 1, then
-    /// Heun–Euler, whose full step is the minimum-norm Newton step λ − J#e: where the flow has
-    /// become nearly linear, its tail converges quadratically at one evaluation per step, as
-    /// Heun–Euler's does (`adaptive-bs3-newton`, and `adaptive` at its default RTOL).
+    /// Bogacki–Shampine 3(2) until the controller first proposes the full step Δη = 1, or (for
+    /// an unguarded right inverse) a trial full step passes the destination test of
+    /// `theta_step::newton`, then Heun–Euler, whose full step is the minimum-norm Newton step λ − J#e:
+    /// where the flow has become nearly linear, its tail converges quadratically at one
+    /// evaluation per step, as Heun–Euler's does (`adaptive-bs3-newton`, and `adaptive` at its
+    /// default RTOL).
     BogackiShampineNewton,
 }
 
