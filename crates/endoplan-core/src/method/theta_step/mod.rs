@@ -182,7 +182,8 @@ impl Pair {
         }
     }
 
-    /// Whether the pair goes on with Heun–Euler once the controller proposes the full step.
+    /// Whether the pair goes on with Heun–Euler once the controller proposes the full step (or a
+    /// trial full step passes the destination test, for an unguarded right inverse).
     pub(crate) fn newton_tail(self) -> bool {
         self == Pair::BogackiShampineNewton
     }
