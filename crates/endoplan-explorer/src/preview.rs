@@ -212,6 +212,17 @@ impl Preview {
     }
 }
 
+impl Drop for Preview {
+    /// The drag's recording is closed off the UI thread, which drops an ended drag's previews
+    /// ([`crate::sink::close_off_ui_thread`]: its last preview's flush may still wait for the
+    /// viewer).
+    fn drop(&mut self) {
+        if let Some(rec) = self.stream.lock().take() {
+            crate::sink::close_off_ui_thread(rec);
+        }
+    }
+}
+
 struct Job {
     name: String,
     tx: Sender,
@@ -328,5 +339,46 @@ where
     match out.into_error() {
         Some(e) => Err(format!("the preview's recording: {e}")),
         None => Ok(rows),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sink::ViewerSink;
+    use rerun::external::re_viewer::external::re_log_channel::SmartMessagePayload;
+    use rerun::sink::LogSink;
+    use rerun::RecordingStreamBuilder;
+
+    /// Dropping a drag's previews (the UI thread does, in `Controller::poll`) does not wait for
+    /// the viewer: the recording's last flush is answered only after the drop has returned, as
+    /// the UI thread would answer it on a later frame. Closed on the dropping thread, the stream
+    /// waited for that answer for ever (a session of 200 plans hung so).
+    #[test]
+    fn dropping_a_preview_does_not_wait_for_the_viewer() {
+        let (tx, rx) = crate::sink::channel();
+        let preview = Preview::new(tx.clone(), egui::Context::default());
+        let sinks = vec![Box::new(ViewerSink::new(tx)) as Box<dyn LogSink>];
+        let rec = RecordingStreamBuilder::new("endoplan-test").set_sinks(sinks).expect("a stream");
+        rec.log_static("a", &TextDocument::new("x")).expect("logged");
+        // As `log_final` ends: the stream's forwarding thread now waits for the viewer's answer.
+        rec.flush_async().expect("a flush");
+        *preview.stream.lock() = Some(rec);
+        let (done, dropped) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            drop(preview);
+            let _ = done.send(());
+        });
+        // A bound against hanging, not a measurement: the drop returns at once or never.
+        let returned = dropped.recv_timeout(Duration::from_secs(60));
+        // The viewer's answers, from now on (the stream then closes).
+        std::thread::spawn(move || {
+            while let Ok(msg) = rx.recv() {
+                if let SmartMessagePayload::Flush { on_flush_done } = msg.payload {
+                    on_flush_done();
+                }
+            }
+        });
+        assert!(returned.is_ok(), "dropping the preview waited for the viewer to answer its flush");
     }
 }

@@ -16,6 +16,7 @@ use rerun::external::re_viewer::external::parking_lot::Mutex;
 use rerun::external::re_viewer::external::re_log_channel::{self, FlushError, LogReceiver, LogSender, LogSource};
 use rerun::log::{ChunkBatcherConfig, LogMsg};
 use rerun::sink::{LogSink, SinkFlushError};
+use rerun::RecordingStream;
 
 /// The explorer's end of the channel into the viewer (one channel carries every plan's
 /// recording), with the default blueprints sent on it, oldest first.
@@ -50,6 +51,20 @@ impl Sender {
     /// [`Self::take_superseded`]).
     pub fn blueprints(&self) -> usize {
         self.blueprints.lock().len()
+    }
+}
+
+/// Closes `rec` on a thread of its own, for the UI thread: dropping a stream's last handle joins
+/// its forwarding thread, which may be waiting (without a time limit: the SDK flushes with
+/// `Duration::MAX`) for the viewer to answer a flush marker on this channel — and the viewer
+/// answers only on the UI thread, so closing it there can deadlock the window. If no thread can
+/// be started, the stream is leaked rather than closed here.
+pub fn close_off_ui_thread(rec: RecordingStream) {
+    let slot = Arc::new(Mutex::new(Some(rec)));
+    let theirs = slot.clone();
+    let spawned = std::thread::Builder::new().name("endoplan-close".into()).spawn(move || drop(theirs.lock().take()));
+    if spawned.is_err() {
+        std::mem::forget(slot.lock().take());
     }
 }
 

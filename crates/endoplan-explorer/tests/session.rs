@@ -27,6 +27,7 @@ use rerun::external::re_viewer::external::egui;
 use rerun::external::re_viewer::external::re_memory::{accounting_allocator, AccountingAllocator};
 
 mod common;
+mod session_probe;
 use common::{handle_at, new_harness, preview_counts, settle, TIMEOUT};
 
 // As the binary's: the viewer limits its memory by what this allocator counts.
@@ -58,6 +59,9 @@ struct Census {
     /// egui's memory: entries of its `data` map, and the textures allocated.
     egui_data: usize,
     textures: usize,
+    /// The process's threads, and of them the SDK's recording streams' forwarding threads
+    /// ("RecordingStream": one per stream not yet closed).
+    threads: (usize, usize),
     elapsed: Duration,
 }
 
@@ -67,7 +71,7 @@ impl std::fmt::Display for Census {
         write!(
             f,
             "after {} plans ({:.0} s): VmRSS {} ({} trimmed; anon {}, file {}, shmem {}), counted {}; recordings in the viewer {}, blueprints {}, history {}, notes {}, \
-             live latencies {}, frame stats {}, picks {}, egui data {}, textures {}",
+             live latencies {}, frame stats {}, picks {}, egui data {}, textures {}, threads {} ({} recording streams)",
             self.plans,
             self.elapsed.as_secs_f64(),
             mib(self.rss_kib.map(|k| k as f64 * 1024.0)),
@@ -84,7 +88,9 @@ impl std::fmt::Display for Census {
             self.frames,
             self.picked,
             self.egui_data,
-            self.textures
+            self.textures,
+            self.threads.0,
+            self.threads.1
         )
     }
 }
@@ -99,6 +105,14 @@ fn status_kib(key: &str) -> Option<u64> {
 /// VmRSS of this process, KiB.
 fn vm_rss_kib() -> Option<u64> {
     status_kib("VmRSS:")
+}
+
+/// The process's threads, and those named "RecordingStream" (the SDK's forwarding threads).
+fn threads() -> (usize, usize) {
+    let names: Vec<String> = std::fs::read_dir("/proc/self/task")
+        .map(|d| d.flatten().filter_map(|t| std::fs::read_to_string(t.path().join("comm")).ok()).collect())
+        .unwrap_or_default();
+    (names.len(), names.iter().filter(|n| n.trim() == "RecordingStream").count())
 }
 
 /// Hands the heap's free pages back to the system (glibc's `malloc_trim`), so that the VmRSS
@@ -271,6 +285,7 @@ impl Session {
             picked: app.picked.len(),
             egui_data: self.h.ctx.memory(|m| m.data.len()),
             textures: self.h.ctx.tex_manager().read().num_allocated(),
+            threads: threads(),
             elapsed: self.started.elapsed(),
         }
     }
@@ -314,11 +329,13 @@ fn assert_bounded(census: &Census, session: &Session, max_plans: usize) {
 fn a_long_session_keeps_the_viewer_and_the_controller_bounded() {
     let full = std::env::var("EXPLORER_SESSION_N").ok().and_then(|v| v.parse::<usize>().ok());
     let (n, max_plans, request, checkpoints) = match full {
-        Some(n) => (n, 20, Request::default(), vec![20, 100, 200]),
+        Some(n) => (n, 20, Request::default(), vec![20, 100, 200, 300]),
         None => (8, 3, Request { max_iter: 3, ..Request::default() }, vec![4, 8]),
     };
+    session_probe::start();
     let mut session = Session::new(&request, max_plans);
     let mut censuses = Vec::new();
+    let mut probed = session_probe::Snapshot::default();
     for k in 0..n {
         session.plan(k);
         if checkpoints.contains(&session.plans) || session.plans == n {
@@ -326,6 +343,9 @@ fn a_long_session_keeps_the_viewer_and_the_controller_bounded() {
             eprintln!("{census}");
             assert_bounded(&census, &session, max_plans);
             censuses.push(census);
+            if let Some(snap) = session_probe::census(session.plans, session.h.state().viewer(), &probed) {
+                probed = snap;
+            }
         }
     }
     // The sweeps' recordings: the newest `max_plans` stay.
@@ -334,11 +354,14 @@ fn a_long_session_keeps_the_viewer_and_the_controller_bounded() {
     assert!(!open.contains(&sweeps[0]), "the oldest sweep is still in the viewer");
     assert!(sweeps[1..].iter().all(|s| open.contains(s)), "the newest sweeps are in the viewer");
     let mib = |k: Option<u64>| k.map_or("?".into(), |k| format!("{:.0}", k as f64 / 1024.0));
-    eprintln!("| plans | VmRSS (MiB) | after malloc_trim | counted (MiB) | recordings | egui data |");
+    eprintln!(
+        "| plans | VmRSS (MiB) | after malloc_trim | counted (MiB) | recordings | egui data | recording streams |"
+    );
     for c in &censuses {
         let counted = c.counted.map_or("?".into(), |b| format!("{:.0}", b as f64 / 1048576.0));
         let (rss, trimmed) = (mib(c.rss_kib), mib(c.rss_trimmed_kib));
-        eprintln!("| {} | {rss} | {trimmed} | {counted} | {} | {} |", c.plans, c.open.len(), c.egui_data);
+        let (plans, open, data, streams) = (c.plans, c.open.len(), c.egui_data, c.threads.1);
+        eprintln!("| {plans} | {rss} | {trimmed} | {counted} | {open} | {data} | {streams} |");
     }
     if full.is_some() {
         // The renderer alone: as many rendered frames again, no new plan.

@@ -4,10 +4,20 @@
 //! the property archetype is logged at `view/<id>/<Property>` in the same blueprint store — the
 //! path the Python SDK uses for `eye_controls=`, `visual_bounds=`, `axis_y=`. Then the whole
 //! blueprint is sent with its activation, as `RecordingStreamBuilder::with_blueprint` would.
+//!
+//! The two in-memory streams are [`collect`]'s, not `RecordingStreamBuilder::memory`'s: in rerun
+//! 0.36 a memory stream's sink keeps a strong handle to its own stream (`MemorySinkStorage::rec`),
+//! so the stream is never dropped and its two threads (and their channels) outlive it — two
+//! streams a blueprint, per plan in the explorer (docs/explorer.md, "A long session"). The SDK's
+//! own `Blueprint::send` still leaves one such stream behind (`Blueprint::to_log_msgs`).
+
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
 
 use rerun::blueprint::{Blueprint, BlueprintActivation};
 use rerun::log::{Chunk, LogMsg};
-use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, SerializedComponentBatch};
+use rerun::sink::{LogSink, SinkFlushError};
+use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, RecordingStreamError, SerializedComponentBatch};
 
 /// One property of one view: the view's display name, the property archetype's name
 /// (`EyeControls3D`, `VisualBounds2D`, `ScalarAxis`, …) and its components.
@@ -56,6 +66,46 @@ fn view_ids(msgs: &[LogMsg]) -> Vec<(String, String)> {
     out
 }
 
+/// A sink that keeps what it is sent, for [`collect`].
+#[derive(Clone, Default)]
+struct Collector(Arc<Mutex<Vec<LogMsg>>>);
+
+impl LogSink for Collector {
+    fn send(&self, msg: LogMsg) {
+        self.0.lock().unwrap_or_else(PoisonError::into_inner).push(msg);
+    }
+
+    fn flush_blocking(&self, _timeout: Duration) -> Result<(), SinkFlushError> {
+        Ok(())
+    }
+}
+
+/// Opens a stream of `builder` into memory, lets `log` write to it, closes it (its threads end)
+/// and returns every message it sent.
+fn collect(
+    builder: RecordingStreamBuilder,
+    log: impl FnOnce(&RecordingStream) -> Result<(), String>,
+) -> Result<Vec<LogMsg>, String> {
+    collect_into(Collector::default(), builder, log)
+}
+
+/// [`collect`] into `sink`.
+fn collect_into(
+    sink: Collector,
+    builder: RecordingStreamBuilder,
+    log: impl FnOnce(&RecordingStream) -> Result<(), String>,
+) -> Result<Vec<LogMsg>, String> {
+    let rec = builder
+        .set_sinks(vec![Box::new(sink.clone()) as Box<dyn LogSink>])
+        .map_err(|e: RecordingStreamError| e.to_string())?;
+    let logged = log(&rec);
+    // The last handle: dropping it flushes the batcher into the sink and joins the threads.
+    drop(rec);
+    logged?;
+    let msgs = std::mem::take(&mut *sink.0.lock().unwrap_or_else(PoisonError::into_inner));
+    Ok(msgs)
+}
+
 /// Sends `bp` (made active and default) through `stream`, with its extra view properties.
 pub fn send(
     stream: &RecordingStream,
@@ -63,11 +113,8 @@ pub fn send(
     bp: &BlueprintWithProperties,
 ) -> Result<(), String> {
     let err = |e: rerun::RecordingStreamError| e.to_string();
-    let (mem, storage) = RecordingStreamBuilder::new(app_id).memory().map_err(err)?;
-    bp.blueprint.send(&mem, BlueprintActivation { make_active: true, make_default: true }).map_err(err)?;
-    mem.flush_blocking().map_err(|e| e.to_string())?;
-    let all = storage.take();
-    drop(mem);
+    let activation = BlueprintActivation { make_active: true, make_default: true };
+    let all = collect(RecordingStreamBuilder::new(app_id), |mem| bp.blueprint.send(mem, activation).map_err(err))?;
     let activation = all.iter().find_map(|m| match m {
         LogMsg::BlueprintActivationCommand(cmd) => Some(cmd.clone()),
         _ => None,
@@ -79,21 +126,50 @@ pub fn send(
         .filter(|m| !matches!(m, LogMsg::BlueprintActivationCommand(_)) && *m.store_id() == store)
         .collect();
     let ids = view_ids(&msgs);
-    let (extra, extra_storage) = RecordingStreamBuilder::new(store.application_id().clone())
+    let builder = RecordingStreamBuilder::new(store.application_id().clone())
         .recording_id(store.recording_id().clone())
-        .blueprint()
-        .memory()
-        .map_err(err)?;
-    extra.set_time_sequence("blueprint", 0);
-    for p in &bp.properties {
-        let Some((id, _)) = ids.iter().find(|(_, n)| *n == p.view) else {
-            return Err(format!("no view named {:?} in the blueprint", p.view));
-        };
-        extra.log_serialized_batches(format!("view/{id}/{}", p.name), false, p.batches.iter().cloned()).map_err(err)?;
-    }
-    extra.flush_blocking().map_err(|e| e.to_string())?;
-    msgs.extend(extra_storage.take().into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
-    drop(extra);
+        .blueprint();
+    let extra = collect(builder, |extra| {
+        extra.set_time_sequence("blueprint", 0);
+        for p in &bp.properties {
+            let Some((id, _)) = ids.iter().find(|(_, n)| *n == p.view) else {
+                return Err(format!("no view named {:?} in the blueprint", p.view));
+            };
+            extra
+                .log_serialized_batches(format!("view/{id}/{}", p.name), false, p.batches.iter().cloned())
+                .map_err(err)?;
+        }
+        Ok(())
+    })?;
+    msgs.extend(extra.into_iter().filter(|m| matches!(m, LogMsg::ArrowMsg(..))));
     stream.send_blueprint(msgs, activation);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stream [`collect`] opens is closed when it returns: nothing holds its sink any more
+    /// (a `RecordingStreamBuilder::memory` stream's sink holds its stream, which never closes),
+    /// and what was logged is in the messages.
+    #[test]
+    fn collect_closes_its_stream() {
+        let sink = Collector::default();
+        let log = |rec: &RecordingStream| {
+            assert!(Arc::strong_count(&sink.0) > 1, "the open stream holds its sink");
+            rec.log_static("a", &rerun::TextDocument::new("x")).map_err(|e| e.to_string())
+        };
+        let msgs = collect_into(sink.clone(), RecordingStreamBuilder::new("endoplan-test"), log);
+        let msgs = msgs.expect("the messages");
+        assert_eq!(Arc::strong_count(&sink.0), 1, "the stream is closed: its sink dropped");
+        let chunks: Vec<Chunk> = msgs
+            .iter()
+            .filter_map(|m| match m {
+                LogMsg::ArrowMsg(_, a) => Chunk::from_arrow_msg(a).ok(),
+                _ => None,
+            })
+            .collect();
+        assert!(chunks.iter().any(|c| c.entity_path().to_string() == "/a"), "the logged entity is collected");
+    }
 }
