@@ -8,10 +8,12 @@
 //! blueprint is left for the run set, and the oldest sweep beyond `--max-plans` is closed. With
 //! `EXPLORER_SESSION_N=200` it makes 200 plans of the paper's problem at the default
 //! `--max-plans` 20 and prints the process's resident memory (VmRSS) and the allocator's count
-//! after 20, 100 and 200 plans, with what the controller's lists and egui's memory hold, then
+//! after 20, 100, 200 and 300 plans and at the end, with what the controller's lists and egui's
+//! memory hold and the threads, then
 //! renders as many frames again without a plan (the harness's share of VmRSS); with
-//! `EXPLORER_SESSION_RENDER=0` no frame is rendered (docs/explorer.md, "A long session"). Not
-//! timed, no threshold on memory.
+//! `EXPLORER_SESSION_RENDER=0` no frame is rendered; with `EXPLORER_SESSION_TRACK=DIR` the
+//! allocator's live callstacks and the viewer's memory tree are written there at each census
+//! (`session_probe`; docs/explorer.md, "A long session"). Not timed, no threshold on memory.
 
 use std::time::{Duration, Instant};
 
@@ -323,6 +325,16 @@ fn assert_bounded(census: &Census, session: &Session, max_plans: usize) {
     assert_eq!(open, expected, "the viewer holds exactly the history's recordings: {census}");
     // One run set, one application: its newest blueprint only.
     assert_eq!(census.blueprints, 1, "the replaced blueprints are closed: {census}");
+    // The SDK's streams still alive: one per blueprint sent (each plan's and each drag's
+    // preview's), the SDK's own (`Blueprint::send` renders it in a memory stream that never
+    // closes), and at most a closing one or two; the explorer's own are closed (it rendered
+    // each blueprint in two more such streams: three per blueprint).
+    let sent = session.made.len();
+    assert!(
+        census.threads.1 <= sent + 2,
+        "{} of the SDK's streams alive for {sent} blueprints: {census}",
+        census.threads.1
+    );
 }
 
 #[test]
