@@ -3,6 +3,8 @@
 keywords, and ``plan(plan=path, **overrides)`` runs it as ``endoplan --plan path`` does."""
 
 import inspect
+import re
+import warnings
 
 from . import _endoplan
 
@@ -20,12 +22,17 @@ def with_plan_file(native):
     keywords given beside it over them (as flags beside ``endoplan --plan FILE``)."""
 
     def call(*args, plan=None, **kwargs):
-        if plan is not None:
-            values = load_plan(plan)
-            if getattr(native, "__name__", "") == "plan":
-                values = {k: v for k, v in values.items() if k not in _SWEEP_ONLY}
-            kwargs = {**values, **kwargs}
-        return native(*args, **kwargs)
+        if plan is None:
+            return native(*args, **kwargs)
+        values = load_plan(plan)
+        if getattr(native, "__name__", "") == "plan":
+            values = {k: v for k, v in values.items() if k not in _SWEEP_ONLY}
+        with warnings.catch_warnings():
+            # A file holds every setting: only the keywords given here are warned of when they
+            # change nothing (as the CLI notes only flags, not a plan file's values).
+            for key in values.keys() - kwargs.keys():
+                warnings.filterwarnings("ignore", message=re.escape(f"{key}="), category=UserWarning)
+            return native(*args, **{**values, **kwargs})
 
     signature = inspect.signature(native)
     extra = inspect.Parameter("plan", inspect.Parameter.KEYWORD_ONLY, default=None)

@@ -225,25 +225,49 @@ fn values(given: Given<'_>) -> PyResult<Vec<(&'static Param, Value)>> {
     Ok(out)
 }
 
-/// The request of `plan`'s arguments.
-pub fn request(given: Given<'_>) -> PyResult<Request> {
+/// The request of `plan`'s arguments; a `UserWarning` for each one given that changes nothing
+/// ([`warn_inert`]).
+pub fn request(py: Python<'_>, given: Given<'_>) -> PyResult<Request> {
     let mut r = Request::default();
-    for (p, v) in values(given)? {
-        r.set(p.id, v).map_err(|e| message(p, e))?;
+    let values = values(given)?;
+    for (p, v) in &values {
+        r.set(p.id, v.clone()).map_err(|e| message(p, e))?;
     }
+    warn_inert(py, &r, &values)?;
     Ok(r)
 }
 
-/// The problem set of `sweep`'s arguments.
-pub fn problem_set(given: Given<'_>) -> PyResult<ProblemSet> {
+/// The problem set of `sweep`'s arguments, with [`request`]'s warnings.
+pub fn problem_set(py: Python<'_>, given: Given<'_>) -> PyResult<ProblemSet> {
     let mut set = ProblemSet::default();
-    for (p, v) in values(given)? {
-        set.set(p.id, v).map_err(|e| match e {
+    let values = values(given)?;
+    for (p, v) in &values {
+        set.set(p.id, v.clone()).map_err(|e| match e {
             SweepError::Config { source } => message(p, source),
             e => value_error(e),
         })?;
     }
+    warn_inert(py, &set.base, &values)?;
     Ok(set)
+}
+
+/// One `UserWarning` for each keyword `given` whose value changes nothing in `r`
+/// ([`Request::inert`]: `pole_kappa` with no guarded run, `pinv`/`dc` with no run word `pinv`/`dc`),
+/// as the CLI's notes.
+fn warn_inert(py: Python<'_>, r: &Request, given: &[(&'static Param, Value)]) -> PyResult<()> {
+    for id in r.inert() {
+        let Some((p, v)) = given.iter().find(|(p, _)| p.id == id) else { continue };
+        let why = match id {
+            ParamId::PoleKappa => "no run is guarded (pole_guard=True, or RUN+guard in runs)".to_string(),
+            _ => format!("no run in runs is '{}', whose inverse it chooses", p.flag),
+        };
+        let line = format!("{}={v} has no effect: {why}", p.python.unwrap_or(p.name));
+        let line = std::ffi::CString::new(line).unwrap_or_default();
+        // stacklevel 3: past the two Python wrappers (plan files, declared defaults), where the
+        // keyword was written.
+        PyErr::warn(py, py.get_type::<pyo3::exceptions::PyUserWarning>().as_any(), &line, 3)?;
+    }
+    Ok(())
 }
 
 /// Calls `$callback! { $($head)* ; system; <sweep keywords>, <planning keywords> }`: the

@@ -222,7 +222,7 @@ planning_keywords!(with_keywords {
     ///
     /// Returns a `Plan`: one `Run` per entry of `runs`.
     fn plan(py, given) -> PyResult<Plan> {
-        let request = args::request(given)?;
+        let request = args::request(py, given)?;
         let check_signals = interrupt::on_main_thread(py)?;
         let planned = py.detach(|| with_system(request.system, PlanJob { request: &request, check_signals }))?;
         Plan::new(py, planned, request)

@@ -319,7 +319,7 @@ planning_keywords!(with_keywords {
     /// Returns a `Sweep`: `rows` (a dict of equal-length arrays for `pandas.DataFrame`) and the
     /// `summary`.
     fn sweep(py, given) -> PyResult<Sweep> {
-        let set = args::problem_set(given)?;
+        let set = args::problem_set(py, given)?;
         let key = set.base.system;
         let swept = interrupt::detached(py, |stop| with_system(key, SweepJob { set: &set, stop }))??;
         let record = SweepRecord {

@@ -2,6 +2,7 @@
 `load_plan` reads a file's values and refuses a bad one naming the key."""
 
 import json
+import warnings
 
 import pytest
 
@@ -66,3 +67,21 @@ def test_a_bad_file_raises_naming_the_key(tmp_path, body, key):
     path.write_text(body)
     with pytest.raises(ValueError, match=key.replace("(", r"\(")):
         endoplan.load_plan(path)
+
+
+def test_keywords_that_change_nothing_warn_and_change_nothing(plan_file):
+    # As the CLI's notes: a keyword given that changes nothing warns (UserWarning naming it), and
+    # the run is the one without it; a plan file's own values (it holds every setting) do not.
+    small = dict(harmonics=1, steps=200, tol=1e-3, max_iter=5)
+    with pytest.warns(UserWarning, match=r"^pole_kappa=5 has no effect: no run is guarded"):
+        warned = endoplan.plan(pole_kappa=5, **small)
+    assert without_times(warned.to_dict()) == without_times(endoplan.plan(**small).to_dict())
+    with pytest.warns(UserWarning, match=r"^pinv=euclidean has no effect"):
+        endoplan.plan(runs="dc", pinv="euclidean", **small)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        guarded = endoplan.plan(runs="pinv+guard", pole_kappa=5, **small)
+        assert without_times(guarded.to_dict()) != without_times(endoplan.plan(runs="pinv+guard", **small).to_dict())
+        endoplan.plan(plan=str(plan_file))
+    with pytest.warns(UserWarning, match=r"^pole_kappa=3 has no effect"):
+        endoplan.plan(plan=str(plan_file), pole_kappa=3)
