@@ -291,3 +291,19 @@ fn a_pinned_sweeps_maps_are_shown_beside_the_next_sweeps() {
     }
     maybe_shot(&mut h, "EXPLORER_SWEEP_PIN_SHOT");
 }
+
+/// The panel says which fields change nothing with the chosen runs, as the CLI's notes: κ with
+/// no guarded run; with the guard on every run, nothing.
+#[test]
+fn the_panel_names_the_fields_without_effect_for_its_runs() {
+    use endoplan_explorer::panels::single::INERT_PREFIX;
+    let mut h = new_harness(ExplorerOptions::default());
+    h.step();
+    let unguarded = format!("{INERT_PREFIX}kappa κ");
+    assert!(h.query_by_label(&unguarded).is_some(), "no line '{unguarded}' for pinv, dc without the guard");
+    h.get_by_label("guard every run (--pole-guard on)").click();
+    h.step();
+    h.step();
+    assert!(h.state().controller.fields.pole_guard, "the checkbox did not set the guard");
+    assert!(h.query_by_label_contains(INERT_PREFIX).is_none(), "κ acts on guarded runs: no line expected");
+}

@@ -2,7 +2,7 @@
 //! plan's status, the results table with the preset's expectations beside it. Plan files,
 //! commands, export and history are the next tab's ([`super::round_trip`]).
 
-use endoplan_core::config::{ParamId, RunName};
+use endoplan_core::config::{ParamId, Request, RunName};
 use endoplan_core::method::planner::{DcVariant, PinvVariant};
 use endoplan_core::systems::{registry, SystemKey};
 use rerun::external::re_viewer::external::egui;
@@ -19,6 +19,10 @@ use crate::worker::Row;
 
 /// The results table's header (the UI test finds the table by it).
 pub const TABLE_HEADER: [&str; 6] = ["run", "status", "iter", "‖e‖", "crossings", "min margin"];
+
+/// The start of the line that names the fields without effect ([`inert_ui`]; the UI test finds
+/// it by this).
+pub const INERT_PREFIX: &str = "no effect with these runs: ";
 
 /// The single plan's panel (its target pad's drag state).
 #[derive(Debug, Default)]
@@ -40,6 +44,9 @@ impl Panel for SinglePlan {
             runs_ui(&mut c.fields, ui, &errors);
             ui.separator();
             settings_ui(&mut c.fields, ui, &errors);
+            if let Ok(checked) = &check {
+                inert_ui(ui, &checked.request);
+            }
         });
         ui.separator();
         ui.checkbox(&mut c.replan_on_pick, "re-plan on a click on the ground");
@@ -152,6 +159,16 @@ fn settings_ui(f: &mut Fields, ui: &mut egui::Ui, errors: &FieldErrors) {
     }
     ui.checkbox(&mut f.check_resolution, format!("{} (--check-resolution)", label(ParamId::CheckResolution)));
     field(ui, "record-every", &mut f.record_every, errors, Field::RecordEvery);
+}
+
+/// The fields whose values change nothing with these runs ([`Request::inert`]), as the CLI's
+/// notes: "no effect with these runs: kappa κ, pinv metric".
+fn inert_ui(ui: &mut egui::Ui, request: &Request) {
+    let inert: Vec<&str> = request.inert().into_iter().map(label).collect();
+    if !inert.is_empty() {
+        let hint = "κ acts only on guarded runs; the pinv metric and the dc form only on the runs named pinv and dc";
+        ui.small(format!("{INERT_PREFIX}{}", inert.join(", "))).on_hover_text(hint);
+    }
 }
 
 /// The keyboard shortcuts of this frame ([`shortcuts`]): Enter plans (as Plan: not while a
