@@ -44,10 +44,10 @@ impl Panel for SinglePlan {
             runs_ui(&mut c.fields, ui, &errors);
             ui.separator();
             settings_ui(&mut c.fields, ui, &errors);
-            if let Ok(checked) = &check {
-                inert_ui(ui, &checked.request);
-            }
         });
+        if let Ok(checked) = &check {
+            inert_ui(ui, &checked.request);
+        }
         ui.separator();
         ui.checkbox(&mut c.replan_on_pick, "re-plan on a click on the ground");
         ui.checkbox(&mut c.live, "re-plan on change (live)");
