@@ -138,6 +138,14 @@ impl SinkArgs {
     }
 }
 
+impl Cli {
+    /// Whether the single run is recorded: not with `--no-record`, nor with `--json` unless a
+    /// sink flag is given.
+    fn records(&self) -> bool {
+        !self.no_record && (!self.json || self.sinks.any())
+    }
+}
+
 /// Runs the single run of `cli`'s flags and prints its tables or JSON document.
 fn run_single(cli: &Cli) -> Result<Exit, CliError> {
     let request = cli.plan.request();
@@ -148,7 +156,7 @@ fn run_single(cli: &Cli) -> Result<Exit, CliError> {
     let single = SingleRun {
         request: &request,
         record_every: cli.record_every,
-        record: !cli.no_record && (!cli.json || cli.sinks.any()),
+        record: cli.records(),
         sinks: cli.sinks.request(),
         json: cli.json,
         require_convergence: cli.require_convergence,
@@ -200,8 +208,7 @@ fn inert_flags(cli: &Cli, m: &ArgMatches) -> Vec<String> {
         (Some(Command::Sweep(args)), Some(("sweep", sm))) => params::inert_notes(sm, &args.problems.set.base),
         (None, _) => {
             let mut notes = params::inert_notes(m, &cli.plan.request);
-            let recorded = !cli.no_record && (!cli.json || cli.sinks.any());
-            if !recorded && m.value_source("record_every") == Some(clap::parser::ValueSource::CommandLine) {
+            if !cli.records() && m.value_source("record_every") == Some(clap::parser::ValueSource::CommandLine) {
                 notes.push(format!(
                     "note: --record-every {} has no effect: nothing is recorded (--no-record, or --json without a sink flag)",
                     cli.record_every

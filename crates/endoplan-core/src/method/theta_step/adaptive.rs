@@ -134,9 +134,7 @@ impl AdaptiveStep {
             }
         }
     }
-}
 
-impl AdaptiveStep {
     /// Newton's tail ([`Pair::BogackiShampineNewton`]): Heun–Euler from here on, at the full step.
     fn enter_newton_tail(&mut self) {
         self.pair = Pair::HeunEuler;
